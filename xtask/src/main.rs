@@ -1,0 +1,2 @@
+//! The gma project runner.
+fn main() {}
