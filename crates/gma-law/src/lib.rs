@@ -1,2 +1,117 @@
-//! placeholder
+//! The grain-pair law of gma: a damage-elasto-plastic spring per grain-pair direction
+//! (paper §2–3; `MODEL.md` §2–3).
+//!
+//! A direction carries a normal spring with Duffing (quartic) stiffening, a regularised
+//! switch between tension and compression values, normal and tangential damage, and coupled
+//! tension/compression plasticity. [`GmaLaw`] holds validated [`Params`] (Table 1, SI units,
+//! with the three specimen presets of [`Specimen`]); [`PairState`] is the per-direction
+//! state; [`PairLaw::update`] solves the four KKT conditions of a step exactly (to 1e-10 of
+//! their scale, by bracketed root-finding) against the last converged state and returns the
+//! normal force, the damaged tangential stiffness and the direction's elastic energy.
+//!
+//! The [`PairLaw`] trait is the interface the homogenizer is generic over. This crate knows
+//! nothing of orientation grids, threads, loading programs or files.
+//!
+//! Naming: mathematical symbols are spelled as in `MODEL.md` — `u_eta`, `u_tau`, `u_el`,
+//! `d_eta`, `d_tau`, `lambda_t`, `lambda_c`, `k_c`, `k_t`, `k_tau`, `b_c`, `sigma_cc`, … —
+//! and `one_minus_d_*` is `1 − D` computed without cancellation.
 #![deny(missing_docs)]
+
+mod effects;
+mod law;
+mod params;
+mod roots;
+mod state;
+
+pub use effects::{EffectFlags, EffectSet, Effects, Elastic, Full};
+pub use law::{DEFAULT_MAX_ITERATIONS, GmaLaw, KktReport, KktTriple};
+pub use params::{Params, Specimen, TOYOURA_K_C};
+pub use state::PairState;
+
+/// What one direction contributes to the homogenised response (`MODEL.md` §4).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct PairResponse {
+    /// The normal force `N = (1 − D_η)(k_η u_el + k_ηη u_el³)` (frozen coefficients).
+    pub normal_force: f64,
+    /// The damaged tangential stiffness `(1 − D_τ) k_τ`.
+    pub tangential_stiffness: f64,
+    /// The elastic energy `U` of the direction (Eqn. 20).
+    pub energy: f64,
+    /// The elastic normal displacement `u_el = u_η − λ_t + λ_c` (m).
+    pub u_el: f64,
+}
+
+/// A per-direction constitutive law, as the homogenizer sees it.
+///
+/// An implementation maps a converged state and new pair displacements to a new state and a
+/// [`PairResponse`]; it must be rate-independent (the result depends on the old state and the
+/// new displacements only) and deterministic (same inputs, same bits), which is what makes
+/// the homogenizer's parallel and sequential sums identical.
+pub trait PairLaw: Sync {
+    /// The per-direction internal state (its `Default` is the virgin state).
+    type State: Copy + Default + Send + Sync + std::fmt::Debug;
+    /// The error of a failed update.
+    type Error: std::error::Error + Send + Sync + 'static;
+
+    /// The grain-pair distance `L` (m) that turns strains into pair displacements.
+    fn pair_length(&self) -> f64;
+
+    /// One step from the converged `old` to the pair displacements `(u_η, u_τ²)`.
+    ///
+    /// # Errors
+    /// When the step cannot be solved to tolerance.
+    fn update(
+        &self,
+        old: &Self::State,
+        u_eta: f64,
+        u_tau_sq: f64,
+    ) -> Result<(Self::State, PairResponse), Self::Error>;
+
+    /// The response of a state at given displacements, without any update.
+    fn response(&self, state: &Self::State, u_eta: f64, u_tau_sq: f64) -> PairResponse;
+}
+
+/// Errors of the grain-pair law.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum LawError {
+    /// A parameter outside its physical range.
+    #[error("parameter {name} = {value:e}: expected {expected}")]
+    InvalidParameter {
+        /// The parameter's name as in [`Params`].
+        name: &'static str,
+        /// Its value.
+        value: f64,
+        /// What was expected.
+        expected: &'static str,
+    },
+    /// A NaN or infinite displacement was passed in.
+    #[error("{name} = {value} is not a finite number")]
+    NonFiniteInput {
+        /// Which input.
+        name: &'static str,
+        /// Its value.
+        value: f64,
+    },
+    /// A KKT condition could not be solved to tolerance.
+    #[error(
+        "KKT solve for {variable} did not converge ({reason}) after {iterations} iterations, \
+         residual {residual:e} (non-dimensional), at u_eta = {u_eta:e} m, u_tau = {u_tau:e} m \
+         from state {state:?}"
+    )]
+    KktNotConverged {
+        /// The variable being solved for (`lambda_c`, `lambda_t`, `d_eta`).
+        variable: &'static str,
+        /// Why the iteration stopped.
+        reason: &'static str,
+        /// Iterations spent.
+        iterations: usize,
+        /// The smallest residual reached, over its scale (`k_c L` or `k_c L²`).
+        residual: f64,
+        /// The normal displacement of the step (m).
+        u_eta: f64,
+        /// The tangential displacement of the step (m).
+        u_tau: f64,
+        /// The converged state the step started from.
+        state: PairState,
+    },
+}

@@ -1,0 +1,199 @@
+//! A safeguarded Newton iteration for the strictly decreasing scalar residuals of the KKT
+//! problem (MODEL.md §3).
+//!
+//! Every residual the law solves is positive at the left end of its admissible interval (the
+//! variable is active) and tends to −∞ to the right. The iteration keeps a bracket
+//! `[lo, hi]` with `g(lo) > 0 ≥ g(hi)`, takes the Newton step when it stays strictly inside the
+//! bracket and shrinks the residual, and bisects otherwise. It therefore cannot land on a
+//! spurious root outside the bracket (the failure of the paper's unbracketed Newton in `D`),
+//! and it converges even where the supplied derivative is poor.
+
+/// A converged root.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Root {
+    /// The abscissa.
+    pub x: f64,
+}
+
+/// Why a root was not found.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct RootFailure {
+    /// What went wrong, for the error message.
+    pub reason: &'static str,
+    /// Iterations spent.
+    pub iterations: usize,
+    /// The smallest |residual| seen.
+    pub residual: f64,
+}
+
+/// Settings of one solve.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Settings {
+    /// Stop when `|g| ≤ tol`.
+    pub tol: f64,
+    /// Accept a collapsed bracket (adjacent floats) only when `|g| ≤ accept`.
+    pub accept: f64,
+    /// Most Newton/bisection iterations.
+    pub max_iterations: usize,
+}
+
+/// How many times a trial upper end may be doubled before the search gives up.
+const MAX_EXPANSIONS: usize = 2100;
+
+/// Finds `x > lo` with `g(x) = 0` for a residual `g` with `g(lo) > 0` that becomes negative
+/// to the right.
+///
+/// `g` returns the residual and its derivative (an approximation is allowed: the bracket
+/// guards convergence). `hi_guess > lo` is the first trial upper end; it is moved right by
+/// doubling its distance from `lo` until the residual is not positive.
+pub(crate) fn decreasing_root<E, F>(
+    mut g: F,
+    lo: f64,
+    g_lo: f64,
+    hi_guess: f64,
+    settings: Settings,
+) -> Result<Result<Root, RootFailure>, E>
+where
+    F: FnMut(f64) -> Result<(f64, f64), E>,
+{
+    debug_assert!(g_lo > 0.0 && hi_guess > lo);
+    let (mut lo, mut g_lo) = (lo, g_lo);
+    let mut hi = hi_guess;
+    let (mut g_hi, mut d_hi) = g(hi)?;
+    let mut step = hi - lo;
+    let mut expansions = 0;
+    while g_hi > settings.tol {
+        if !g_hi.is_finite() {
+            return Ok(Err(RootFailure {
+                reason: "the residual is not finite",
+                iterations: expansions,
+                residual: g_hi,
+            }));
+        }
+        lo = hi;
+        g_lo = g_hi;
+        step *= 2.0;
+        hi = lo + step;
+        expansions += 1;
+        if expansions > MAX_EXPANSIONS || !hi.is_finite() {
+            return Ok(Err(RootFailure {
+                reason: "no sign change found: the residual stays positive",
+                iterations: expansions,
+                residual: g_hi,
+            }));
+        }
+        (g_hi, d_hi) = g(hi)?;
+    }
+    if g_hi >= -settings.tol {
+        return Ok(Ok(Root { x: hi }));
+    }
+    if !g_hi.is_finite() {
+        return Ok(Err(RootFailure {
+            reason: "the residual is not finite",
+            iterations: expansions,
+            residual: g_hi,
+        }));
+    }
+
+    // Newton from the upper end: the residuals here are convex-like near the root from above
+    // (energy terms growing like y², forces like u³), so the first step lands inside.
+    let (mut x, mut gx, mut dx) = (hi, g_hi, d_hi);
+    let mut best = g_hi.abs().min(g_lo.abs());
+    let mut previous_abs = f64::INFINITY;
+    for iteration in 1..=settings.max_iterations {
+        let newton = x - gx / dx;
+        let shrinking = gx.abs() <= 0.5 * previous_abs;
+        let next = if dx < 0.0 && newton > lo && newton < hi && shrinking {
+            newton
+        } else {
+            bisect(lo, hi)
+        };
+        if next <= lo || next >= hi {
+            // The bracket is two adjacent floats: the root is resolved to the last bit.
+            let (x_best, g_best) = if g_lo.abs() < g_hi.abs() { (lo, g_lo) } else { (hi, g_hi) };
+            return Ok(if g_best.abs() <= settings.accept {
+                Ok(Root { x: x_best })
+            } else {
+                Err(RootFailure {
+                    reason: "the bracket collapsed with a residual above tolerance",
+                    iterations: iteration,
+                    residual: g_best,
+                })
+            });
+        }
+        previous_abs = gx.abs();
+        x = next;
+        (gx, dx) = g(x)?;
+        if !gx.is_finite() {
+            return Ok(Err(RootFailure {
+                reason: "the residual is not finite",
+                iterations: iteration,
+                residual: gx,
+            }));
+        }
+        best = best.min(gx.abs());
+        if gx.abs() <= settings.tol {
+            return Ok(Ok(Root { x }));
+        }
+        if gx > 0.0 {
+            lo = x;
+            g_lo = gx;
+        } else {
+            hi = x;
+            g_hi = gx;
+        }
+    }
+    Ok(Err(RootFailure {
+        reason: "iteration limit reached",
+        iterations: settings.max_iterations,
+        residual: best,
+    }))
+}
+
+/// The bisection point of a bracket: geometric where the bracket spans more than a factor of
+/// four of positive numbers (damage in `y = tan(πD/2)` spans decades), arithmetic otherwise.
+fn bisect(lo: f64, hi: f64) -> f64 {
+    if lo > 0.0 && hi > 4.0 * lo { (lo * hi).sqrt() } else { lo + 0.5 * (hi - lo) }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const SETTINGS: Settings = Settings { tol: 1e-14, accept: 1e-10, max_iterations: 200 };
+
+    fn solve(g: impl Fn(f64) -> (f64, f64), lo: f64, hi: f64) -> Root {
+        let g_lo = g(lo).0;
+        decreasing_root::<(), _>(|x| Ok(g(x)), lo, g_lo, hi, SETTINGS).unwrap().unwrap()
+    }
+
+    #[test]
+    fn finds_a_cube_root() {
+        // g(x) = 2 − x³, root 2^(1/3).
+        let r = solve(|x| (2.0 - x * x * x, -3.0 * x * x), 0.0, 0.1);
+        assert!((r.x - 2f64.cbrt()).abs() < 1e-14);
+    }
+
+    #[test]
+    fn stays_in_the_bracket_with_a_wrong_derivative() {
+        // A derivative of the wrong sign forces bisection; the root is still found.
+        let r = solve(|x| (1.0 - x, 1.0), 0.0, 0.3);
+        assert!((r.x - 1.0).abs() < 1e-13);
+    }
+
+    #[test]
+    fn periodic_residual_is_not_fooled() {
+        // g(y) = 1 − y²/4 has its root at 2; a Newton step in D of tan² would wander off.
+        let r = solve(|y| (1.0 - 0.25 * y * y, -0.5 * y), 0.0, 1e-3);
+        assert!((r.x - 2.0).abs() < 1e-13);
+    }
+
+    #[test]
+    fn reports_failure_within_the_iteration_cap() {
+        let settings = Settings { max_iterations: 1, ..SETTINGS };
+        let out = decreasing_root::<(), _>(|x| Ok((1.0 - x, 1.0)), 0.0, 1.0, 0.3, settings);
+        let fail = out.unwrap().unwrap_err();
+        assert_eq!(fail.iterations, 1);
+        assert!(fail.residual > 0.0);
+    }
+}
