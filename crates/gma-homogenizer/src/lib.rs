@@ -1,2 +1,71 @@
-//! placeholder
+//! Directional homogenisation of gma (paper Eqns. 24–30 and 47; `MODEL.md` §4).
+//!
+//! An [`OrientationGrid`] is the periodic trapezoid rule over grain-pair directions, reduced
+//! by the exact symmetries the loading allows ([`Reduction`]). A [`Homogenizer`] runs one step
+//! of every direction of a grid through any [`gma_law::PairLaw`] and sums the stress `S` and
+//! the elastic energy density, sequentially or on rayon's pool. The directions are summed in
+//! fixed chunks whose partial sums are added in order, so both modes give the same bits.
+//!
+//! Architecture invariant: this crate names no item of `gma-law` but the `PairLaw` trait and
+//! its `PairResponse`; it knows nothing of damage, plasticity, loading programs or files.
 #![deny(missing_docs)]
+
+mod grid;
+mod homogenize;
+
+pub use grid::{Node, OrientationGrid, Reduction};
+pub use homogenize::{
+    DEFAULT_PARALLEL_THRESHOLD, DirectionField, Homogenized, Homogenizer, Parallelism,
+};
+
+use gma_kinematics::Sym2;
+
+/// Errors in building an orientation grid.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum GridError {
+    /// Fewer than two nodes.
+    #[error("n_theta = {n_theta}: expected at least 2 directions")]
+    TooFewNodes {
+        /// The requested count.
+        n_theta: usize,
+    },
+    /// The count does not allow the reduction.
+    #[error(
+        "n_theta = {n_theta} is not divisible by {divisor}, as the {reduction:?} reduction needs"
+    )]
+    NotDivisible {
+        /// The requested count.
+        n_theta: usize,
+        /// What it must be divisible by.
+        divisor: usize,
+        /// The requested reduction.
+        reduction: Reduction,
+    },
+}
+
+/// Errors of a homogenised step.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum StepError<E> {
+    /// A direction's update failed.
+    #[error("direction {index} (θ = {theta_deg:.4}°): {source}")]
+    Direction {
+        /// The index of the computed node.
+        index: usize,
+        /// Its angle in degrees.
+        theta_deg: f64,
+        /// The law's error.
+        source: E,
+    },
+    /// A shear strain on a grid reduced by the `θ ↔ π − θ` symmetry, which it breaks.
+    #[error("G12 = {g12:e} on a quadrant-reduced grid: that reduction needs G12 = 0")]
+    SymmetryBroken {
+        /// The shear strain.
+        g12: f64,
+    },
+    /// A NaN or infinite strain.
+    #[error("strain {strain:?} is not finite")]
+    NonFiniteStrain {
+        /// The strain.
+        strain: Sym2,
+    },
+}

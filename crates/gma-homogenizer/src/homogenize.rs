@@ -1,0 +1,254 @@
+//! One homogenised step over all directions: stress (Eqn. 47, frozen coefficients) and elastic
+//! energy density, sequential or rayon-parallel with identical bits.
+
+use gma_kinematics::Sym2;
+use gma_law::{PairLaw, PairResponse};
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use crate::{Node, OrientationGrid, Reduction, StepError};
+
+/// How the orientation loop runs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Parallelism {
+    /// One thread.
+    Sequential,
+    /// rayon's pool, for grids of at least the homogenizer's parallel threshold.
+    Rayon,
+}
+
+/// Below this many computed nodes the rayon path runs sequentially: spawning a parallel
+/// iterator from the main thread costs about 15 µs here, which pays off only above roughly
+/// 500–1000 directions of full-model work (measured by the `step` bench of `gma-solver`).
+pub const DEFAULT_PARALLEL_THRESHOLD: usize = 1024;
+
+/// The directions are summed in fixed chunks of this size, whatever the parallelism, and the
+/// chunk sums are added in chunk order: this is what makes the parallel sum bit-identical to
+/// the sequential one.
+const CHUNK: usize = 128;
+
+/// The homogenised response of one state.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct Homogenized {
+    /// Second Piola–Kirchhoff stress `S` (N/m, plane; compression negative).
+    pub stress: Sym2,
+    /// Elastic energy density `Σ w U` (J/m²).
+    pub energy: f64,
+}
+
+impl Homogenized {
+    fn add(&self, other: &Self) -> Self {
+        Self { stress: self.stress.add(&other.stress), energy: self.energy + other.energy }
+    }
+}
+
+/// One direction's pair displacements, state and response, for per-direction output.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DirectionField<S> {
+    /// The node.
+    pub node: Node,
+    /// `u_η` (m).
+    pub u_eta: f64,
+    /// `u_τ` (m).
+    pub u_tau: f64,
+    /// The converged state.
+    pub state: S,
+    /// The law's response.
+    pub response: PairResponse,
+}
+
+/// The directional homogenizer: a law, a grid and a parallelism.
+#[derive(Debug, Clone, Copy)]
+pub struct Homogenizer<'a, L> {
+    law: &'a L,
+    grid: &'a OrientationGrid,
+    parallelism: Parallelism,
+    parallel_threshold: usize,
+}
+
+/// The stress contribution of one direction with weight `w`:
+/// `w [L N c⊗c + 2L²(1 − D_τ)k_τ((Gc)⊗c + c⊗(Gc) − 2(cᵀGc) c⊗c)]`.
+#[inline]
+fn contribution(node: &Node, g: &Sym2, l: f64, r: &PairResponse) -> Homogenized {
+    let (c1, c2) = (node.direction.c1, node.direction.c2);
+    let gc = node.direction.apply(g);
+    let q = c1 * gc[0] + c2 * gc[1];
+    let ln = l * r.normal_force;
+    let tk = 2.0 * l * l * r.tangential_stiffness;
+    let w = node.weight;
+    Homogenized {
+        stress: Sym2 {
+            xx: w * (ln * c1 * c1 + tk * (2.0 * gc[0] * c1 - 2.0 * q * c1 * c1)),
+            yy: w * (ln * c2 * c2 + tk * (2.0 * gc[1] * c2 - 2.0 * q * c2 * c2)),
+            xy: w * (ln * c1 * c2 + tk * (gc[0] * c2 + gc[1] * c1 - 2.0 * q * c1 * c2)),
+        },
+        energy: w * r.energy,
+    }
+}
+
+impl<'a, L: PairLaw> Homogenizer<'a, L> {
+    /// A homogenizer that runs in parallel on grids of at least
+    /// [`DEFAULT_PARALLEL_THRESHOLD`] nodes.
+    pub fn new(law: &'a L, grid: &'a OrientationGrid) -> Self {
+        Self {
+            law,
+            grid,
+            parallelism: Parallelism::Rayon,
+            parallel_threshold: DEFAULT_PARALLEL_THRESHOLD,
+        }
+    }
+
+    /// The same homogenizer with another parallelism.
+    pub fn with_parallelism(mut self, parallelism: Parallelism) -> Self {
+        self.parallelism = parallelism;
+        self
+    }
+
+    /// The same homogenizer with another parallel threshold (in computed nodes).
+    pub fn with_parallel_threshold(mut self, nodes: usize) -> Self {
+        self.parallel_threshold = nodes;
+        self
+    }
+
+    /// The grid.
+    pub fn grid(&self) -> &'a OrientationGrid {
+        self.grid
+    }
+
+    /// The law.
+    pub fn law(&self) -> &'a L {
+        self.law
+    }
+
+    /// Whether a step on this grid runs on rayon's pool.
+    pub fn runs_parallel(&self) -> bool {
+        self.parallelism == Parallelism::Rayon && self.grid.len() >= self.parallel_threshold
+    }
+
+    /// The virgin state of every computed direction.
+    pub fn virgin_states(&self) -> Vec<L::State> {
+        vec![L::State::default(); self.grid.len()]
+    }
+
+    fn check_strain(&self, g: &Sym2) -> Result<(), StepError<L::Error>> {
+        if !g.is_finite() {
+            return Err(StepError::NonFiniteStrain { strain: *g });
+        }
+        if self.grid.reduction() == Reduction::Quadrant && g.xy != 0.0 {
+            return Err(StepError::SymmetryBroken { g12: g.xy });
+        }
+        Ok(())
+    }
+
+    /// One step of every direction from the converged `old` states to the strain `g`,
+    /// writing the new states into `new` and returning the homogenised stress and energy.
+    ///
+    /// # Errors
+    /// [`StepError::Direction`] for the first direction (in grid order) whose update failed,
+    /// and [`StepError::SymmetryBroken`] for a shear strain on a quadrant-reduced grid.
+    ///
+    /// # Panics
+    /// If `old` or `new` does not have one entry per computed node.
+    #[track_caller]
+    pub fn step(
+        &self,
+        g: &Sym2,
+        old: &[L::State],
+        new: &mut [L::State],
+    ) -> Result<Homogenized, StepError<L::Error>> {
+        let nodes = self.grid.nodes();
+        assert!(old.len() == nodes.len() && new.len() == nodes.len(), "one state per node");
+        self.check_strain(g)?;
+        let l = self.law.pair_length();
+        let chunk_sum = |first: usize,
+                         nodes: &[Node],
+                         old: &[L::State],
+                         new: &mut [L::State]|
+         -> Result<Homogenized, StepError<L::Error>> {
+            let mut sum = Homogenized::default();
+            for (i, ((node, o), n)) in nodes.iter().zip(old).zip(new.iter_mut()).enumerate() {
+                let (u_eta, u_tau_sq) = node.direction.pair_displacements(g, l);
+                let (state, r) =
+                    self.law.update(o, u_eta, u_tau_sq).map_err(|source| StepError::Direction {
+                        index: first + i,
+                        theta_deg: node.direction.theta.to_degrees(),
+                        source,
+                    })?;
+                *n = state;
+                sum = sum.add(&contribution(node, g, l, &r));
+            }
+            Ok(sum)
+        };
+        let mut total = Homogenized::default();
+        if self.runs_parallel() {
+            let partials: Vec<_> = nodes
+                .par_chunks(CHUNK)
+                .zip(old.par_chunks(CHUNK))
+                .zip(new.par_chunks_mut(CHUNK))
+                .enumerate()
+                .map(|(c, ((nodes, old), new))| chunk_sum(c * CHUNK, nodes, old, new))
+                .collect();
+            for partial in partials {
+                total = total.add(&partial?);
+            }
+        } else {
+            for (c, ((nodes, old), new)) in
+                nodes.chunks(CHUNK).zip(old.chunks(CHUNK)).zip(new.chunks_mut(CHUNK)).enumerate()
+            {
+                total = total.add(&chunk_sum(c * CHUNK, nodes, old, new)?);
+            }
+        }
+        Ok(self.symmetrize(total))
+    }
+
+    /// Completes the quadrant reduction: a node on `[0, π/2]` stands for `θ` and `π − θ` too,
+    /// whose shear contributions cancel exactly (`c1 c2` and `(Gc)₁c2 + (Gc)₂c1` change sign
+    /// while `G12 = 0`); the nodes' weights account for the normal components only.
+    fn symmetrize(&self, mut h: Homogenized) -> Homogenized {
+        if self.grid.reduction() == Reduction::Quadrant {
+            h.stress.xy = 0.0;
+        }
+        h
+    }
+
+    /// The homogenised stress and energy of converged `states` at strain `g`, without any
+    /// update (sequential; for output, not for the stepping loop).
+    ///
+    /// # Panics
+    /// If `states` does not have one entry per computed node.
+    #[track_caller]
+    pub fn evaluate(&self, g: &Sym2, states: &[L::State]) -> Homogenized {
+        let sum = self
+            .fields(g, states)
+            .iter()
+            .map(|f| contribution(&f.node, g, self.law.pair_length(), &f.response))
+            .fold(Homogenized::default(), |a, b| a.add(&b));
+        self.symmetrize(sum)
+    }
+
+    /// Per-direction displacements, states and responses of converged `states` at `g`.
+    ///
+    /// # Panics
+    /// If `states` does not have one entry per computed node.
+    #[track_caller]
+    pub fn fields(&self, g: &Sym2, states: &[L::State]) -> Vec<DirectionField<L::State>> {
+        assert_eq!(states.len(), self.grid.len(), "one state per node");
+        let l = self.law.pair_length();
+        self.grid
+            .nodes()
+            .iter()
+            .zip(states)
+            .map(|(node, state)| {
+                let (u_eta, u_tau_sq) = node.direction.pair_displacements(g, l);
+                DirectionField {
+                    node: *node,
+                    u_eta,
+                    u_tau: u_tau_sq.sqrt(),
+                    state: *state,
+                    response: self.law.response(state, u_eta, u_tau_sq),
+                }
+            })
+            .collect()
+    }
+}

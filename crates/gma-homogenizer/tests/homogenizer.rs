@@ -1,0 +1,181 @@
+//! Tests of the homogenizer: closed forms, symmetry reductions, parallel bit-identity and
+//! rotation equivariance.
+
+use std::f64::consts::PI;
+
+use gma_homogenizer::{GridError, Homogenizer, OrientationGrid, Parallelism, Reduction};
+use gma_kinematics::{Mat2, Sym2};
+use gma_law::{EffectSet, Full, GmaLaw, PairState, Specimen};
+
+fn rel(a: f64, b: f64) -> f64 {
+    (a - b).abs() / a.abs().max(b.abs()).max(f64::MIN_POSITIVE)
+}
+
+/// Steps a homogenizer along a strain path, returning the stress, energy and states after
+/// each step.
+fn run<L: gma_law::PairLaw>(
+    h: &Homogenizer<'_, L>,
+    path: &[Sym2],
+) -> Vec<(gma_homogenizer::Homogenized, Vec<L::State>)> {
+    let mut old = h.virgin_states();
+    let mut new = old.clone();
+    path.iter()
+        .map(|g| {
+            let out = h.step(g, &old, &mut new).unwrap();
+            std::mem::swap(&mut old, &mut new);
+            (out, old.clone())
+        })
+        .collect()
+}
+
+fn oedometric_path(g_end: f64, steps: usize) -> Vec<Sym2> {
+    (1..=steps).map(|i| Sym2::new(0.0, -g_end * i as f64 / steps as f64, 0.0)).collect()
+}
+
+#[test]
+fn linear_elastic_uniaxial_strain_has_a_closed_form() {
+    // k_nn = 0, k_t = k_c, no dissipation: N = k_c L (cᵀGc), and with G = diag(0, −g),
+    // S22 = −L² g (3π/4 k_c + π k_τ) and S11 = −L² g (π/4)(k_c − 4 k_τ)
+    // (∫ sin⁴ = 3π/4, ∫ sin² = π, ∫ sin² cos² = π/4 over the circle).
+    type Linear = EffectSet<true, true, false, false, false>;
+    let mut p = Specimen::Toyoura.params();
+    p.k_nn = 0.0;
+    p.k_t = p.k_c;
+    let law = GmaLaw::<Linear>::new(p).unwrap();
+    let g = 0.03;
+    let l2 = p.l * p.l;
+    let s22 = -l2 * g * (0.75 * PI * p.k_c + PI * p.k_tau);
+    let s11 = -l2 * g * 0.25 * PI * (p.k_c - 4.0 * p.k_tau);
+    for (n, reduction) in [
+        (8, Reduction::Full),
+        (12, Reduction::Antipodal),
+        (360, Reduction::Full),
+        (360, Reduction::Antipodal),
+        (360, Reduction::Quadrant),
+        (16, Reduction::Quadrant),
+    ] {
+        let grid = OrientationGrid::new(n, reduction).unwrap();
+        let h = Homogenizer::new(&law, &grid);
+        let out = run(&h, &[Sym2::new(0.0, -g, 0.0)]);
+        let s = out[0].0.stress;
+        assert!(rel(s.yy, s22) < 1e-13, "{n} {reduction:?}: S22 {} vs {s22}", s.yy);
+        assert!(rel(s.xx, s11) < 1e-13, "{n} {reduction:?}: S11 {} vs {s11}", s.xx);
+        assert!(s.xy.abs() < 1e-13 * s22.abs(), "{n} {reduction:?}: S12 {}", s.xy);
+        // The energy density of a linear law is ½ S : G.
+        assert!(rel(out[0].0.energy, 0.5 * s.yy * -g) < 1e-13);
+    }
+}
+
+#[test]
+fn symmetry_reductions_equal_the_full_circle() {
+    let law = GmaLaw::<Full>::new(Specimen::Toyoura.params()).unwrap();
+    let path = oedometric_path(0.1, 100);
+    let full = OrientationGrid::new(360, Reduction::Full).unwrap();
+    let reference = run(&Homogenizer::new(&law, &full), &path);
+    for reduction in [Reduction::Antipodal, Reduction::Quadrant] {
+        let grid = OrientationGrid::new(360, reduction).unwrap();
+        let reduced = run(&Homogenizer::new(&law, &grid), &path);
+        for (k, ((a, _), (b, _))) in reference.iter().zip(&reduced).enumerate() {
+            assert!(rel(a.stress.yy, b.stress.yy) < 1e-12, "{reduction:?} step {k}");
+            assert!(rel(a.stress.xx, b.stress.xx) < 1e-12, "{reduction:?} step {k}");
+            assert!(rel(a.energy, b.energy) < 1e-12, "{reduction:?} step {k}");
+        }
+    }
+    // The reduced states stand for the full-circle ones.
+    let grid = OrientationGrid::new(360, Reduction::Quadrant).unwrap();
+    let reduced = run(&Homogenizer::new(&law, &grid), &path);
+    let (_, full_states) = reference.last().unwrap();
+    let (_, quad_states) = reduced.last().unwrap();
+    for (j, (_, st)) in grid.expand(quad_states).into_iter().enumerate() {
+        let d_full: &PairState = &full_states[j];
+        assert!((d_full.d_eta() - st.d_eta()).abs() < 1e-12, "node {j}");
+        assert!((d_full.lambda_c - st.lambda_c).abs() < 1e-12 * 0.01, "node {j}");
+    }
+}
+
+#[test]
+fn sequential_and_parallel_give_the_same_bits() {
+    let law = GmaLaw::<Full>::new(Specimen::Masado.params()).unwrap();
+    let path: Vec<Sym2> = (1..=20)
+        .map(|i| {
+            let s = i as f64 / 20.0;
+            Sym2::new(0.01 * s, -0.08 * s, 0.02 * s)
+        })
+        .collect();
+    for n in [360, 4096] {
+        let grid = OrientationGrid::new(n, Reduction::Full).unwrap();
+        let seq = Homogenizer::new(&law, &grid).with_parallelism(Parallelism::Sequential);
+        let par = Homogenizer::new(&law, &grid).with_parallel_threshold(0);
+        assert!(par.runs_parallel() && !seq.runs_parallel());
+        let a = run(&seq, &path);
+        let b = run(&par, &path);
+        for ((sa, st_a), (sb, st_b)) in a.iter().zip(&b) {
+            assert_eq!(sa.stress.xx.to_bits(), sb.stress.xx.to_bits());
+            assert_eq!(sa.stress.yy.to_bits(), sb.stress.yy.to_bits());
+            assert_eq!(sa.stress.xy.to_bits(), sb.stress.xy.to_bits());
+            assert_eq!(sa.energy.to_bits(), sb.energy.to_bits());
+            assert_eq!(st_a, st_b);
+        }
+    }
+}
+
+#[test]
+fn rotating_the_loading_by_grid_steps_rotates_the_stress() {
+    let law = GmaLaw::<Full>::new(Specimen::GlassBeads.params()).unwrap();
+    let n = 360;
+    let grid = OrientationGrid::new(n, Reduction::Antipodal).unwrap();
+    let h = Homogenizer::new(&law, &grid);
+    let path: Vec<Sym2> = (1..=30)
+        .map(|i| {
+            let s = i as f64 / 30.0;
+            Sym2::new(0.005 * s, -0.07 * s, 0.01 * s * s)
+        })
+        .collect();
+    for k in [1usize, 30, 77] {
+        let r = Mat2::rotation(std::f64::consts::TAU * k as f64 / n as f64);
+        let rotated: Vec<Sym2> = path.iter().map(|g| g.transform(&r)).collect();
+        let a = run(&h, &path);
+        let b = run(&h, &rotated);
+        for (step, ((sa, _), (sb, _))) in a.iter().zip(&b).enumerate() {
+            let expected = sa.stress.transform(&r);
+            let scale = sa.stress.xx.abs().max(sa.stress.yy.abs());
+            for (x, y) in [
+                (expected.xx, sb.stress.xx),
+                (expected.yy, sb.stress.yy),
+                (expected.xy, sb.stress.xy),
+            ] {
+                assert!((x - y).abs() < 1e-10 * scale, "k = {k}, step {step}: {x} vs {y}");
+            }
+            assert!(rel(sa.energy, sb.energy) < 1e-10);
+        }
+    }
+}
+
+#[test]
+fn grids_refuse_what_their_reduction_cannot_do() {
+    assert_eq!(
+        OrientationGrid::new(90, Reduction::Quadrant),
+        Err(GridError::NotDivisible { n_theta: 90, divisor: 4, reduction: Reduction::Quadrant })
+    );
+    assert!(OrientationGrid::new(1, Reduction::Full).is_err());
+    let law = GmaLaw::<Full>::new(Specimen::Toyoura.params()).unwrap();
+    let grid = OrientationGrid::new(8, Reduction::Quadrant).unwrap();
+    let h = Homogenizer::new(&law, &grid);
+    let old = h.virgin_states();
+    let mut new = old.clone();
+    assert!(matches!(
+        h.step(&Sym2::new(0.0, -0.01, 1e-3), &old, &mut new),
+        Err(gma_homogenizer::StepError::SymmetryBroken { .. })
+    ));
+    assert_eq!(OrientationGrid::best_reduction(360, true), Reduction::Quadrant);
+    assert_eq!(OrientationGrid::best_reduction(90, true), Reduction::Antipodal);
+    assert_eq!(OrientationGrid::best_reduction(91, false), Reduction::Full);
+    // Quadrant weights add up to the circle.
+    let total: f64 = OrientationGrid::new(360, Reduction::Quadrant)
+        .unwrap()
+        .nodes()
+        .iter()
+        .map(|n| n.weight)
+        .sum();
+    assert!(rel(total, std::f64::consts::TAU) < 1e-14);
+}
