@@ -179,3 +179,61 @@ fn grids_refuse_what_their_reduction_cannot_do() {
         .sum();
     assert!(rel(total, std::f64::consts::TAU) < 1e-14);
 }
+
+mod random_histories {
+    use gma_homogenizer::{Homogenizer, OrientationGrid, Reduction};
+    use gma_kinematics::Sym2;
+    use gma_law::{Full, GmaLaw, Specimen};
+    use proptest::prelude::*;
+
+    /// Random strain histories: sequences of increments of all three components with
+    /// loading, unloading, shear and tension, kept inside |G_ij| < 0.3.
+    fn strain_history() -> impl Strategy<Value = Vec<Sym2>> {
+        prop::collection::vec((-0.04..0.03f64, -0.04..0.03f64, -0.02..0.02f64), 1..25).prop_map(
+            |incs| {
+                let mut g = Sym2::ZERO;
+                incs.into_iter()
+                    .map(|(a, b, c)| {
+                        g = Sym2::new(
+                            (g.xx + a).clamp(-0.3, 0.1),
+                            (g.yy + b).clamp(-0.3, 0.1),
+                            (g.xy + c).clamp(-0.1, 0.1),
+                        );
+                        g
+                    })
+                    .collect()
+            },
+        )
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(
+            std::env::var("PROPTEST_CASES").ok().and_then(|s| s.parse().ok()).unwrap_or(64)
+        ))]
+
+        #[test]
+        fn kkt_holds_at_every_step_and_direction(
+            path in strain_history(),
+            specimen in prop::sample::select(Specimen::ALL.to_vec()),
+        ) {
+            let law = GmaLaw::<Full>::new(specimen.params()).unwrap();
+            let grid = OrientationGrid::new(36, Reduction::Antipodal).unwrap();
+            let h = Homogenizer::new(&law, &grid);
+            let mut old = h.virgin_states();
+            let mut new = old.clone();
+            for (step, g) in path.iter().enumerate() {
+                let out = h.step(g, &old, &mut new).unwrap();
+                prop_assert!(out.stress.is_finite() && out.energy.is_finite());
+                for (j, (node, (o, n))) in grid.nodes().iter().zip(old.iter().zip(&new)).enumerate() {
+                    let (u_eta, u_tau_sq) = node.direction.pair_displacements(g, 0.01);
+                    let kkt = law.kkt(o, n, u_eta, u_tau_sq);
+                    prop_assert!(kkt.worst() <= 1e-10, "step {step}, direction {j}: {kkt:?}");
+                    prop_assert!(n.is_finite());
+                    prop_assert!(n.tan_d_eta >= o.tan_d_eta && n.kappa_tau >= o.kappa_tau);
+                    prop_assert!(n.lambda_t >= o.lambda_t && n.lambda_c >= o.lambda_c);
+                }
+                std::mem::swap(&mut old, &mut new);
+            }
+        }
+    }
+}

@@ -1,0 +1,94 @@
+//! What a run records: one point per converged step, and per-direction snapshots on request.
+
+use gma_homogenizer::DirectionField;
+use gma_kinematics::Sym2;
+use serde::{Deserialize, Serialize};
+
+/// The material point after one converged step (`MODEL.md` §6 for the derived quantities).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct HistoryPoint {
+    /// Index of the stage this step belongs to (the initial point has stage 0).
+    pub stage: usize,
+    /// Piston displacement `ū` (m, negative in compression).
+    pub ubar: f64,
+    /// Vertical strain `G = −G22` (positive in compression).
+    pub g: f64,
+    /// Green–St-Venant strain tensor.
+    pub strain: Sym2,
+    /// Plane second Piola–Kirchhoff stress `S` (N/m, compression negative).
+    pub stress: Sym2,
+    /// Lateral stress `σ11 = −S11/t` (MPa, compression positive).
+    pub sigma11_mpa: f64,
+    /// Vertical stress `σ22 = −S22/t` (MPa, compression positive).
+    pub sigma22_mpa: f64,
+    /// `K0 = σ11/σ22`, absent where `σ22 = 0`.
+    pub k0: Option<f64>,
+    /// Void ratio `e = (1 + e₀) det F − 1`.
+    pub void_ratio: f64,
+    /// Volumetric strain `G_V = G11 + G22` (negative in compression).
+    pub g_v: f64,
+    /// Elastic energy density (J/m²).
+    pub elastic_energy: f64,
+    /// Work done on the material since the start, `∫ S : dG` by the trapezoid rule (J/m²).
+    pub work: f64,
+}
+
+impl HistoryPoint {
+    /// Energy dissipated so far: work minus stored elastic energy (J/m²).
+    pub fn dissipated(&self) -> f64 {
+        self.work - self.elastic_energy
+    }
+}
+
+/// Per-direction fields of one converged state.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Snapshot<S> {
+    /// The stage it was taken in.
+    pub stage: usize,
+    /// The vertical strain it was taken at.
+    pub g: f64,
+    /// One entry per computed node of the grid.
+    pub fields: Vec<DirectionField<S>>,
+}
+
+/// The record of a run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct History<S> {
+    /// The initial point followed by one point per converged step.
+    pub points: Vec<HistoryPoint>,
+    /// For each stage, the index into `points` of its last point.
+    pub stage_ends: Vec<usize>,
+    /// Snapshots in the order they were taken.
+    pub snapshots: Vec<Snapshot<S>>,
+}
+
+impl<S> History<S> {
+    /// The points of stage `k` (its first point is the end of the previous stage).
+    ///
+    /// # Panics
+    /// If `k` is not a stage of the run.
+    #[track_caller]
+    pub fn stage(&self, k: usize) -> &[HistoryPoint] {
+        let start = if k == 0 { 0 } else { self.stage_ends[k - 1] };
+        &self.points[start..=self.stage_ends[k]]
+    }
+
+    /// The last point of stage `k`.
+    ///
+    /// # Panics
+    /// If `k` is not a stage of the run.
+    #[track_caller]
+    pub fn stage_end(&self, k: usize) -> &HistoryPoint {
+        &self.points[self.stage_ends[k]]
+    }
+
+    /// `∮ S22 dG22` over stages `from..=to` by the trapezoid rule (J/m²): the work of the
+    /// vertical stress, positive for a dissipating load–unload cycle.
+    pub fn vertical_work(&self, from: usize, to: usize) -> f64 {
+        let start = if from == 0 { 0 } else { self.stage_ends[from - 1] };
+        self.points[start..=self.stage_ends[to]]
+            .windows(2)
+            .map(|w| 0.5 * (w[0].stress.yy + w[1].stress.yy) * (w[1].strain.yy - w[0].strain.yy))
+            .sum()
+    }
+}
