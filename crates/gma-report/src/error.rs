@@ -1,0 +1,79 @@
+//! The error type of the crate: every failure names the file or the piece of data it is about.
+
+use std::path::PathBuf;
+
+/// Everything that can go wrong while writing a table, a figure or a report page.
+///
+/// Bad data never panics: it comes back as [`ReportError::InvalidData`] or
+/// [`ReportError::EmptyFigure`], naming the table, column, figure, panel or series concerned.
+/// Failures of the file system, the CSV writer and the plotting backends carry the path of the
+/// file being written.
+#[derive(Debug, thiserror::Error)]
+pub enum ReportError {
+    /// Creating a directory, or creating or writing a file, failed.
+    #[error("I/O error on {}: {source}", path.display())]
+    Io {
+        /// The file or directory being written.
+        path: PathBuf,
+        /// The underlying error.
+        source: std::io::Error,
+    },
+    /// The CSV writer failed.
+    #[error("CSV error on {}: {source}", path.display())]
+    Csv {
+        /// The CSV file being written.
+        path: PathBuf,
+        /// The underlying error.
+        source: csv::Error,
+    },
+    /// Serialising a value to JSON failed.
+    #[error("JSON error on {}: {source}", path.display())]
+    Json {
+        /// The JSON file being written.
+        path: PathBuf,
+        /// The underlying error.
+        source: serde_json::Error,
+    },
+    /// A plotting backend (SVG or PNG) failed; plotters' error types are generic over the
+    /// backend, so the cause is kept as its message.
+    #[error("plotting error on {}: {message}", path.display())]
+    Plot {
+        /// The image file being written.
+        path: PathBuf,
+        /// The backend's description of the failure.
+        message: String,
+    },
+    /// The data handed over is unusable: unequal column lengths, an empty series, a row of the
+    /// wrong width, a duplicate column name, a grid with too many panels, and the like.
+    #[error("invalid data in {what}: {reason}")]
+    InvalidData {
+        /// What the data belongs to, e.g. `table column "G"` or `figure "Fig. 3", series "loose"`.
+        what: String,
+        /// What is wrong with it.
+        reason: String,
+    },
+    /// A figure would be drawn without a single curve: every point of every series was removed
+    /// by filtering (non-finite values, non-positive values on a log axis).
+    #[error("figure \"{figure}\" has nothing to draw: {reason}")]
+    EmptyFigure {
+        /// The figure (and panel, for grids) that would be empty.
+        figure: String,
+        /// Why nothing is left to draw.
+        reason: String,
+    },
+}
+
+/// Shorthand for results of this crate.
+pub type Result<T, E = ReportError> = std::result::Result<T, E>;
+
+impl ReportError {
+    /// Builds an [`ReportError::InvalidData`] from anything printable.
+    pub(crate) fn invalid(what: impl Into<String>, reason: impl Into<String>) -> Self {
+        Self::InvalidData { what: what.into(), reason: reason.into() }
+    }
+
+    /// Builds an [`ReportError::Io`] for `path`.
+    pub(crate) fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
+        Self::Io { path: path.into(), source }
+    }
+}

@@ -1,0 +1,313 @@
+//! Markdown report pages: headings, paragraphs, tables of key numbers and embedded figures.
+//!
+//! The page is plain CommonMark with GitHub-style tables, readable as text and rendered by any
+//! Markdown viewer. Images are linked by paths relative to the page, so that a folder holding
+//! the page and its figures can be moved or published as a whole.
+
+use std::path::{Component, Path, PathBuf};
+
+use crate::error::{ReportError, Result};
+use crate::files::create_parent;
+
+/// Formats `x` with `digits` significant digits (at least 1), like C's `%g` without dropping
+/// trailing zeros: plain decimals for exponents from -4 to `digits - 1`, scientific notation
+/// (`1.50e6`) outside; `NaN`, `inf` and `-inf` are written as such.
+pub fn format_significant(x: f64, digits: usize) -> String {
+    if x.is_nan() {
+        return "NaN".to_owned();
+    }
+    if x.is_infinite() {
+        return if x > 0.0 { "inf".to_owned() } else { "-inf".to_owned() };
+    }
+    let digits = digits.max(1);
+    if x == 0.0 {
+        return format!("{:.*}", digits - 1, 0.0);
+    }
+    // Rounding to `digits` first (via the exponent form) decides the exponent, so that 9.996
+    // with three digits becomes "10.0" and not "9.996" or "10.00".
+    let sci = format!("{:.*e}", digits - 1, x);
+    let exp: i32 = sci.split_once('e').and_then(|(_, e)| e.parse().ok()).unwrap_or(0);
+    if exp < -4 || exp >= digits as i32 {
+        sci
+    } else {
+        let decimals = (digits as i32 - 1 - exp).max(0) as usize;
+        format!("{x:.decimals$}")
+    }
+}
+
+/// One cell of a [`KeyTable`].
+#[derive(Debug, Clone, PartialEq)]
+pub enum Cell {
+    /// A number, formatted with the table's significant digits.
+    Number(f64),
+    /// Text, written as given (pipes are escaped).
+    Text(String),
+}
+
+impl From<f64> for Cell {
+    fn from(v: f64) -> Self {
+        Cell::Number(v)
+    }
+}
+
+impl From<&str> for Cell {
+    fn from(v: &str) -> Self {
+        Cell::Text(v.to_owned())
+    }
+}
+
+impl From<String> for Cell {
+    fn from(v: String) -> Self {
+        Cell::Text(v)
+    }
+}
+
+/// A small table of key numbers for a report page (a header and rows of equal width).
+#[derive(Debug, Clone, PartialEq)]
+pub struct KeyTable {
+    header: Vec<String>,
+    rows: Vec<Vec<Cell>>,
+    digits: usize,
+}
+
+impl KeyTable {
+    /// A table with the given column headers, formatting numbers with 4 significant digits.
+    pub fn new<S: Into<String>>(header: impl IntoIterator<Item = S>) -> Self {
+        Self { header: header.into_iter().map(Into::into).collect(), rows: Vec::new(), digits: 4 }
+    }
+
+    /// Sets the number of significant digits of the numeric cells.
+    pub fn significant_digits(mut self, digits: usize) -> Self {
+        self.digits = digits.max(1);
+        self
+    }
+
+    /// Appends a row.
+    ///
+    /// # Errors
+    /// [`ReportError::InvalidData`] when the row's width differs from the header's.
+    pub fn push_row(&mut self, row: impl IntoIterator<Item = Cell>) -> Result<()> {
+        let row: Vec<Cell> = row.into_iter().collect();
+        if row.len() != self.header.len() {
+            return Err(ReportError::invalid(
+                format!("report table [{}]", self.header.join(", ")),
+                format!("a row of {} cells for {} columns", row.len(), self.header.len()),
+            ));
+        }
+        self.rows.push(row);
+        Ok(())
+    }
+
+    /// Appends a row (builder form of [`KeyTable::push_row`]).
+    ///
+    /// # Errors
+    /// As [`KeyTable::push_row`].
+    pub fn row(mut self, row: impl IntoIterator<Item = Cell>) -> Result<Self> {
+        self.push_row(row)?;
+        Ok(self)
+    }
+
+    fn to_markdown(&self) -> String {
+        let line = |cells: Vec<String>| format!("| {} |\n", cells.join(" | "));
+        let mut out = line(self.header.iter().map(|h| escape_cell(h)).collect());
+        // Numbers are right-aligned so that their digits line up in rendered tables.
+        let numeric: Vec<bool> = (0..self.header.len())
+            .map(|j| {
+                !self.rows.is_empty() && self.rows.iter().all(|r| matches!(r[j], Cell::Number(_)))
+            })
+            .collect();
+        out.push_str(&line(
+            numeric.iter().map(|&n| if n { "---:" } else { "---" }.to_owned()).collect(),
+        ));
+        for row in &self.rows {
+            out.push_str(&line(
+                row.iter()
+                    .map(|c| match c {
+                        Cell::Number(x) => format_significant(*x, self.digits),
+                        Cell::Text(t) => escape_cell(t),
+                    })
+                    .collect(),
+            ));
+        }
+        out
+    }
+}
+
+/// Escapes what would break a table row: pipes, and line breaks (turned into spaces).
+fn escape_cell(s: &str) -> String {
+    s.replace('|', "\\|").replace(['\n', '\r'], " ")
+}
+
+#[derive(Debug, Clone, PartialEq)]
+enum Block {
+    Heading(u8, String),
+    Paragraph(String),
+    Table(KeyTable),
+    Image { alt: String, path: PathBuf },
+}
+
+/// A Markdown page assembled block by block and written to a file.
+///
+/// ```no_run
+/// use gma_report::{Cell, KeyTable, MarkdownReport};
+/// let mut page = MarkdownReport::new("Oedometric compression");
+/// page.paragraph("Three specimens loaded to 22.5 MPa.");
+/// let table = KeyTable::new(["specimen", "G at peak"]).significant_digits(3)
+///     .row([Cell::from("loose"), Cell::from(0.0812)])?;
+/// page.table(table).image("σ22 versus G", "fig3.png");
+/// page.write("out/report.md")?;
+/// # Ok::<(), gma_report::ReportError>(())
+/// ```
+#[derive(Debug, Clone, PartialEq)]
+pub struct MarkdownReport {
+    title: String,
+    blocks: Vec<Block>,
+}
+
+impl MarkdownReport {
+    /// A page whose first line is `# title`.
+    pub fn new(title: impl Into<String>) -> Self {
+        Self { title: title.into(), blocks: Vec::new() }
+    }
+
+    /// Adds a heading of `level` 2 to 6 (level 1 is the page title; other levels are clamped).
+    pub fn heading(&mut self, level: u8, text: impl Into<String>) -> &mut Self {
+        self.blocks.push(Block::Heading(level.clamp(2, 6), text.into()));
+        self
+    }
+
+    /// Adds a paragraph of text, written as given (Markdown markup in it is kept).
+    pub fn paragraph(&mut self, text: impl Into<String>) -> &mut Self {
+        self.blocks.push(Block::Paragraph(text.into()));
+        self
+    }
+
+    /// Adds a table of key numbers.
+    pub fn table(&mut self, table: KeyTable) -> &mut Self {
+        self.blocks.push(Block::Table(table));
+        self
+    }
+
+    /// Adds an image. A relative `path` is taken relative to the page; an absolute one is made
+    /// relative to the page's folder when the page is written, if it lies inside it.
+    pub fn image(&mut self, alt: impl Into<String>, path: impl Into<PathBuf>) -> &mut Self {
+        self.blocks.push(Block::Image { alt: alt.into(), path: path.into() });
+        self
+    }
+
+    /// The page as Markdown, with image paths written as given.
+    pub fn to_markdown(&self) -> String {
+        self.render(None)
+    }
+
+    /// Writes the page to `path`, creating missing parent directories.
+    ///
+    /// # Errors
+    /// [`ReportError::Io`] naming `path`.
+    pub fn write(&self, path: impl AsRef<Path>) -> Result<()> {
+        let path = path.as_ref();
+        create_parent(path)?;
+        std::fs::write(path, self.render(path.parent())).map_err(|e| ReportError::io(path, e))
+    }
+
+    fn render(&self, page_dir: Option<&Path>) -> String {
+        let mut out = format!("# {}\n", self.title.trim());
+        for block in &self.blocks {
+            out.push('\n');
+            match block {
+                Block::Heading(level, text) => {
+                    out.push_str(&format!("{} {}\n", "#".repeat(usize::from(*level)), text.trim()));
+                }
+                Block::Paragraph(text) => {
+                    out.push_str(text.trim_end());
+                    out.push('\n');
+                }
+                Block::Table(t) => out.push_str(&t.to_markdown()),
+                Block::Image { alt, path } => {
+                    let shown = relative_to(path, page_dir);
+                    out.push_str(&format!(
+                        "![{}]({})\n",
+                        alt.replace(['[', ']'], ""),
+                        url_path(&shown)
+                    ));
+                }
+            }
+        }
+        out
+    }
+}
+
+/// `path` relative to `dir` when it is absolute and inside `dir`, otherwise unchanged.
+fn relative_to(path: &Path, dir: Option<&Path>) -> PathBuf {
+    match dir {
+        Some(dir) if path.is_absolute() => {
+            let dir = std::path::absolute(dir).unwrap_or_else(|_| dir.to_owned());
+            path.strip_prefix(&dir).map(Path::to_owned).unwrap_or_else(|_| path.to_owned())
+        }
+        _ => path.to_owned(),
+    }
+}
+
+/// A path written with forward slashes, and with spaces and parentheses percent-encoded so that
+/// the Markdown link is not cut short.
+fn url_path(path: &Path) -> String {
+    let parts: Vec<String> = path
+        .components()
+        .filter_map(|c| match c {
+            Component::RootDir => Some(String::new()),
+            Component::CurDir => None,
+            other => Some(other.as_os_str().to_string_lossy().into_owned()),
+        })
+        .collect();
+    parts.join("/").replace(' ', "%20").replace('(', "%28").replace(')', "%29")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn significant_digits_follow_percent_g() {
+        assert_eq!(format_significant(22.5, 3), "22.5");
+        assert_eq!(format_significant(0.15, 3), "0.150");
+        assert_eq!(format_significant(9.996, 3), "10.0");
+        assert_eq!(format_significant(1500.0, 3), "1.50e3");
+        assert_eq!(format_significant(-0.000123456, 2), "-0.00012");
+        assert_eq!(format_significant(0.0000123456, 2), "1.2e-5");
+        assert_eq!(format_significant(0.0, 3), "0.00");
+        assert_eq!(format_significant(f64::NAN, 3), "NaN");
+        assert_eq!(format_significant(f64::NEG_INFINITY, 3), "-inf");
+        assert_eq!(format_significant(7.0, 0), "7");
+    }
+
+    #[test]
+    fn page_has_title_table_and_relative_images() {
+        let mut page = MarkdownReport::new("Run");
+        let t = KeyTable::new(["specimen", "K0"])
+            .significant_digits(2)
+            .row([Cell::from("a|b"), Cell::from(0.1534)])
+            .unwrap();
+        page.heading(2, "Numbers").paragraph("Text.").table(t).image("Fig. 3", "figs/fig 3.png");
+        let md = page.to_markdown();
+        assert!(md.starts_with("# Run\n"));
+        assert!(md.contains("## Numbers\n"));
+        assert!(md.contains("| specimen | K0 |\n| --- | ---: |\n| a\\|b | 0.15 |\n"), "{md}");
+        assert!(md.contains("![Fig. 3](figs/fig%203.png)"), "{md}");
+    }
+
+    #[test]
+    fn absolute_images_inside_the_page_folder_become_relative() {
+        let dir = std::path::absolute("/tmp/page").unwrap();
+        assert_eq!(relative_to(&dir.join("f.png"), Some(&dir)), Path::new("f.png"));
+        assert_eq!(
+            relative_to(Path::new("/elsewhere/f.png"), Some(&dir)),
+            Path::new("/elsewhere/f.png")
+        );
+    }
+
+    #[test]
+    fn rows_of_the_wrong_width_are_rejected() {
+        let mut t = KeyTable::new(["a", "b"]);
+        assert!(matches!(t.push_row([Cell::from(1.0)]), Err(ReportError::InvalidData { .. })));
+    }
+}
