@@ -36,12 +36,21 @@ pub struct PolarPanel {
     pub title: String,
     /// The curves, each a list of (θ in radians, r) over the full circle.
     pub curves: Vec<Vec<(f64, f64)>>,
+    /// Text shown in place of the plot when the panel has no curve on purpose (e.g. a strain
+    /// window a stage never reaches). Without a note a panel without curves is an error.
+    pub note: Option<String>,
 }
 
 impl PolarPanel {
     /// A panel without curves.
     pub fn new(title: impl Into<String>) -> Self {
-        Self { title: title.into(), curves: Vec::new() }
+        Self { title: title.into(), curves: Vec::new(), note: None }
+    }
+
+    /// Marks the panel as deliberately empty, explaining why in place of the plot.
+    pub fn note(mut self, text: impl Into<String>) -> Self {
+        self.note = Some(text.into());
+        self
     }
 
     /// Adds the next curve (darker than the previous ones).
@@ -205,6 +214,15 @@ impl PolarGrid {
                 format!("{}, panel {}", self.title, p.title)
             };
             if p.curves.is_empty() {
+                if let Some(note) = &p.note {
+                    panels.push(PreparedPolar {
+                        title: p.title.clone(),
+                        curves: Vec::new(),
+                        r_max: 0.0,
+                        note: Some(note.clone()),
+                    });
+                    continue;
+                }
                 return Err(ReportError::EmptyFigure {
                     figure: name,
                     reason: "the panel has no curve".into(),
@@ -237,7 +255,13 @@ impl PolarGrid {
                 .flatten()
                 .filter(|(t, r)| t.is_finite() && r.is_finite())
                 .fold(0.0f64, |m, (_, r)| m.max(r.abs()));
-            panels.push(PreparedPolar { title: p.title.clone(), curves, r_max });
+            panels.push(PreparedPolar { title: p.title.clone(), curves, r_max, note: None });
+        }
+        if panels.iter().all(|p| p.note.is_some()) {
+            return Err(ReportError::EmptyFigure {
+                figure: self.title.clone(),
+                reason: "every panel is a note without curves".into(),
+            });
         }
         let common = panels.iter().fold(0.0f64, |m, p| m.max(p.r_max));
         for p in &mut panels {
@@ -300,6 +324,8 @@ struct PreparedPolar {
     curves: Vec<Vec<(f64, f64)>>,
     /// Outer radius of the panel.
     r_max: f64,
+    /// The text of a deliberately empty panel.
+    note: Option<String>,
 }
 
 struct PreparedGrid {
@@ -366,6 +392,16 @@ fn draw_polar_panel<DB: DrawingBackend>(
         (w as i32 / 2, (4.0 * s) as i32),
     )
     .map_err(msg)?;
+    if let Some(note) = &p.note {
+        let note_font = font((13.0 * s).max(11.0)).color(&RGBColor(110, 110, 110));
+        area.draw_text(
+            note,
+            &note_font.pos(Pos::new(HPos::Center, VPos::Center)),
+            (w as i32 / 2, h as i32 / 2),
+        )
+        .map_err(msg)?;
+        return Ok(());
+    }
     // The plot is the largest centred square below the title that leaves room for the angle
     // labels around the outer ring, so that they never spill into the next panel.
     let angle_font = font((11.0 * s).max(10.0)).color(&RGBColor(110, 110, 110));
@@ -550,6 +586,19 @@ mod tests {
                 (t, a + b * t.sin().powi(2))
             })
             .collect()
+    }
+
+    #[test]
+    fn a_noted_panel_may_be_empty_but_not_every_panel() {
+        let grid = PolarGrid::new("t", 1, 2)
+            .panel(PolarPanel::new("a").note("not reached"))
+            .panel(PolarPanel::new("b").curve(eight(72, 1.0, 1.0)));
+        let p = grid.prepare().unwrap();
+        assert!(p.panels[0].curves.is_empty());
+        assert!((p.panels[1].r_max - 2.0).abs() < 1e-12, "the note does not set the scale");
+        assert!(grid.to_svg_string().unwrap().contains("not reached"));
+        let only_notes = PolarGrid::new("t", 1, 1).panel(PolarPanel::new("a").note("n"));
+        assert!(matches!(only_notes.prepare().err().unwrap(), ReportError::EmptyFigure { .. }));
     }
 
     #[test]
