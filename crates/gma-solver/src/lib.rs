@@ -10,16 +10,37 @@
 //! plus per-direction [`Snapshot`]s at requested strains.
 //!
 //! Generic over any [`gma_law::PairLaw`]; it does no I/O and knows nothing of files or plots.
+//!
+//! ```
+//! use gma_homogenizer::{Homogenizer, OrientationGrid, Reduction};
+//! use gma_law::{Full, GmaLaw, Specimen};
+//! use gma_solver::{Geometry, MaterialPoint, Program, Stage, Stop};
+//!
+//! let params = Specimen::Toyoura.params();
+//! let law = GmaLaw::<Full>::new(params)?;
+//! let grid = OrientationGrid::new(36, Reduction::Quadrant)?;
+//! let mut point = MaterialPoint::new(Homogenizer::new(&law, &grid), Geometry::paper(&params))?;
+//! let history = point.run(&Program::new([
+//!     Stage::load(Stop::Sigma22Mpa(5.0), 1e-3),
+//!     Stage::unload(Stop::S22Zero, 1e-3),
+//! ]))?;
+//! let peak = history.stage_end(0);
+//! assert!((peak.sigma22_mpa - 5.0).abs() < 1e-9 * 5.0);
+//! assert!(history.stage_end(1).g > 0.0, "a residual strain remains");
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
 #![deny(missing_docs)]
 
 mod brent;
 mod geometry;
 mod history;
+mod mixed;
 mod point;
 mod program;
 
 pub use geometry::{Geometry, PAPER_RADIUS, PAPER_SIDE, VOID_RATIO_A, initial_void_ratio};
 pub use history::{History, HistoryPoint, Snapshot};
+pub use mixed::{Control, MixedError, MixedPoint, MixedStage, PathStage, Tangent3, solve_small};
 pub use point::{DEFAULT_MAX_CUTS, MAX_VERTICAL_STRAIN, MIN_VERTICAL_STRAIN, MaterialPoint};
 pub use program::{Program, Stage, StageKind, Stop};
 
