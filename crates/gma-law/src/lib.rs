@@ -22,11 +22,13 @@ mod law;
 mod params;
 mod roots;
 mod state;
+mod tangent;
 
 pub use effects::{EffectFlags, EffectSet, Effects, Elastic, Full};
 pub use law::{DEFAULT_MAX_ITERATIONS, GmaLaw, KktReport, KktTriple};
 pub use params::{Params, Specimen, TOYOURA_K_C};
 pub use state::PairState;
+pub use tangent::{ConsistentTangent, PairTangent};
 
 /// What one direction contributes to the homogenised response (`MODEL.md` §4).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]

@@ -1,0 +1,346 @@
+//! The `gma` command line: run, check and replay scene files, and list the material presets.
+//!
+//! Exit codes: 0 on success, 2 for bad input (a scene that cannot be read or is not
+//! physical; the message names the key, the value and what was expected), 1 when the solver
+//! fails (a reproducer is written) or the output cannot be written. A run writes into a
+//! temporary directory next to `--out` and renames it into place only when everything is
+//! written, so a directory at `--out` is always a complete result.
+
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::time::Instant;
+
+use anyhow::{Context, Result};
+use clap::{Parser, Subcommand};
+use gma_law::{Params, Specimen};
+use gma_scene::{RunError, RunOutput, SavedState, Scene, SceneError};
+use gma_solver::{HistoryPoint, MixedStage};
+
+mod output;
+
+const EXAMPLES: &str = "Examples:
+  gma check fixtures/scenes/fig3-toyoura.toml
+  gma run fixtures/scenes/fig3-toyoura.toml --out results/fig3-toyoura
+  gma presets
+  gma replay results/fig3-toyoura.failed/reproducer";
+
+/// Simulate one-dimensional compression of granular materials (granular micromechanics).
+#[derive(Debug, Parser)]
+#[command(name = "gma", version, after_help = EXAMPLES)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Run a scene and write the history CSV, polar snapshots, summary.json and figures.
+    #[command(
+        after_help = "Example:\n  gma run fixtures/scenes/fig3-toyoura.toml --out results/fig3-toyoura\n\n\
+        Output: DIR/history.csv (units in the header), DIR/polar/*.csv, DIR/summary.json,\n\
+        DIR/figures/*.{svg,png}. On a solver failure nothing is written to DIR; the reproducer\n\
+        goes to DIR.failed/reproducer and the command that replays it is printed."
+    )]
+    Run {
+        /// The scene file (TOML; see docs/scenes.md).
+        scene: PathBuf,
+        /// The output directory [default: results/<scene name>].
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+    /// Validate a scene without running it.
+    #[command(after_help = "Example:\n  gma check fixtures/scenes/fig11-two-cycles-s22-zero.toml")]
+    Check {
+        /// The scene file.
+        scene: PathBuf,
+    },
+    /// Print the material presets with every parameter (SI units).
+    #[command(after_help = "Example:\n  gma presets\n  gma presets --json")]
+    Presets {
+        /// Machine-readable JSON instead of a table.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Resume a failed run from its reproducer (the scene and the saved per-direction state).
+    #[command(
+        after_help = "Example:\n  gma replay results/fig3-toyoura.failed/reproducer --out results/replayed\n\n\
+        Edit DIR/scene.toml first (e.g. raise solver.max_iterations) to try a fix; the grid\n\
+        and the stages must stay as they were."
+    )]
+    Replay {
+        /// The reproducer directory (holding scene.toml and state.json).
+        dir: PathBuf,
+        /// The output directory [default: DIR/replay].
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+}
+
+/// An error with its exit code.
+struct Failure {
+    code: u8,
+    error: anyhow::Error,
+}
+
+impl From<anyhow::Error> for Failure {
+    fn from(error: anyhow::Error) -> Self {
+        Self { code: 1, error }
+    }
+}
+
+fn bad_input(e: SceneError, path: &Path) -> Failure {
+    Failure { code: 2, error: anyhow::anyhow!("{}: {e}", path.display()) }
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Run { scene, out } => cmd_run(&scene, out),
+        Command::Check { scene } => cmd_check(&scene),
+        Command::Presets { json } => cmd_presets(json).map_err(Failure::from),
+        Command::Replay { dir, out } => cmd_replay(&dir, out),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(f) => {
+            eprintln!("error: {:#}", f.error);
+            ExitCode::from(f.code)
+        }
+    }
+}
+
+fn read_scene(path: &Path) -> Result<(Scene, String), Failure> {
+    let text = std::fs::read_to_string(path).map_err(|e| {
+        bad_input(SceneError::Io { path: path.display().to_string(), message: e.to_string() }, path)
+    })?;
+    let scene = Scene::from_toml(&text).map_err(|e| bad_input(e, path))?;
+    Ok((scene, text))
+}
+
+fn cmd_check(path: &Path) -> Result<(), Failure> {
+    let (scene, _) = read_scene(path)?;
+    let grid = scene.grid().map_err(|e| bad_input(e, path))?;
+    let stages = scene.stages.len();
+    let mixed = scene.stages.iter().filter(|s| matches!(s, MixedStage::Path(_))).count();
+    println!(
+        "{}: ok — scene \"{}\", {} stage(s) ({} mixed), N_θ = {} ({:?}, {} computed directions), effects {:?}",
+        path.display(),
+        scene.name,
+        stages,
+        mixed,
+        grid.n_theta(),
+        grid.reduction(),
+        grid.len(),
+        scene.effects
+    );
+    Ok(())
+}
+
+fn cmd_presets(json: bool) -> Result<()> {
+    if json {
+        let value: serde_json::Map<String, serde_json::Value> = Specimen::ALL
+            .iter()
+            .map(|s| {
+                (s.name().to_owned(), serde_json::to_value(s.params()).expect("plain numbers"))
+            })
+            .collect();
+        println!("{}", serde_json::to_string_pretty(&value)?);
+        return Ok(());
+    }
+    let names: Vec<&str> = Specimen::ALL.iter().map(|s| s.name()).collect();
+    println!("{:<10} {:>14} {:>14} {:>14}  unit", "parameter", names[0], names[1], names[2]);
+    let all: Vec<Params> = Specimen::ALL.iter().map(|s| s.params()).collect();
+    for (i, (name, _)) in all[0].named().iter().enumerate() {
+        let v: Vec<f64> = all.iter().map(|p| p.named()[i].1).collect();
+        println!(
+            "{:<10} {:>14.6e} {:>14.6e} {:>14.6e}  {}",
+            name,
+            v[0],
+            v[1],
+            v[2],
+            Params::unit(name)
+        );
+    }
+    let e0: Vec<f64> = all.iter().map(gma_solver::initial_void_ratio).collect();
+    println!("{:<10} {:>14.4} {:>14.4} {:>14.4}  1   (Eqns. 60-61)", "e0", e0[0], e0[1], e0[2]);
+    Ok(())
+}
+
+/// A progress spinner on a terminal once a run has taken a second, nothing otherwise: short
+/// runs and pipes stay quiet.
+struct Progress {
+    bar: Option<indicatif::ProgressBar>,
+    shown: bool,
+    start: Instant,
+    steps: u64,
+}
+
+impl Progress {
+    fn new() -> Self {
+        let bar = std::io::stderr().is_terminal().then(|| {
+            let bar = indicatif::ProgressBar::with_draw_target(
+                None,
+                indicatif::ProgressDrawTarget::hidden(),
+            );
+            bar.set_style(
+                indicatif::ProgressStyle::with_template("{spinner} {elapsed} {pos} steps  {msg}")
+                    .expect("a valid template"),
+            );
+            bar
+        });
+        Self { bar, shown: false, start: Instant::now(), steps: 0 }
+    }
+
+    fn step(&mut self, p: &HistoryPoint) {
+        self.steps += 1;
+        if let Some(bar) = &self.bar {
+            if !self.shown && self.start.elapsed().as_secs_f64() > 1.0 {
+                bar.set_draw_target(indicatif::ProgressDrawTarget::stderr());
+                self.shown = true;
+            }
+            bar.set_position(self.steps);
+            if self.steps % 16 == 1 {
+                bar.set_message(format!(
+                    "stage {}  G = {:.5}  sigma22 = {:.4} MPa",
+                    p.stage, p.g, p.sigma22_mpa
+                ));
+            }
+        }
+    }
+
+    fn finish(&self) {
+        if let Some(bar) = &self.bar {
+            bar.finish_and_clear();
+        }
+    }
+}
+
+fn default_out(scene: &Scene) -> PathBuf {
+    Path::new("results").join(&scene.name)
+}
+
+fn cmd_run(path: &Path, out: Option<PathBuf>) -> Result<(), Failure> {
+    let (scene, text) = read_scene(path)?;
+    let out = out.unwrap_or_else(|| default_out(&scene));
+    let mut progress = Progress::new();
+    let start = Instant::now();
+    let result = gma_scene::run(&scene, &mut |p| progress.step(p));
+    progress.finish();
+    finish(&scene, &text, path, &out, result, start)
+}
+
+fn cmd_replay(dir: &Path, out: Option<PathBuf>) -> Result<(), Failure> {
+    let scene_path = dir.join("scene.toml");
+    let state_path = dir.join("state.json");
+    let (scene, text) = read_scene(&scene_path)?;
+    let state_text = std::fs::read_to_string(&state_path).map_err(|e| {
+        bad_input(
+            SceneError::Io { path: state_path.display().to_string(), message: e.to_string() },
+            &state_path,
+        )
+    })?;
+    let state: SavedState = serde_json::from_str(&state_text).map_err(|e| {
+        bad_input(
+            SceneError::Invalid {
+                key: "state".into(),
+                value: state_path.display().to_string(),
+                expected: format!("a state.json written by gma run ({e})"),
+            },
+            &state_path,
+        )
+    })?;
+    let out = out.unwrap_or_else(|| dir.join("replay"));
+    let mut progress = Progress::new();
+    let start = Instant::now();
+    let result = gma_scene::replay(&scene, &state, &mut |p| progress.step(p));
+    progress.finish();
+    finish(&scene, &text, &scene_path, &out, result, start)
+}
+
+/// A sibling of `out` with a suffix (`results/x` → `results/x.failed`).
+fn sibling(out: &Path, suffix: &str) -> PathBuf {
+    let mut name = out.file_name().map(|n| n.to_os_string()).unwrap_or_else(|| "out".into());
+    name.push(suffix);
+    out.with_file_name(name)
+}
+
+fn finish(
+    scene: &Scene,
+    text: &str,
+    scene_path: &Path,
+    out: &Path,
+    result: Result<RunOutput, RunError>,
+    start: Instant,
+) -> Result<(), Failure> {
+    let elapsed = start.elapsed().as_secs_f64();
+    match result {
+        Ok(run) => {
+            let temp = sibling(out, &format!(".partial-{}", std::process::id()));
+            let written = output::write_all(&temp, scene, &run, elapsed);
+            if let Err(e) = written {
+                let _ = std::fs::remove_dir_all(&temp);
+                return Err(e
+                    .context(format!("writing the results of {}", scene_path.display()))
+                    .into());
+            }
+            if out.exists() {
+                std::fs::remove_dir_all(out)
+                    .with_context(|| format!("replacing the old results in {}", out.display()))?;
+            }
+            std::fs::rename(&temp, out)
+                .with_context(|| format!("moving the results into {}", out.display()))?;
+            let line = serde_json::json!({
+                "status": "ok",
+                "scene": scene.name,
+                "out": out.display().to_string(),
+                "steps": run.steps,
+                "seconds": elapsed,
+            });
+            if std::io::stdout().is_terminal() {
+                println!(
+                    "{}: {} steps in {elapsed:.2} s, results in {}",
+                    scene.name,
+                    run.steps,
+                    out.display()
+                );
+            } else {
+                println!("{line}");
+            }
+            Ok(())
+        }
+        Err(RunError::Input(e)) => Err(bad_input(e, scene_path)),
+        Err(RunError::Failed { message, state }) => {
+            let failed = sibling(out, ".failed");
+            let reproducer = failed.join("reproducer");
+            write_reproducer(&failed, &reproducer, text, &state, &message)
+                .with_context(|| format!("writing the reproducer to {}", reproducer.display()))?;
+            Err(Failure {
+                code: 1,
+                error: anyhow::anyhow!(
+                    "{}: the solver failed: {message}\nreproducer: {}\nreplay with: gma replay {}",
+                    scene_path.display(),
+                    reproducer.display(),
+                    reproducer.display()
+                ),
+            })
+        }
+    }
+}
+
+fn write_reproducer(
+    failed: &Path,
+    reproducer: &Path,
+    text: &str,
+    state: &SavedState,
+    message: &str,
+) -> Result<()> {
+    if failed.exists() {
+        std::fs::remove_dir_all(failed)?;
+    }
+    std::fs::create_dir_all(reproducer)?;
+    std::fs::write(reproducer.join("scene.toml"), text)?;
+    std::fs::write(reproducer.join("state.json"), serde_json::to_string(state)?)?;
+    std::fs::write(failed.join("error.txt"), format!("{message}\n"))?;
+    Ok(())
+}

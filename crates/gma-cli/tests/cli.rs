@@ -1,0 +1,145 @@
+//! Tests of the `gma` binary: exit codes, messages, complete-or-absent outputs, the
+//! reproducer of a failed run, and the help texts.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn gma(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_gma")).args(args).output().expect("the binary runs")
+}
+
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+/// A fresh scratch directory for one test.
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("gma-cli-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn text(bytes: &[u8]) -> String {
+    String::from_utf8_lossy(bytes).into_owned()
+}
+
+#[test]
+fn bad_scenes_exit_with_2_a_named_key_and_no_output() {
+    let dir = scratch("bad");
+    for entry in std::fs::read_dir(root().join("fixtures/bad")).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().and_then(|e| e.to_str()) != Some("toml") {
+            continue;
+        }
+        let expected = std::fs::read_to_string(path.with_extension("expected")).unwrap();
+        let out = dir.join("out");
+        let run_only = path.with_extension("run-only").exists();
+        let mut commands =
+            vec![vec!["run", path.to_str().unwrap(), "--out", out.to_str().unwrap()]];
+        if run_only {
+            let o = gma(&["check", path.to_str().unwrap()]);
+            assert_eq!(
+                o.status.code(),
+                Some(0),
+                "{}: well-formed, found only by running",
+                path.display()
+            );
+        } else {
+            commands.push(vec!["check", path.to_str().unwrap()]);
+        }
+        for args in commands {
+            let o = gma(&args);
+            let stderr = text(&o.stderr);
+            assert_eq!(o.status.code(), Some(2), "{}: {args:?}: {stderr}", path.display());
+            assert!(stderr.contains(expected.trim_end()), "{}: {stderr}", path.display());
+            assert!(!stderr.contains("panicked"), "{stderr}");
+        }
+        assert!(!out.exists(), "{}: an output directory was left behind", path.display());
+    }
+}
+
+#[test]
+fn a_run_writes_a_complete_result() {
+    let dir = scratch("run");
+    let scene = dir.join("small.toml");
+    std::fs::write(
+        &scene,
+        "name = \"small\"\n[material]\npreset = \"glass_beads\"\n[grid]\nn_theta = 40\n\
+         [[stage]]\nkind = \"load\"\nuntil = { sigma22_mpa = 5.0 }\nmax_step = 1e-3\n\
+         [[stage]]\nkind = \"unload\"\nuntil = { s22 = 0.0 }\nmax_step = 1e-3\n\
+         [output]\npolar = { strains = [0.01, 0.02], fields = [\"D_eta\"] }\n",
+    )
+    .unwrap();
+    let out = dir.join("result");
+    let o = gma(&["run", scene.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    // Not a terminal: one JSON line on stdout.
+    let line: serde_json::Value = serde_json::from_str(text(&o.stdout).trim()).unwrap();
+    assert_eq!(line["status"], "ok");
+    let history = std::fs::read_to_string(out.join("history.csv")).unwrap();
+    let header = history.lines().next().unwrap();
+    assert!(header.contains("sigma22_MPa") && header.contains("S22_N_per_m"), "{header}");
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let peak = summary["stages"][0]["end"]["sigma22_MPa"].as_f64().unwrap();
+    assert!((peak - 5.0).abs() < 1e-8, "the stop is met exactly: {peak}");
+    assert_eq!(history.lines().count() - 1, summary["steps"].as_u64().unwrap() as usize + 1);
+    let polar = std::fs::read_to_string(out.join("polar/index.csv")).unwrap();
+    assert!(polar.lines().count() >= 3, "{polar}");
+    assert!(out.join("figures/sigma22_vs_G.svg").exists());
+    assert!(out.join("figures/polar_D_eta.png").exists());
+    // No temporary directory is left next to the result.
+    let leftovers: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .filter(|e| e.file_name().to_string_lossy().contains("partial"))
+        .collect();
+    assert!(leftovers.is_empty());
+}
+
+#[test]
+fn a_failed_run_writes_a_reproducer_and_prints_the_replay_command() {
+    let dir = scratch("fail");
+    let out = dir.join("cap");
+    let scene = root().join("fixtures/bad/solver-failure/iteration-cap.toml");
+    let o = gma(&["run", scene.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    let stderr = text(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{stderr}");
+    assert!(!out.exists(), "no result directory for a failed run");
+    let reproducer = dir.join("cap.failed/reproducer");
+    assert!(stderr.contains(&format!("gma replay {}", reproducer.display())), "{stderr}");
+    assert!(stderr.contains("θ = ") && stderr.contains("iterations"), "{stderr}");
+    assert_eq!(
+        std::fs::read_to_string(reproducer.join("scene.toml")).unwrap(),
+        std::fs::read_to_string(&scene).unwrap()
+    );
+    // The replay fails the same way; with the cap lifted it completes.
+    let o = gma(&["replay", reproducer.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(1), "{}", text(&o.stderr));
+    let fixed = std::fs::read_to_string(reproducer.join("scene.toml"))
+        .unwrap()
+        .replace("max_iterations = 1\n", "max_iterations = 100\n");
+    std::fs::write(reproducer.join("scene.toml"), fixed).unwrap();
+    let replayed = dir.join("replayed");
+    let o = gma(&["replay", reproducer.to_str().unwrap(), "--out", replayed.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    assert!(replayed.join("summary.json").exists());
+}
+
+#[test]
+fn help_shows_examples_and_presets_list_every_parameter() {
+    let o = gma(&["--help"]);
+    assert!(text(&o.stdout).contains("gma run fixtures/scenes/"));
+    for sub in ["run", "check", "presets", "replay"] {
+        let o = gma(&[sub, "--help"]);
+        assert!(text(&o.stdout).contains("Example"), "{sub} --help");
+    }
+    let o = gma(&["presets", "--json"]);
+    let v: serde_json::Value = serde_json::from_str(&text(&o.stdout)).unwrap();
+    assert_eq!(v["glass_beads"]["k_c"].as_f64().unwrap(), 1.6 * 2.93e8);
+    assert_eq!(v["masado"]["k_c"].as_f64().unwrap(), 0.6 * 2.93e8);
+    assert_eq!(v["toyoura"].as_object().unwrap().len(), 15);
+    let o = gma(&["presets"]);
+    assert!(text(&o.stdout).contains("sigma_tc"));
+}

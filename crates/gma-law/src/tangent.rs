@@ -1,0 +1,290 @@
+//! The consistent tangent of one converged grain-pair update: how the normal force and the
+//! damaged tangential stiffness of the *discrete* update change with the pair displacements
+//! (`MODEL.md` §2–3), for Newton iterations on the homogenised stress.
+//!
+//! The update solves the active KKT conditions `r(x; u_η) = 0` for the active variables
+//! `x ⊂ (λ_c, λ_t, y = tan(πD_η/2))`; the implicit function theorem gives
+//! `dx/du_η = −(∂r/∂x)⁻¹ ∂r/∂u_η`, and from it `dN/du_η`. The active set is read off the
+//! converged states: a variable is active when it grew over the step. `D_τ` has a closed
+//! form and is differentiated directly.
+//!
+//! Everything is recomputed here from [`Params`] and the public state, so that this file does
+//! not depend on the internals of `law.rs` (which are optimised independently). The frozen
+//! coefficients are frozen in the force, but the discrete update is a function of `u_el`
+//! through them, so their derivatives appear in the tangent exactly as in the law's Newton
+//! derivatives.
+
+use std::f64::consts::{FRAC_1_PI, FRAC_2_PI};
+
+use crate::{Effects, GmaLaw, PairLaw, PairState, Params};
+
+/// Derivatives of one direction's converged response with respect to its pair displacements.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct PairTangent {
+    /// `∂N/∂u_η` of the normal force of the update.
+    pub dn_du_eta: f64,
+    /// `∂N/∂(u_τ²)`: zero, since `D_τ` does not feed back into the normal problem; kept so
+    /// callers need not know it.
+    pub dn_du_tau_sq: f64,
+    /// `∂((1 − D_τ)k_τ)/∂u_η` (through `B_τ(u_el)` while tangential damage grows).
+    pub dkt_du_eta: f64,
+    /// `∂((1 − D_τ)k_τ)/∂(u_τ²)`.
+    pub dkt_du_tau_sq: f64,
+}
+
+/// A law that can differentiate its converged update.
+pub trait ConsistentTangent: PairLaw {
+    /// The tangent of the update from `old` that produced `new` at `(u_η, u_τ²)`.
+    fn tangent(
+        &self,
+        old: &Self::State,
+        new: &Self::State,
+        u_eta: f64,
+        u_tau_sq: f64,
+    ) -> PairTangent;
+}
+
+/// The frozen coefficients at `u_el` with their first derivatives.
+struct Coefficients {
+    k: f64,
+    dk: f64,
+    kk: f64,
+    dkk: f64,
+    b: f64,
+    db: f64,
+    b_tau: f64,
+    db_tau: f64,
+}
+
+fn coefficients<E: Effects>(p: &Params, u: f64) -> Coefficients {
+    let knn_over_l2 = if E::DUFFING { p.k_nn / (p.l * p.l) } else { 0.0 };
+    let (h, dh) = if E::TENSION_COMPRESSION {
+        (0.5 + FRAC_1_PI * (u / p.alpha).atan(), FRAC_1_PI * p.alpha / (p.alpha * p.alpha + u * u))
+    } else {
+        (0.0, 0.0)
+    };
+    let (k, dk) = if E::TENSION_COMPRESSION {
+        (p.k_c + (p.k_t - p.k_c) * h, (p.k_t - p.k_c) * dh)
+    } else {
+        (p.k_c, 0.0)
+    };
+    let (b, db) = if E::TENSION_COMPRESSION {
+        (p.b_c + (p.b_t - p.b_c) * h, (p.b_t - p.b_c) * dh)
+    } else {
+        (p.b_c, 0.0)
+    };
+    let (b_tau, db_tau) = if E::TENSION_COMPRESSION {
+        (p.b_tau0 * (p.alpha1 + (1.0 - p.alpha1) * h), p.b_tau0 * (1.0 - p.alpha1) * dh)
+    } else {
+        (p.alpha1 * p.b_tau0, 0.0)
+    };
+    Coefficients { k, dk, kk: knn_over_l2 * k, dkk: knn_over_l2 * dk, b, db, b_tau, db_tau }
+}
+
+/// Solves the `n × n` system `a x = b` (n ≤ 3) by Gaussian elimination with partial
+/// pivoting; a singular system (which the strictly monotone KKT residuals exclude) gives
+/// zeros rather than NaN.
+// Index loops read as the textbook elimination; iterators would hide the pivoting.
+#[allow(clippy::needless_range_loop)]
+fn solve_small(n: usize, mut a: [[f64; 3]; 3], mut b: [f64; 3]) -> [f64; 3] {
+    for col in 0..n {
+        let pivot = (col..n).max_by(|&i, &j| a[i][col].abs().total_cmp(&a[j][col].abs()));
+        let Some(pivot) = pivot else { return [0.0; 3] };
+        if a[pivot][col] == 0.0 {
+            return [0.0; 3];
+        }
+        a.swap(col, pivot);
+        b.swap(col, pivot);
+        for row in col + 1..n {
+            let f = a[row][col] / a[col][col];
+            for k in col..n {
+                a[row][k] -= f * a[col][k];
+            }
+            b[row] -= f * b[col];
+        }
+    }
+    let mut x = [0.0; 3];
+    for row in (0..n).rev() {
+        let mut s = b[row];
+        for k in row + 1..n {
+            s -= a[row][k] * x[k];
+        }
+        x[row] = s / a[row][row];
+    }
+    x
+}
+
+impl<E: Effects> ConsistentTangent for GmaLaw<E> {
+    fn tangent(&self, old: &PairState, new: &PairState, u_eta: f64, u_tau_sq: f64) -> PairTangent {
+        let p = self.params();
+        let u = u_eta - new.lambda_t + new.lambda_c;
+        let c = coefficients::<E>(p, u);
+        let a = new.one_minus_d_eta;
+        let y = new.tan_d_eta;
+        let u2 = u * u;
+        let f = u * (c.k + c.kk * u2);
+        let fp = c.k + 3.0 * c.kk * u2 + u * (c.dk + c.dkk * u2);
+
+        let active_c = E::PLASTICITY && new.lambda_c > old.lambda_c;
+        let active_t = E::PLASTICITY && new.lambda_t > old.lambda_t;
+        let active_d = E::NORMAL_DAMAGE && new.tan_d_eta > old.tan_d_eta;
+
+        // Residual partials in the order (u_η; λ_c, λ_t, y), MODEL.md §3 table.
+        let (lt, lc) = (new.lambda_t, new.lambda_c);
+        let phi_c = p.sigma_c + 2.0 * p.sigma_cc * lc + p.sigma_tc * lt;
+        let phi_t = p.sigma_t + 2.0 * p.sigma_tt * lt + p.sigma_tc * lc;
+        let phi = lt * (p.sigma_t + p.sigma_tt * lt + p.sigma_tc * lc)
+            + lc * (p.sigma_c + p.sigma_cc * lc);
+        let a_y = -FRAC_2_PI / (1.0 + y * y);
+        let dpsi = f + u2 * (0.5 * c.dk + 0.25 * c.dkk * u2);
+        let g = dpsi - 0.5 * y * y * (c.dk * c.b * c.b + 2.0 * c.k * c.b * c.db);
+        // Rows: residual r_c, r_t, r_D; columns: ∂/∂u_η, ∂/∂λ_c, ∂/∂λ_t, ∂/∂y.
+        let rows = [
+            [-fp, -fp - 2.0 * a * p.sigma_cc, fp - a * p.sigma_tc, -a_y * phi_c],
+            [fp, fp - a * p.sigma_tc, -fp - 2.0 * a * p.sigma_tt, -a_y * phi_t],
+            [g, g + 2.0 * a * phi_c, -g + 2.0 * a * phi_t, 2.0 * a_y * phi - c.k * c.b * c.b * y],
+        ];
+        let active: Vec<usize> = [active_c, active_t, active_d]
+            .iter()
+            .enumerate()
+            .filter_map(|(i, &on)| on.then_some(i))
+            .collect();
+        let n = active.len();
+        let mut jac = [[0.0; 3]; 3];
+        let mut rhs = [0.0; 3];
+        for (i, &ri) in active.iter().enumerate() {
+            rhs[i] = -rows[ri][0];
+            for (j, &cj) in active.iter().enumerate() {
+                jac[i][j] = rows[ri][cj + 1];
+            }
+        }
+        let x = solve_small(n, jac, rhs);
+        let (mut dlc, mut dlt, mut dy) = (0.0, 0.0, 0.0);
+        for (i, &v) in active.iter().enumerate() {
+            match v {
+                0 => dlc = x[i],
+                1 => dlt = x[i],
+                _ => dy = x[i],
+            }
+        }
+        let du_el = 1.0 + dlc - dlt;
+        let dn_du_eta = a_y * dy * f + a * fp * du_el;
+
+        let kt = new.one_minus_d_tau * p.k_tau;
+        let (dkt_du_eta, dkt_du_tau_sq) =
+            if E::TANGENTIAL_DAMAGE && new.kappa_tau > old.kappa_tau && u_tau_sq > 0.0 {
+                // κ = √(u_τ²) / B_τ(u_el), (1 − D_τ) k_τ = k_τ e^{−κ}.
+                let s = u_tau_sq.sqrt();
+                let dkappa_du = -s * c.db_tau / (c.b_tau * c.b_tau) * du_el;
+                let dkappa_ds = 0.5 / (s * c.b_tau);
+                (-kt * dkappa_du, -kt * dkappa_ds)
+            } else {
+                (0.0, 0.0)
+            };
+        PairTangent { dn_du_eta, dn_du_tau_sq: 0.0, dkt_du_eta, dkt_du_tau_sq }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{EffectSet, Elastic, Full, Specimen};
+
+    /// Central differences of the update's normal force and tangential stiffness.
+    fn finite_difference<E: Effects>(
+        law: &GmaLaw<E>,
+        old: &PairState,
+        u_eta: f64,
+        u_tau_sq: f64,
+    ) -> PairTangent {
+        let h_u = 1e-4 * u_eta.abs().max(1e-5);
+        // At u_τ² = 0 the tangential response is not differentiable in u_τ² (κ ∝ √(u_τ²));
+        // the check then uses a forward difference of the normal force only.
+        let h_s = 1e-4 * u_tau_sq.abs().max(1e-14);
+        let s_minus = if u_tau_sq > 0.0 { u_tau_sq - h_s } else { u_tau_sq };
+        let s_div = if u_tau_sq > 0.0 { 2.0 * h_s } else { h_s };
+        let at = |u: f64, s: f64| law.update(old, u, s).unwrap().1;
+        let (up, um) = (at(u_eta + h_u, u_tau_sq), at(u_eta - h_u, u_tau_sq));
+        let (sp, sm) = (at(u_eta, u_tau_sq + h_s), at(u_eta, s_minus));
+        PairTangent {
+            dn_du_eta: (up.normal_force - um.normal_force) / (2.0 * h_u),
+            dn_du_tau_sq: (sp.normal_force - sm.normal_force) / s_div,
+            dkt_du_eta: (up.tangential_stiffness - um.tangential_stiffness) / (2.0 * h_u),
+            dkt_du_tau_sq: if u_tau_sq > 0.0 {
+                (sp.tangential_stiffness - sm.tangential_stiffness) / s_div
+            } else {
+                0.0
+            },
+        }
+    }
+
+    /// Drives a direction along `path`, then compares the tangent of the last step with
+    /// finite differences, each derivative relative to its own natural scale.
+    fn check<E: Effects>(path: &[(f64, f64)], what: &str) {
+        let p = Specimen::Toyoura.params();
+        let law = GmaLaw::<E>::new(p).unwrap();
+        let mut st = PairState::VIRGIN;
+        for &(u, s) in &path[..path.len() - 1] {
+            st = law.update(&st, u, s).unwrap().0;
+        }
+        let (u, s) = path[path.len() - 1];
+        let (new, _) = law.update(&st, u, s).unwrap();
+        let t = law.tangent(&st, &new, u, s);
+        let fd = finite_difference(&law, &st, u, s);
+        // Scales: a normal stiffness k_c, a tangential one k_τ per metre and per m².
+        let checks = [
+            ("dN/du_eta", t.dn_du_eta, fd.dn_du_eta, p.k_c),
+            ("dN/du_tau^2", t.dn_du_tau_sq, fd.dn_du_tau_sq, p.k_c / p.l),
+            ("dkt/du_eta", t.dkt_du_eta, fd.dkt_du_eta, p.k_tau / p.l),
+            ("dkt/du_tau^2", t.dkt_du_tau_sq, fd.dkt_du_tau_sq, p.k_tau / (p.l * p.l)),
+        ];
+        for (name, analytic, numeric, scale) in checks {
+            let err = (analytic - numeric).abs() / scale.max(numeric.abs());
+            assert!(
+                err < 1e-5,
+                "{what}: {name} analytic {analytic:e} vs FD {numeric:e} (err {err:e})"
+            );
+        }
+    }
+
+    #[test]
+    fn tangent_matches_finite_differences_in_every_regime() {
+        // Virgin compression: λ_c and D_η grow together, D_τ grows through u_τ.
+        check::<Full>(&[(-2e-4, 1e-9), (-4e-4, 4e-9)], "full, virgin loading");
+        // Unloading from a yielded state: nothing active but the frozen switch.
+        check::<Full>(&[(-4e-4, 1e-9), (-3e-4, 1e-10)], "full, unloading");
+        // Unloading further: λ_t grows while the contact is in compression.
+        check::<Full>(&[(-4e-4, 0.0), (-1e-5, 0.0)], "full, tension plasticity");
+        // Tension: damage with the switch at its steep part.
+        check::<Full>(&[(3e-5, 1e-10)], "full, tension");
+        check::<Elastic>(&[(-3e-4, 1e-9)], "elastic");
+        check::<EffectSet<false, false, true, true, false>>(&[(-3e-4, 2e-9)], "damage only");
+        check::<EffectSet<true, true, false, false, true>>(&[(-3e-4, 0.0)], "plastic only");
+        check::<EffectSet<false, true, true, false, true>>(&[(-2e-4, 0.0)], "no Duffing");
+    }
+
+    #[test]
+    fn elastic_tangent_is_the_closed_form() {
+        // Linear spring, no switch: N = k_c u, dN/du = k_c exactly.
+        let p = Specimen::Toyoura.params();
+        let law = GmaLaw::<EffectSet<false, false, false, false, false>>::new(p).unwrap();
+        let (new, _) = law.update(&PairState::VIRGIN, -1e-4, 1e-9).unwrap();
+        let t = law.tangent(&PairState::VIRGIN, &new, -1e-4, 1e-9);
+        assert_eq!(t.dn_du_eta, p.k_c);
+        assert_eq!(t.dkt_du_tau_sq, 0.0);
+    }
+
+    #[test]
+    fn small_solver_solves() {
+        let a = [[4.0, 1.0, 2.0], [1.0, -3.0, 0.5], [2.0, 0.5, 5.0]];
+        let x_true = [1.0, -2.0, 0.5];
+        let mut b = [0.0; 3];
+        for i in 0..3 {
+            b[i] = (0..3).map(|j| a[i][j] * x_true[j]).sum();
+        }
+        let x = solve_small(3, a, b);
+        for i in 0..3 {
+            assert!((x[i] - x_true[i]).abs() < 1e-14, "{x:?}");
+        }
+    }
+}

@@ -1,0 +1,110 @@
+//! Scenes of gma: a TOML file says what to simulate — the material (a preset with overrides,
+//! or every parameter), the orientation grid, the effects that are on, the loading program
+//! and the outputs — and this crate reads it, validates it, and runs it.
+//!
+//! - [`Scene::from_toml`] reads a scene key by key: every error names the full key, the value
+//!   found and what was expected, and an unknown key comes with the nearest valid one.
+//! - [`dispatch`] turns the scene's runtime [`gma_law::EffectFlags`] into one of the 32
+//!   monomorphised laws `GmaLaw<EffectSet<..>>` with a single match hoisted out of the whole
+//!   run: an effect that is off is absent from the compiled per-direction kernel, and no
+//!   direction ever branches on an effect.
+//! - [`run`] and [`replay`] run a scene (or resume a failed run from a [`SavedState`]) and
+//!   return plain data ([`RunOutput`]) for the `gma` command line and `xtask reproduce-paper`.
+//!   Scenes whose stages are all piston-driven run through [`gma_solver::MaterialPoint`]
+//!   itself, so with every effect on their results are the core's, bit for bit; scenes with
+//!   mixed stages run through [`gma_solver::MixedPoint`].
+//!
+//! Not for: writing files or drawing (the command line does that with `gma-report`).
+#![deny(missing_docs)]
+
+mod dispatch;
+mod read;
+mod run;
+mod scene;
+
+pub use dispatch::{LawVisitor, dispatch};
+pub use run::{PolarRow, PolarSnapshot, RunError, RunOutput, SavedState, replay, run};
+pub use scene::{
+    DEFAULT_MAX_STEP, DEFAULT_N_THETA, Field, Output, PolarOutput, Scene, SolverSettings, Symmetry,
+};
+
+fn hint(suggestion: &Option<String>) -> String {
+    match suggestion {
+        Some(s) => format!(" (did you mean `{s}`?)"),
+        None => String::new(),
+    }
+}
+
+/// What is wrong with a scene. Every variant names the key it is about.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SceneError {
+    /// The file could not be read.
+    #[error("cannot read {path}: {message}")]
+    Io {
+        /// The path.
+        path: String,
+        /// The operating system's message.
+        message: String,
+    },
+    /// The text is not valid TOML.
+    #[error("TOML syntax error: {message}")]
+    Syntax {
+        /// The parser's message, with line and column.
+        message: String,
+    },
+    /// A key the scene format does not have.
+    #[error("unknown key `{key}`{}; valid keys here: {valid}", hint(.suggestion))]
+    UnknownKey {
+        /// The full key.
+        key: String,
+        /// The nearest valid key, if one is close.
+        suggestion: Option<String>,
+        /// The valid keys of that table.
+        valid: String,
+    },
+    /// A required key is absent.
+    #[error("missing required key `{key}`: expected {expected}")]
+    Missing {
+        /// The full key.
+        key: String,
+        /// What it should hold.
+        expected: String,
+    },
+    /// A value of the wrong type.
+    #[error("`{key}` = {value} is {found}: expected {expected}")]
+    WrongType {
+        /// The full key.
+        key: String,
+        /// The value found.
+        value: String,
+        /// Its type.
+        found: &'static str,
+        /// What was expected.
+        expected: String,
+    },
+    /// A value of the right type that is not physical or not meaningful here.
+    #[error("`{key}` = {value}: expected {expected}")]
+    Invalid {
+        /// The full key.
+        key: String,
+        /// The value found.
+        value: String,
+        /// What was expected.
+        expected: String,
+    },
+}
+
+impl Scene {
+    /// Reads and validates a scene file.
+    ///
+    /// # Errors
+    /// [`SceneError::Io`] when the file cannot be read, else as [`Scene::from_toml`].
+    pub fn from_path(path: impl AsRef<std::path::Path>) -> Result<Self, SceneError> {
+        let path = path.as_ref();
+        let text = std::fs::read_to_string(path).map_err(|e| SceneError::Io {
+            path: path.display().to_string(),
+            message: e.to_string(),
+        })?;
+        Self::from_toml(&text)
+    }
+}

@@ -1,0 +1,409 @@
+//! Running a scene, or replaying a failed run from its saved state, and the plain data a run
+//! returns.
+
+use gma_homogenizer::{DirectionField, Homogenizer, OrientationGrid, Reduction};
+use gma_law::{Effects, GmaLaw, LawError, PairState};
+use gma_solver::{
+    History, HistoryPoint, MaterialPoint, MixedError, MixedPoint, MixedStage, Program, SolverError,
+    Stop,
+};
+use serde::{Deserialize, Serialize};
+
+use crate::{LawVisitor, Scene, SceneError, dispatch};
+
+/// One direction of a polar snapshot, over the full circle.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct PolarRow {
+    /// The direction θ (radians, in `[0, 2π)`).
+    pub theta: f64,
+    /// The elastic energy `U` of the direction (J/m², per unit of θ before the weight).
+    pub u: f64,
+    /// Normal damage `D_η`.
+    pub d_eta: f64,
+    /// Tangential damage `D_τ`.
+    pub d_tau: f64,
+    /// Compression plastic variable `λ_c` (m).
+    pub lambda_c: f64,
+    /// Tension plastic variable `λ_t` (m).
+    pub lambda_t: f64,
+}
+
+/// The per-direction fields of one converged state.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PolarSnapshot {
+    /// The stage it was taken in (0-based, in the scene's numbering).
+    pub stage: usize,
+    /// The vertical strain `G = −G22` it was taken at.
+    pub g: f64,
+    /// One row per direction of the full circle (`N_θ` rows).
+    pub rows: Vec<PolarRow>,
+}
+
+/// What a run returns: plain data, no files.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RunOutput {
+    /// The initial point (or the resumed one) followed by one point per converged step.
+    pub points: Vec<HistoryPoint>,
+    /// For each stage run, the index into `points` of its last point.
+    pub stage_ends: Vec<usize>,
+    /// The scene's index of the first stage run (0, or the resumed stage of a replay).
+    pub first_stage: usize,
+    /// Polar snapshots in the order they were taken (only if the scene asks for them).
+    pub snapshots: Vec<PolarSnapshot>,
+    /// `N_θ`.
+    pub n_theta: usize,
+    /// The symmetry reduction used.
+    pub reduction: Reduction,
+    /// Converged steps.
+    pub steps: usize,
+}
+
+/// The converged state of a run before the step that failed: enough to resume it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SavedState {
+    /// The scene's name.
+    pub scene: String,
+    /// The stage (0-based) in which the run failed.
+    pub stage: usize,
+    /// `N_θ` of the grid the states belong to.
+    pub n_theta: usize,
+    /// The reduction of that grid.
+    pub reduction: Reduction,
+    /// The last converged point.
+    pub point: HistoryPoint,
+    /// The point at which the failing stage began.
+    pub stage_start: HistoryPoint,
+    /// The largest `|σ22|` (MPa) before the failure.
+    pub peak_sigma22_mpa: f64,
+    /// The converged state of every computed direction.
+    pub states: Vec<PairState>,
+    /// The error that stopped the run.
+    pub error: String,
+}
+
+/// Why a run did not complete.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum RunError {
+    /// The scene asks for something impossible (found only while running, e.g. a stress
+    /// target that is not reached before `G = ½`).
+    #[error(transparent)]
+    Input(#[from] SceneError),
+    /// The solver failed; the state before the failing step is saved.
+    #[error("{message}")]
+    Failed {
+        /// The solver's error.
+        message: String,
+        /// The converged state before the failing step.
+        state: Box<SavedState>,
+    },
+}
+
+/// Runs a scene from the virgin state; `observer` is called after every converged step.
+///
+/// # Errors
+/// [`RunError::Input`] for a scene that cannot be run as written, [`RunError::Failed`] with
+/// the saved state when the solver fails.
+pub fn run(scene: &Scene, observer: &mut dyn FnMut(&HistoryPoint)) -> Result<RunOutput, RunError> {
+    go(scene, None, observer)
+}
+
+/// Resumes a scene from a saved state (the reproducer of a failed run): the failing stage is
+/// run again from the converged state before the failing step, then the stages after it.
+///
+/// # Errors
+/// As [`run`]; also [`RunError::Input`] when the state does not fit the scene's grid.
+pub fn replay(
+    scene: &Scene,
+    state: &SavedState,
+    observer: &mut dyn FnMut(&HistoryPoint),
+) -> Result<RunOutput, RunError> {
+    if state.stage >= scene.stages.len() {
+        return Err(SceneError::Invalid {
+            key: "state.stage".into(),
+            value: state.stage.to_string(),
+            expected: format!("a stage of the scene (it has {})", scene.stages.len()),
+        }
+        .into());
+    }
+    go(scene, Some(state), observer)
+}
+
+fn go(
+    scene: &Scene,
+    resume: Option<&SavedState>,
+    observer: &mut dyn FnMut(&HistoryPoint),
+) -> Result<RunOutput, RunError> {
+    let visitor = Visit { scene, resume, observer };
+    dispatch(scene.effects, scene.params, scene.solver.max_iterations, visitor).map_err(
+        |e| match e {
+            LawError::InvalidParameter { name, value, expected } => {
+                RunError::Input(SceneError::Invalid {
+                    key: format!("material.{name}"),
+                    value: value.to_string(),
+                    expected: expected.to_owned(),
+                })
+            }
+            other => RunError::Input(SceneError::Invalid {
+                key: "material".into(),
+                value: String::new(),
+                expected: other.to_string(),
+            }),
+        },
+    )?
+}
+
+/// A run that stopped: the error, and the converged states and point before the failing step.
+type Interrupted = (MixedError<LawError>, Vec<PairState>, HistoryPoint);
+
+struct Visit<'s, 'o> {
+    scene: &'s Scene,
+    resume: Option<&'s SavedState>,
+    observer: &'o mut dyn FnMut(&HistoryPoint),
+}
+
+/// The key of a stage's stop condition, for messages.
+fn stop_key(stage: usize, stop: Option<Stop>) -> String {
+    let which = match stop {
+        Some(Stop::Strain(_)) => "strain",
+        Some(Stop::Sigma22Mpa(_)) => "sigma22_mpa",
+        Some(Stop::S22Zero) => "s22",
+        Some(Stop::PeakFraction(_)) => "peak_fraction",
+        None => return format!("stage[{stage}]"),
+    };
+    format!("stage[{stage}].until.{which}")
+}
+
+impl LawVisitor for Visit<'_, '_> {
+    type Output = Result<RunOutput, RunError>;
+
+    fn visit<E: Effects>(self, law: GmaLaw<E>) -> Self::Output {
+        let Visit { scene, resume, observer } = self;
+        let grid = scene.grid()?;
+        if let Some(s) = resume {
+            if s.n_theta != grid.n_theta()
+                || s.reduction != grid.reduction()
+                || s.states.len() != grid.len()
+            {
+                return Err(SceneError::Invalid {
+                    key: "state.states".into(),
+                    value: format!(
+                        "{} states of N_θ = {} ({:?})",
+                        s.states.len(),
+                        s.n_theta,
+                        s.reduction
+                    ),
+                    expected: format!(
+                        "the scene's grid: N_θ = {} ({:?}, {} computed directions)",
+                        grid.n_theta(),
+                        grid.reduction(),
+                        grid.len()
+                    ),
+                }
+                .into());
+            }
+        }
+        let homogenizer = Homogenizer::new(&law, &grid);
+        let first = resume.map_or(0, |s| s.stage);
+        let initial = resume.map_or_else(
+            || HistoryPoint {
+                stage: 0,
+                ubar: 0.0,
+                g: 0.0,
+                strain: gma_kinematics::Sym2::ZERO,
+                stress: gma_kinematics::Sym2::ZERO,
+                sigma11_mpa: 0.0,
+                sigma22_mpa: 0.0,
+                k0: None,
+                void_ratio: scene.geometry.initial_void_ratio,
+                g_v: 0.0,
+                elastic_energy: 0.0,
+                work: 0.0,
+            },
+            |s| s.point,
+        );
+        // Every converged point is seen here, so that a failure can still report the stage
+        // start and the peak stress of the run so far.
+        let mut seen: Vec<HistoryPoint> = vec![initial];
+        let mut watch = |p: &HistoryPoint| {
+            seen.push(*p);
+            observer(p);
+        };
+        let result: Result<(History<PairState>, usize), Interrupted> =
+            if resume.is_none() && scene.oedometric_only() {
+                let program = Program::new(scene.stages.iter().map(|s| match s {
+                    MixedStage::Oedometric(stage) => stage.clone(),
+                    MixedStage::Path(_) => unreachable!("oedometric_only was checked"),
+                }));
+                let mut point = MaterialPoint::new(homogenizer, scene.geometry)
+                    .map_err(|e| input_error(scene, e.into()))?
+                    .with_max_cuts(scene.solver.max_cuts);
+                let r = point.run_observed(&program, &mut watch);
+                match r {
+                    Ok(h) => Ok((h, point.steps())),
+                    Err(e) => Err((e.into(), point.states().to_vec(), *point.point())),
+                }
+            } else {
+                let mut point = match resume {
+                    None => MixedPoint::new(homogenizer, scene.geometry),
+                    Some(s) => MixedPoint::from_states(
+                        homogenizer,
+                        scene.geometry,
+                        s.states.clone(),
+                        s.point,
+                        s.peak_sigma22_mpa,
+                    ),
+                }
+                .map_err(|e| input_error(scene, e.into()))?
+                .with_max_cuts(scene.solver.max_cuts);
+                let r = point.run_observed(
+                    &scene.stages[first..],
+                    first,
+                    resume.map(|s| s.stage_start),
+                    &mut watch,
+                );
+                match r {
+                    Ok(h) => Ok((h, point.steps())),
+                    Err(e) => Err((e, point.states().to_vec(), *point.point())),
+                }
+            };
+        match result {
+            Ok((history, steps)) => Ok(RunOutput {
+                points: history.points,
+                stage_ends: history.stage_ends,
+                first_stage: first,
+                snapshots: history
+                    .snapshots
+                    .iter()
+                    .map(|s| polar(&grid, s.stage, s.g, &s.fields))
+                    .collect(),
+                n_theta: grid.n_theta(),
+                reduction: grid.reduction(),
+                steps,
+            }),
+            Err((error, states, point)) => {
+                let message = match classify(scene, &error, &seen) {
+                    Ok(input) => return Err(input.into()),
+                    Err(message) => message,
+                };
+                let stage = failing_stage(&error).unwrap_or(first);
+                let stage_start = if stage == first {
+                    resume.map_or(seen[0], |s| s.stage_start)
+                } else {
+                    *seen.iter().rev().find(|p| p.stage + 1 == stage).unwrap_or(&seen[0])
+                };
+                let peak = seen
+                    .iter()
+                    .map(|p| p.sigma22_mpa.abs())
+                    .fold(resume.map_or(0.0, |s| s.peak_sigma22_mpa), f64::max);
+                Err(RunError::Failed {
+                    state: Box::new(SavedState {
+                        scene: scene.name.clone(),
+                        stage,
+                        n_theta: grid.n_theta(),
+                        reduction: grid.reduction(),
+                        point,
+                        stage_start,
+                        peak_sigma22_mpa: peak,
+                        states,
+                        error: message.clone(),
+                    }),
+                    message,
+                })
+            }
+        }
+    }
+}
+
+/// A construction error: always bad input.
+fn input_error(scene: &Scene, e: MixedError<LawError>) -> RunError {
+    match classify(scene, &e, &[]) {
+        Ok(input) => input.into(),
+        Err(message) => {
+            SceneError::Invalid { key: "scene".into(), value: String::new(), expected: message }
+                .into()
+        }
+    }
+}
+
+fn failing_stage(e: &MixedError<LawError>) -> Option<usize> {
+    match e {
+        MixedError::Solver(SolverError::StepFailed { stage, .. })
+        | MixedError::Solver(SolverError::Kinematics { stage, .. })
+        | MixedError::Solver(SolverError::InvalidStage { stage, .. })
+        | MixedError::Solver(SolverError::StopNotReached { stage, .. })
+        | MixedError::NotConverged { stage, .. } => Some(*stage),
+        MixedError::Solver(SolverError::InvalidGeometry { .. }) => None,
+    }
+}
+
+/// Sorts a solver error into bad input (exit code 2 in the command line), `Ok`, or a solver
+/// failure (which gets a reproducer), `Err` with its message.
+fn classify(
+    scene: &Scene,
+    e: &MixedError<LawError>,
+    seen: &[HistoryPoint],
+) -> Result<SceneError, String> {
+    let stop_of = |stage: usize| match scene.stages.get(stage) {
+        Some(MixedStage::Oedometric(s)) => Some(s.until),
+        _ => None,
+    };
+    match e {
+        MixedError::Solver(SolverError::InvalidStage { stage, field, value, expected }) => {
+            Ok(SceneError::Invalid {
+                key: format!("stage[{stage}].{field}"),
+                value: value.to_string(),
+                expected: (*expected).to_owned(),
+            })
+        }
+        MixedError::Solver(SolverError::InvalidGeometry { name, value, expected }) => {
+            Ok(SceneError::Invalid {
+                key: format!("geometry.{name}"),
+                value: value.to_string(),
+                expected: (*expected).to_owned(),
+            })
+        }
+        MixedError::Solver(SolverError::StopNotReached { stage, condition, g }) => {
+            let reached = seen
+                .iter()
+                .filter(|p| p.stage == *stage)
+                .map(|p| p.sigma22_mpa)
+                .fold(f64::NEG_INFINITY, f64::max);
+            let value = match stop_of(*stage) {
+                Some(Stop::Sigma22Mpa(t)) => t.to_string(),
+                Some(Stop::PeakFraction(f)) => f.to_string(),
+                _ => condition.clone(),
+            };
+            Ok(SceneError::Invalid {
+                key: stop_key(*stage, stop_of(*stage)),
+                value,
+                expected: format!(
+                    "a stop that is reached before G = {g} ({condition} was not: the stage reached at most \
+                     sigma22 = {reached:.6} MPa, and G = 0.5 is not a deformation)"
+                ),
+            })
+        }
+        other => Err(other.to_string()),
+    }
+}
+
+/// The full-circle polar rows of a snapshot.
+fn polar(
+    grid: &OrientationGrid,
+    stage: usize,
+    g: f64,
+    fields: &[DirectionField<PairState>],
+) -> PolarSnapshot {
+    let rows = grid
+        .expand(fields)
+        .into_iter()
+        .map(|(theta, f)| PolarRow {
+            theta,
+            u: f.response.energy,
+            d_eta: f.state.d_eta(),
+            d_tau: f.state.d_tau(),
+            lambda_c: f.state.lambda_c,
+            lambda_t: f.state.lambda_t,
+        })
+        .collect();
+    PolarSnapshot { stage, g, rows }
+}

@@ -1,0 +1,750 @@
+//! The scene file: its types, how it is read from TOML, and the checks that a scene is
+//! physical and well-posed before anything runs (`docs/scenes.md` documents every key).
+
+use gma_homogenizer::{OrientationGrid, Reduction};
+use gma_law::{EffectFlags, LawError, Params, Specimen};
+use gma_solver::{
+    Control, Geometry, MixedStage, PAPER_RADIUS, PAPER_SIDE, PathStage, Stage, StageKind, Stop,
+    initial_void_ratio,
+};
+use serde::Serialize;
+
+use crate::SceneError;
+use crate::read::{Section, join};
+
+/// The default number of grain-pair directions `N_θ` (`MODEL.md` §4).
+pub const DEFAULT_N_THETA: usize = 360;
+/// The default largest strain increment per step.
+pub const DEFAULT_MAX_STEP: f64 = 1e-4;
+
+/// Which symmetry reduction of the orientation grid a scene asks for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Symmetry {
+    /// The best reduction the loading allows: the quadrant while `G12 = 0` throughout, else
+    /// the antipodal one.
+    Auto,
+    /// No reduction: every one of the `N_θ` directions is computed.
+    None,
+    /// The antipodal reduction (`c ≡ −c`), exact for every loading.
+    Antipodal,
+    /// The quadrant reduction; needs `N_θ` divisible by 4 and `G12 = 0` throughout.
+    Quadrant,
+}
+
+/// A per-direction field that a polar output can ask for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub enum Field {
+    /// The elastic energy `U` of the direction (Eqn. 20; J/m², before the quadrature weight).
+    #[serde(rename = "U")]
+    U,
+    /// Normal damage `D_η`.
+    #[serde(rename = "D_eta")]
+    DEta,
+    /// Tangential damage `D_τ`.
+    #[serde(rename = "D_tau")]
+    DTau,
+    /// Compression plastic variable `λ_c` (m).
+    #[serde(rename = "lambda_c")]
+    LambdaC,
+    /// Tension plastic variable `λ_t` (m).
+    #[serde(rename = "lambda_t")]
+    LambdaT,
+}
+
+impl Field {
+    /// Every field, in the order of the polar CSV columns.
+    pub const ALL: [Field; 5] =
+        [Field::U, Field::DEta, Field::DTau, Field::LambdaC, Field::LambdaT];
+
+    /// The name used in scene files.
+    pub fn name(self) -> &'static str {
+        match self {
+            Field::U => "U",
+            Field::DEta => "D_eta",
+            Field::DTau => "D_tau",
+            Field::LambdaC => "lambda_c",
+            Field::LambdaT => "lambda_t",
+        }
+    }
+
+    /// The CSV column name, with its unit.
+    pub fn column(self) -> &'static str {
+        match self {
+            Field::U => "U_J_per_m2",
+            Field::DEta => "D_eta",
+            Field::DTau => "D_tau",
+            Field::LambdaC => "lambda_c_m",
+            Field::LambdaT => "lambda_t_m",
+        }
+    }
+}
+
+/// What a run writes.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Output {
+    /// Write the history CSV (one row per converged step).
+    pub history: bool,
+    /// Draw figures (SVG and PNG).
+    pub plots: bool,
+    /// Polar snapshots, if any are asked for.
+    pub polar: Option<PolarOutput>,
+}
+
+/// Which per-direction snapshots a run keeps.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct PolarOutput {
+    /// Vertical strains `G` at which piston-driven stages take a snapshot.
+    pub strains: Vec<f64>,
+    /// Fractions of each mixed stage at which it takes a snapshot.
+    pub fractions: Vec<f64>,
+    /// The fields written.
+    pub fields: Vec<Field>,
+}
+
+/// Solver settings of a scene.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct SolverSettings {
+    /// The iteration cap of each scalar KKT solve ([`gma_law::GmaLaw::with_max_iterations`]).
+    pub max_iterations: usize,
+    /// How many times a failing step is halved before the run gives up.
+    pub max_cuts: usize,
+}
+
+/// A validated scene: everything a run needs.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Scene {
+    /// The scene's name (used for output names).
+    pub name: String,
+    /// A free description.
+    pub description: Option<String>,
+    /// The preset the material started from, if any.
+    pub preset: Option<Specimen>,
+    /// The law parameters after overrides.
+    pub params: Params,
+    /// The specimen geometry and initial void ratio.
+    pub geometry: Geometry,
+    /// Full-circle number of directions `N_θ`.
+    pub n_theta: usize,
+    /// The requested symmetry.
+    pub symmetry: Symmetry,
+    /// The effects that are on.
+    pub effects: EffectFlags,
+    /// Solver settings.
+    pub solver: SolverSettings,
+    /// The loading program, in order.
+    pub stages: Vec<MixedStage>,
+    /// What to write.
+    pub output: Output,
+}
+
+impl Scene {
+    /// Whether every stage keeps `G12 = 0`, so that the quadrant reduction is exact.
+    pub fn plane_symmetric(&self) -> bool {
+        self.stages.iter().all(|s| match s {
+            MixedStage::Oedometric(_) => true,
+            MixedStage::Path(p) => p.controls[2] == Control::Strain(0.0),
+        })
+    }
+
+    /// Whether every stage is piston-driven (the run then uses
+    /// [`gma_solver::MaterialPoint`] itself).
+    pub fn oedometric_only(&self) -> bool {
+        self.stages.iter().all(|s| matches!(s, MixedStage::Oedometric(_)))
+    }
+
+    /// The orientation grid the scene runs on.
+    ///
+    /// # Errors
+    /// [`SceneError::Invalid`] for a count or forced symmetry the grid cannot have.
+    pub fn grid(&self) -> Result<OrientationGrid, SceneError> {
+        let reduction = match self.symmetry {
+            Symmetry::Auto => OrientationGrid::best_reduction(self.n_theta, self.plane_symmetric()),
+            Symmetry::None => Reduction::Full,
+            Symmetry::Antipodal => Reduction::Antipodal,
+            Symmetry::Quadrant => Reduction::Quadrant,
+        };
+        OrientationGrid::new(self.n_theta, reduction).map_err(|e| SceneError::Invalid {
+            key: "grid.n_theta".into(),
+            value: self.n_theta.to_string(),
+            expected: e.to_string(),
+        })
+    }
+
+    /// Reads and validates a scene from TOML text.
+    ///
+    /// # Errors
+    /// A [`SceneError`] naming the key, the value and what was expected.
+    pub fn from_toml(text: &str) -> Result<Self, SceneError> {
+        let table: toml::Table = text
+            .parse()
+            .map_err(|e: toml::de::Error| SceneError::Syntax { message: e.to_string() })?;
+        let root = Section::new("", &table);
+        root.only(&[
+            "name",
+            "description",
+            "material",
+            "geometry",
+            "grid",
+            "effects",
+            "solver",
+            "stage",
+            "output",
+        ])?;
+        let name = root
+            .str("name", "the scene's name")?
+            .ok_or_else(|| SceneError::Missing { key: "name".into(), expected: "a string".into() })?
+            .to_owned();
+        if name.is_empty() || name.contains(['/', '\\']) {
+            return Err(SceneError::Invalid {
+                key: "name".into(),
+                value: format!("\"{name}\""),
+                expected: "a non-empty name without path separators".into(),
+            });
+        }
+        let description = root.str("description", "free text")?.map(str::to_owned);
+
+        let empty = toml::Table::new();
+        let material = Section::new("material", root.table("material")?.unwrap_or(&empty));
+        let (preset, params, e0) = read_material(&material, root.has("material"))?;
+
+        let geometry_t = Section::new("geometry", root.table("geometry")?.unwrap_or(&empty));
+        geometry_t.only(&["side", "radius", "thickness"])?;
+        let side = geometry_t.f64("side", "the specimen side S in m")?.unwrap_or(PAPER_SIDE);
+        positive(&geometry_t, "side", side, "a length > 0 (m)")?;
+        let thickness = match (geometry_t.f64("radius", "m")?, geometry_t.f64("thickness", "m")?) {
+            (Some(_), Some(_)) => {
+                return Err(SceneError::Invalid {
+                    key: "geometry.thickness".into(),
+                    value: "given together with geometry.radius".into(),
+                    expected: "either radius or thickness, not both".into(),
+                });
+            }
+            (Some(r), None) => {
+                positive(&geometry_t, "radius", r, "a radius > 0 (m)")?;
+                (std::f64::consts::PI * r * r).sqrt()
+            }
+            (None, Some(t)) => {
+                positive(&geometry_t, "thickness", t, "a thickness > 0 (m)")?;
+                t
+            }
+            (None, None) => (std::f64::consts::PI * PAPER_RADIUS * PAPER_RADIUS).sqrt(),
+        };
+        let geometry = Geometry {
+            side,
+            thickness,
+            initial_void_ratio: e0.unwrap_or_else(|| initial_void_ratio(&params)),
+        };
+
+        let grid = Section::new("grid", root.table("grid")?.unwrap_or(&empty));
+        grid.only(&["n_theta", "symmetry"])?;
+        let n_theta =
+            grid.usize("n_theta", "the number of directions N_θ ≥ 4")?.unwrap_or(DEFAULT_N_THETA);
+        if n_theta < 4 {
+            return Err(SceneError::Invalid {
+                key: "grid.n_theta".into(),
+                value: n_theta.to_string(),
+                expected: "at least 4 directions".into(),
+            });
+        }
+        let symmetry = match grid.choice("symmetry", &["auto", "none", "antipodal", "quadrant"])? {
+            None | Some("auto") => Symmetry::Auto,
+            Some("none") => Symmetry::None,
+            Some("antipodal") => Symmetry::Antipodal,
+            _ => Symmetry::Quadrant,
+        };
+
+        let effects =
+            read_effects(&Section::new("effects", root.table("effects")?.unwrap_or(&empty)))?;
+
+        let solver_t = Section::new("solver", root.table("solver")?.unwrap_or(&empty));
+        solver_t.only(&["max_iterations", "max_cuts"])?;
+        let max_iterations = solver_t
+            .usize("max_iterations", "iterations per scalar KKT solve, ≥ 1")?
+            .unwrap_or(gma_law::DEFAULT_MAX_ITERATIONS);
+        if max_iterations == 0 {
+            return Err(SceneError::Invalid {
+                key: "solver.max_iterations".into(),
+                value: "0".into(),
+                expected: "at least 1 iteration".into(),
+            });
+        }
+        let max_cuts = solver_t
+            .usize("max_cuts", "step halvings before giving up")?
+            .unwrap_or(gma_solver::DEFAULT_MAX_CUTS);
+        if max_cuts > 60 {
+            return Err(SceneError::Invalid {
+                key: "solver.max_cuts".into(),
+                value: max_cuts.to_string(),
+                expected: "at most 60 halvings (beyond, steps fall below round-off)".into(),
+            });
+        }
+
+        let output_t = Section::new("output", root.table("output")?.unwrap_or(&empty));
+        let output = read_output(&output_t)?;
+
+        let stage_tables = root.tables("stage")?.ok_or_else(|| SceneError::Missing {
+            key: "stage".into(),
+            expected: "at least one [[stage]] section".into(),
+        })?;
+        if stage_tables.is_empty() {
+            return Err(SceneError::Missing {
+                key: "stage".into(),
+                expected: "at least one [[stage]] section".into(),
+            });
+        }
+        let mut stages = Vec::new();
+        let mut g_known = Some(0.0);
+        for (i, t) in stage_tables.iter().enumerate() {
+            let path = format!("stage[{i}]");
+            let stage =
+                read_stage(&Section::new(&path, t), &output, &mut g_known, geometry.thickness)?;
+            stages.push(stage);
+        }
+
+        let scene = Scene {
+            name,
+            description,
+            preset,
+            params,
+            geometry,
+            n_theta,
+            symmetry,
+            effects,
+            solver: SolverSettings { max_iterations, max_cuts },
+            stages,
+            output,
+        };
+        if scene.symmetry == Symmetry::Quadrant {
+            if n_theta % 4 != 0 {
+                return Err(SceneError::Invalid {
+                    key: "grid.n_theta".into(),
+                    value: n_theta.to_string(),
+                    expected: "a multiple of 4, as grid.symmetry = \"quadrant\" needs".into(),
+                });
+            }
+            if !scene.plane_symmetric() {
+                return Err(SceneError::Invalid {
+                    key: "grid.symmetry".into(),
+                    value: "\"quadrant\"".into(),
+                    expected: "\"auto\" or \"antipodal\": a stage does not keep G12 = 0".into(),
+                });
+            }
+        }
+        if scene.symmetry == Symmetry::Antipodal && n_theta % 2 != 0 {
+            return Err(SceneError::Invalid {
+                key: "grid.n_theta".into(),
+                value: n_theta.to_string(),
+                expected: "an even number, as grid.symmetry = \"antipodal\" needs".into(),
+            });
+        }
+        scene.grid()?;
+        Ok(scene)
+    }
+}
+
+fn positive(s: &Section, key: &str, v: f64, expected: &str) -> Result<(), SceneError> {
+    if v > 0.0 {
+        Ok(())
+    } else {
+        Err(SceneError::Invalid {
+            key: join(s.path, key),
+            value: v.to_string(),
+            expected: expected.into(),
+        })
+    }
+}
+
+/// The preset names, for messages.
+fn preset_names() -> Vec<&'static str> {
+    Specimen::ALL.iter().map(|s| s.name()).collect()
+}
+
+fn read_material(
+    m: &Section,
+    present: bool,
+) -> Result<(Option<Specimen>, Params, Option<f64>), SceneError> {
+    let names: Vec<&str> = Params::table1(1.0).named().iter().map(|(n, _)| *n).collect();
+    let mut valid = names.clone();
+    valid.extend(["preset", "initial_void_ratio"]);
+    m.only(&valid)?;
+    let presets = preset_names();
+    let preset = match m.choice("preset", &presets)? {
+        Some(name) => Specimen::from_name(name),
+        None => None,
+    };
+    let mut values =
+        preset.map(|s| s.params()).unwrap_or_else(|| Params::table1(gma_law::TOYOURA_K_C));
+    let mut set = |name: &str, v: f64| {
+        let p = &mut values;
+        let slot = match name {
+            "k_c" => &mut p.k_c,
+            "k_t" => &mut p.k_t,
+            "k_tau" => &mut p.k_tau,
+            "b_c" => &mut p.b_c,
+            "b_t" => &mut p.b_t,
+            "b_tau0" => &mut p.b_tau0,
+            "alpha" => &mut p.alpha,
+            "alpha1" => &mut p.alpha1,
+            "k_nn" => &mut p.k_nn,
+            "sigma_t" => &mut p.sigma_t,
+            "sigma_c" => &mut p.sigma_c,
+            "sigma_tt" => &mut p.sigma_tt,
+            "sigma_cc" => &mut p.sigma_cc,
+            "sigma_tc" => &mut p.sigma_tc,
+            _ => &mut p.l,
+        };
+        *slot = v;
+    };
+    for name in &names {
+        let unit = Params::unit(name);
+        match m.f64(name, &format!("{name} in {unit}"))? {
+            Some(v) => set(name, v),
+            None if preset.is_none() => {
+                return Err(SceneError::Missing {
+                    key: join(m.path, name),
+                    expected: if present {
+                        format!(
+                            "a number in {unit}, or material.preset = one of {}",
+                            presets.join(", ")
+                        )
+                    } else {
+                        format!("a [material] section with preset = one of {}", presets.join(", "))
+                    },
+                });
+            }
+            None => {}
+        }
+    }
+    values.validate().map_err(|e| match e {
+        LawError::InvalidParameter { name, value, expected } => SceneError::Invalid {
+            key: join(m.path, name),
+            value: value.to_string(),
+            expected: expected.to_owned(),
+        },
+        other => SceneError::Invalid {
+            key: m.path.to_owned(),
+            value: String::new(),
+            expected: other.to_string(),
+        },
+    })?;
+    let e0 = m.f64("initial_void_ratio", "e₀ ≥ 0")?;
+    if let Some(e0) = e0 {
+        if e0 < 0.0 {
+            return Err(SceneError::Invalid {
+                key: "material.initial_void_ratio".into(),
+                value: e0.to_string(),
+                expected: "a void ratio ≥ 0".into(),
+            });
+        }
+    }
+    Ok((preset, values, e0))
+}
+
+fn read_effects(e: &Section) -> Result<EffectFlags, SceneError> {
+    e.only(&[
+        "duffing",
+        "tension_compression",
+        "normal_damage",
+        "tangential_damage",
+        "plasticity",
+    ])?;
+    let d = EffectFlags::default();
+    Ok(EffectFlags {
+        duffing: e.bool("duffing")?.unwrap_or(d.duffing),
+        tension_compression: e.bool("tension_compression")?.unwrap_or(d.tension_compression),
+        normal_damage: e.bool("normal_damage")?.unwrap_or(d.normal_damage),
+        tangential_damage: e.bool("tangential_damage")?.unwrap_or(d.tangential_damage),
+        plasticity: e.bool("plasticity")?.unwrap_or(d.plasticity),
+    })
+}
+
+fn read_output(o: &Section) -> Result<Output, SceneError> {
+    o.only(&["history", "plots", "polar"])?;
+    let history = o.bool("history")?.unwrap_or(true);
+    let plots = o.bool("plots")?.unwrap_or(true);
+    let polar = match o.table("polar")? {
+        None => None,
+        Some(t) => {
+            let p = Section::new("output.polar", t);
+            p.only(&["strains", "fractions", "fields"])?;
+            let strains = p.f64_array("strains", "vertical strains G < 0.5")?.unwrap_or_default();
+            for (i, &g) in strains.iter().enumerate() {
+                if g >= 0.5 {
+                    return Err(SceneError::Invalid {
+                        key: format!("output.polar.strains[{i}]"),
+                        value: g.to_string(),
+                        expected: "a vertical strain G < 0.5 (G ≥ ½ is not a deformation)".into(),
+                    });
+                }
+            }
+            let fractions = p
+                .f64_array("fractions", "fractions of a mixed stage in (0, 1]")?
+                .unwrap_or_default();
+            for (i, &f) in fractions.iter().enumerate() {
+                if !(f > 0.0 && f <= 1.0) {
+                    return Err(SceneError::Invalid {
+                        key: format!("output.polar.fractions[{i}]"),
+                        value: f.to_string(),
+                        expected: "a fraction of the stage in (0, 1]".into(),
+                    });
+                }
+            }
+            let names: Vec<&str> = Field::ALL.iter().map(|f| f.name()).collect();
+            let fields = match p.str_array("fields", "U, D_eta, D_tau, lambda_c, lambda_t")? {
+                None => Field::ALL.to_vec(),
+                Some(list) => list
+                    .iter()
+                    .enumerate()
+                    .map(|(i, s)| {
+                        Field::ALL.into_iter().find(|f| f.name() == *s).ok_or_else(|| {
+                            SceneError::Invalid {
+                                key: format!("output.polar.fields[{i}]"),
+                                value: format!("\"{s}\""),
+                                expected: match crate::read::nearest(s, &names) {
+                                    Some(n) => format!(
+                                        "one of {} (did you mean \"{n}\"?)",
+                                        names.join(", ")
+                                    ),
+                                    None => format!("one of {}", names.join(", ")),
+                                },
+                            }
+                        })
+                    })
+                    .collect::<Result<Vec<_>, _>>()?,
+            };
+            Some(PolarOutput { strains, fractions, fields })
+        }
+    };
+    Ok(Output { history, plots, polar })
+}
+
+const OEDOMETRIC_KEYS: [&str; 4] = ["kind", "until", "max_step", "snapshots"];
+const MIXED_KEYS: [&str; 11] = [
+    "kind",
+    "g11",
+    "s11",
+    "sigma11_mpa",
+    "g22",
+    "s22",
+    "sigma22_mpa",
+    "g12",
+    "s12",
+    "max_step",
+    "snapshots",
+];
+
+fn read_stage(
+    s: &Section,
+    output: &Output,
+    g_known: &mut Option<f64>,
+    thickness: f64,
+) -> Result<MixedStage, SceneError> {
+    let kind =
+        s.choice("kind", &["load", "unload", "mixed"])?.ok_or_else(|| SceneError::Missing {
+            key: join(s.path, "kind"),
+            expected: "one of \"load\", \"unload\", \"mixed\"".into(),
+        })?;
+    let max_step =
+        s.f64("max_step", "the largest strain increment per step")?.unwrap_or(DEFAULT_MAX_STEP);
+    if !(max_step > 0.0 && max_step < 0.5) {
+        return Err(SceneError::Invalid {
+            key: join(s.path, "max_step"),
+            value: max_step.to_string(),
+            expected: "a strain increment in (0, 0.5)".into(),
+        });
+    }
+    let own = s.f64_array("snapshots", "strains (load/unload) or stage fractions (mixed)")?;
+    if kind == "mixed" {
+        s.only(&MIXED_KEYS)?;
+        *g_known = None;
+        return read_mixed(s, max_step, own, output, thickness).map(MixedStage::Path);
+    }
+    s.only(&OEDOMETRIC_KEYS)?;
+    let stage_kind = if kind == "load" { StageKind::Load } else { StageKind::Unload };
+    let until_t = s.table("until")?.ok_or_else(|| SceneError::Missing {
+        key: join(s.path, "until"),
+        expected:
+            "a stop: { strain = G } | { sigma22_mpa = σ } | { s22 = 0 } | { peak_fraction = f }"
+                .into(),
+    })?;
+    let until_path = join(s.path, "until");
+    let until = Section::new(&until_path, until_t);
+    until.only(&["strain", "sigma22_mpa", "s22", "peak_fraction"])?;
+    let given: Vec<&String> = until_t.keys().collect();
+    if given.len() != 1 {
+        return Err(SceneError::Invalid {
+            key: until_path.clone(),
+            value: if given.is_empty() {
+                "{ }".into()
+            } else {
+                format!("{{ {} }}", given.iter().map(|k| k.as_str()).collect::<Vec<_>>().join(", "))
+            },
+            expected: "exactly one stop condition: strain, sigma22_mpa, s22 or peak_fraction"
+                .into(),
+        });
+    }
+    let bad = |key: &str, v: f64, expected: &str| SceneError::Invalid {
+        key: join(&until_path, key),
+        value: v.to_string(),
+        expected: expected.into(),
+    };
+    let stop = if let Some(g) =
+        until.f64("strain", "the vertical strain G at the end of the stage")?
+    {
+        if g >= 0.5 {
+            return Err(bad(
+                "strain",
+                g,
+                "a vertical strain G < 0.5 (G ≥ ½ is not a deformation: det F = √(1 − 2G))",
+            ));
+        }
+        if let Some(g0) = *g_known {
+            let ahead = stage_kind.sign() * (g - g0) > 0.0;
+            if !ahead {
+                return Err(bad(
+                    "strain",
+                    g,
+                    &format!(
+                        "a strain {} the previous stage's end G = {g0} for kind = \"{kind}\"",
+                        if stage_kind == StageKind::Load { "above" } else { "below" }
+                    ),
+                ));
+            }
+        }
+        *g_known = Some(g);
+        Stop::Strain(g)
+    } else if let Some(t) =
+        until.f64("sigma22_mpa", "the vertical stress σ22 in MPa, compression positive")?
+    {
+        *g_known = None;
+        if stage_kind == StageKind::Load && t <= 0.0 {
+            return Err(bad(
+                "sigma22_mpa",
+                t,
+                "a compressive stress σ22 > 0 MPa for a loading stage",
+            ));
+        }
+        Stop::Sigma22Mpa(t)
+    } else if let Some(v) = until.f64("s22", "0: unload until S22 = 0 exactly")? {
+        *g_known = None;
+        if v != 0.0 {
+            return Err(bad("s22", v, "0 (S22 = 0 exactly; use peak_fraction for another level)"));
+        }
+        if stage_kind == StageKind::Load {
+            return Err(bad(
+                "s22",
+                v,
+                "an unloading stage: S22 = 0 ends an unloading (kind = \"unload\")",
+            ));
+        }
+        Stop::S22Zero
+    } else {
+        let f = until
+            .required_f64("peak_fraction", "a fraction in (0, 1) of the stage's starting S22")?;
+        *g_known = None;
+        if stage_kind == StageKind::Load {
+            return Err(bad("peak_fraction", f, "an unloading stage (kind = \"unload\")"));
+        }
+        if !(f > 0.0 && f < 1.0) {
+            return Err(bad("peak_fraction", f, "a fraction in (0, 1)"));
+        }
+        Stop::PeakFraction(f)
+    };
+    let mut snapshots = own.unwrap_or_default();
+    for (i, &g) in snapshots.iter().enumerate() {
+        if g >= 0.5 {
+            return Err(SceneError::Invalid {
+                key: format!("{}.snapshots[{i}]", s.path),
+                value: g.to_string(),
+                expected: "a vertical strain G < 0.5".into(),
+            });
+        }
+    }
+    if let Some(p) = &output.polar {
+        snapshots.extend(p.strains.iter().copied());
+    }
+    let mut stage = Stage { kind: stage_kind, until: stop, max_step, snapshots: Vec::new() };
+    if output.polar.is_some() {
+        stage = stage.with_snapshots(snapshots);
+    }
+    Ok(MixedStage::Oedometric(stage))
+}
+
+fn read_mixed(
+    s: &Section,
+    max_step: f64,
+    own: Option<Vec<f64>>,
+    output: &Output,
+    thickness: f64,
+) -> Result<PathStage, SceneError> {
+    // For each pair: the strain key, the stress key in N/m, and the stress key in MPa.
+    let pairs: [(&str, &str, Option<&str>); 3] = [
+        ("g11", "s11", Some("sigma11_mpa")),
+        ("g22", "s22", Some("sigma22_mpa")),
+        ("g12", "s12", None),
+    ];
+    let mut controls = [Control::Strain(0.0); 3];
+    for (i, (g, st, mpa)) in pairs.iter().enumerate() {
+        let mut given: Vec<&str> =
+            [Some(*g), Some(*st), *mpa].into_iter().flatten().filter(|k| s.has(k)).collect();
+        if given.is_empty() {
+            let options =
+                [Some(*g), Some(*st), *mpa].into_iter().flatten().collect::<Vec<_>>().join(" | ");
+            return Err(SceneError::Missing {
+                key: join(s.path, g),
+                expected: format!(
+                    "one of {options}: the stage is under-determined without a control of component {}",
+                    &g[1..]
+                ),
+            });
+        }
+        if given.len() > 1 {
+            given.sort();
+            return Err(SceneError::Invalid {
+                key: join(s.path, given[1]),
+                value: "given together with ".to_owned() + &join(s.path, given[0]),
+                expected: format!(
+                    "exactly one control of component {}: a stage prescribing both strain and stress is over-determined",
+                    &g[1..]
+                ),
+            });
+        }
+        let key = given[0];
+        let v = s.required_f64(key, "the value at the end of the stage")?;
+        controls[i] = if key == *g {
+            if v <= -0.5 && i < 2 {
+                return Err(SceneError::Invalid {
+                    key: join(s.path, key),
+                    value: v.to_string(),
+                    expected: format!(
+                        "{} > -0.5 (a normal strain ≤ −½ is not a deformation)",
+                        key.to_uppercase()
+                    ),
+                });
+            }
+            Control::Strain(v)
+        } else if Some(key) == *mpa {
+            // σ = −S/t in MPa, compression positive (Eqn. 59).
+            Control::Stress(-v * 1e6 * thickness)
+        } else {
+            Control::Stress(v)
+        };
+    }
+    let mut snapshots = own.unwrap_or_default();
+    for (i, &f) in snapshots.iter().enumerate() {
+        if !(f > 0.0 && f <= 1.0) {
+            return Err(SceneError::Invalid {
+                key: format!("{}.snapshots[{i}]", s.path),
+                value: f.to_string(),
+                expected: "a fraction of the stage in (0, 1]".into(),
+            });
+        }
+    }
+    if let Some(p) = &output.polar {
+        snapshots.extend(p.fractions.iter().copied());
+    } else {
+        snapshots.clear();
+    }
+    Ok(PathStage { controls, max_step, snapshots })
+}

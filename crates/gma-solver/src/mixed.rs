@@ -1,0 +1,1178 @@
+//! The general mixed-control material point: stages that prescribe one of each pair
+//! `(G11 | S11)`, `(G22 | S22)`, `(G12 | S12)`, besides the piston-driven oedometric stages
+//! of [`crate::MaterialPoint`], and a point that can start from saved per-direction states
+//! (to replay a failed run).
+//!
+//! A [`PathStage`] moves every prescribed component linearly from its value at the start of
+//! the stage to its target, in a path parameter `t ∈ [0, 1]`. The strain components whose
+//! stress is prescribed are unknown; each step finds them by Newton's method on the stress
+//! residual with the consistent tangent of the homogenised law
+//! ([`MixedPoint::stress_tangent`], built from [`ConsistentTangent`]). The iteration is
+//! safeguarded three ways, so that a spurious root is never accepted: a backtracking line
+//! search on the residual norm, a check that every iterate is a deformation
+//! (`I + 2G` positive definite, so `G22 ≥ ½` is never reached), and a bound on the strain
+//! increment of a step (`max_step`): a step whose solution moved further is cut in half and
+//! retried, a bounded number of times.
+//!
+//! An [`MixedStage::Oedometric`] stage runs the piston exactly as [`crate::MaterialPoint`]
+//! does (the same steps, the same exact stops), so that a run resumed from saved states with
+//! [`MixedPoint::from_states`] continues the run it was saved from.
+//!
+//! The linear systems are at most 3×3 and solved on the stack; a test checks the solver
+//! against faer.
+
+use gma_homogenizer::{Homogenized, Homogenizer, Reduction, StepError};
+use gma_kinematics::{KinematicsError, Oedometer, OedometricState, Sym2};
+use gma_law::{ConsistentTangent, PairLaw};
+
+use crate::brent::brent;
+use crate::point::{DEFAULT_MAX_CUTS, MAX_VERTICAL_STRAIN, MIN_VERTICAL_STRAIN};
+use crate::{Geometry, History, HistoryPoint, Snapshot, SolverError, Stage, StageKind, Stop};
+
+/// Stress residuals of a mixed step are iterated down to this fraction of the stress scale.
+const NEWTON_TOL: f64 = 1e-10;
+/// Newton iterations per step before the step is cut.
+const MAX_NEWTON: usize = 40;
+/// Backtracking halvings of one Newton step.
+const MAX_BACKTRACK: usize = 30;
+/// As in [`crate::MaterialPoint`].
+const STOP_TOL: f64 = 1e-12;
+/// As in [`crate::MaterialPoint`].
+const K0_FLOOR: f64 = 1e-9;
+
+/// How one component pair is controlled over a [`PathStage`]: its value at the end of the
+/// stage (the path is linear from the stage's starting value).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Control {
+    /// The Green–St-Venant strain component reaches this value.
+    Strain(f64),
+    /// The second Piola–Kirchhoff stress component reaches this value (N/m).
+    Stress(f64),
+}
+
+/// A stage that drives `(G11|S11, G22|S22, G12|S12)` linearly to their targets.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct PathStage {
+    /// The controls of the components `11`, `22`, `12`, in that order.
+    pub controls: [Control; 3],
+    /// The largest increment of any strain component per step.
+    pub max_step: f64,
+    /// Fractions of the stage (in `(0, 1]`) at which per-direction snapshots are taken.
+    pub snapshots: Vec<f64>,
+}
+
+/// One stage of a mixed program.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum MixedStage {
+    /// A piston-driven stage (needs `G11 = G12 = 0` at its start).
+    Oedometric(Stage),
+    /// A mixed strain/stress path.
+    Path(PathStage),
+}
+
+/// Errors of a mixed run that the oedometric driver does not have.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum MixedError<E> {
+    /// The errors shared with [`crate::MaterialPoint`].
+    #[error(transparent)]
+    Solver(#[from] SolverError<E>),
+    /// The Newton iteration of a mixed step did not converge, even after cutting the step.
+    #[error(
+        "stage {stage}, step {step}: the stress-controlled components did not converge \
+         (t {t_from} -> {t_to}, after {cuts} halvings): {reason}, residual {residual:e} N/m"
+    )]
+    NotConverged {
+        /// Index of the stage.
+        stage: usize,
+        /// The global step number (1-based).
+        step: usize,
+        /// The path parameter of the converged state.
+        t_from: f64,
+        /// The path parameter of the last attempt.
+        t_to: f64,
+        /// Halvings tried.
+        cuts: usize,
+        /// Why the last attempt failed.
+        reason: &'static str,
+        /// The smallest residual (largest component, N/m) of the last attempt.
+        residual: f64,
+    },
+}
+
+/// A failed attempt of one mixed step.
+enum Attempt<E> {
+    Law(StepError<E>),
+    Kinematics(KinematicsError),
+    Newton { reason: &'static str, residual: f64 },
+}
+
+/// A material point under general mixed strain/stress control.
+#[derive(Debug)]
+pub struct MixedPoint<'a, L: PairLaw> {
+    homogenizer: Homogenizer<'a, L>,
+    geometry: Geometry,
+    oedometer: Oedometer,
+    states: Vec<L::State>,
+    trial: Vec<L::State>,
+    point: HistoryPoint,
+    peak_sigma22: f64,
+    steps: usize,
+    max_cuts: usize,
+}
+
+/// `d(S11, S22, S12)/d(G11, G22, G12)`: row = stress component, column = strain component.
+pub type Tangent3 = [[f64; 3]; 3];
+
+fn get(s: &Sym2, k: usize) -> f64 {
+    match k {
+        0 => s.xx,
+        1 => s.yy,
+        _ => s.xy,
+    }
+}
+
+fn set(s: &mut Sym2, k: usize, v: f64) {
+    match k {
+        0 => s.xx = v,
+        1 => s.yy = v,
+        _ => s.xy = v,
+    }
+}
+
+/// Whether `G` is the Green strain of a deformation: `C = I + 2G` positive definite.
+fn admissible(g: &Sym2) -> bool {
+    let (c11, c22, c12) = (1.0 + 2.0 * g.xx, 1.0 + 2.0 * g.yy, 2.0 * g.xy);
+    g.is_finite() && c11 > 0.0 && c11 * c22 - c12 * c12 > 0.0
+}
+
+/// Solves `a x = b` for the leading `n × n` block (n ≤ 3) by Gaussian elimination with
+/// partial pivoting. Returns `None` for a singular block.
+// Index loops read as the textbook elimination; iterators would hide the pivoting.
+#[allow(clippy::needless_range_loop)]
+pub fn solve_small(n: usize, mut a: [[f64; 3]; 3], mut b: [f64; 3]) -> Option<[f64; 3]> {
+    for col in 0..n {
+        let pivot = (col..n).max_by(|&i, &j| a[i][col].abs().total_cmp(&a[j][col].abs()))?;
+        if a[pivot][col] == 0.0 || !a[pivot][col].is_finite() {
+            return None;
+        }
+        a.swap(col, pivot);
+        b.swap(col, pivot);
+        for row in col + 1..n {
+            let f = a[row][col] / a[col][col];
+            for k in col..n {
+                a[row][k] -= f * a[col][k];
+            }
+            b[row] -= f * b[col];
+        }
+    }
+    let mut x = [0.0; 3];
+    for row in (0..n).rev() {
+        let mut s = b[row];
+        for k in row + 1..n {
+            s -= a[row][k] * x[k];
+        }
+        x[row] = s / a[row][row];
+    }
+    x.iter().all(|v| v.is_finite()).then_some(x)
+}
+
+impl<'a, L: ConsistentTangent> MixedPoint<'a, L> {
+    /// A virgin material point.
+    ///
+    /// # Errors
+    /// [`SolverError::InvalidGeometry`] for a bad geometry.
+    pub fn new(
+        homogenizer: Homogenizer<'a, L>,
+        geometry: Geometry,
+    ) -> Result<Self, SolverError<L::Error>> {
+        let states = homogenizer.virgin_states();
+        let point = HistoryPoint {
+            stage: 0,
+            ubar: 0.0,
+            g: 0.0,
+            strain: Sym2::ZERO,
+            stress: Sym2::ZERO,
+            sigma11_mpa: 0.0,
+            sigma22_mpa: 0.0,
+            k0: None,
+            void_ratio: geometry.initial_void_ratio,
+            g_v: 0.0,
+            elastic_energy: 0.0,
+            work: 0.0,
+        };
+        Self::from_states(homogenizer, geometry, states, point, 0.0)
+    }
+
+    /// A point resuming from converged per-direction `states` (one per computed node of the
+    /// homogenizer's grid), the converged `point` they belong to, and the largest `|σ22|`
+    /// (MPa) seen before (which decides where `K0` is reported).
+    ///
+    /// # Errors
+    /// [`SolverError::InvalidGeometry`] for a bad geometry, and [`SolverError::InvalidStage`]
+    /// (field `states`) when the number of states does not match the grid.
+    pub fn from_states(
+        homogenizer: Homogenizer<'a, L>,
+        geometry: Geometry,
+        states: Vec<L::State>,
+        point: HistoryPoint,
+        peak_sigma22_mpa: f64,
+    ) -> Result<Self, SolverError<L::Error>> {
+        geometry.validate()?;
+        let oedometer = Oedometer::new(geometry.side)
+            .map_err(|source| SolverError::Kinematics { stage: 0, source })?;
+        if states.len() != homogenizer.grid().len() {
+            return Err(SolverError::InvalidStage {
+                stage: point.stage,
+                field: "states",
+                value: states.len() as f64,
+                expected: "one state per computed node of the grid",
+            });
+        }
+        Ok(Self {
+            homogenizer,
+            geometry,
+            oedometer,
+            trial: states.clone(),
+            states,
+            point,
+            peak_sigma22: peak_sigma22_mpa.abs(),
+            steps: 0,
+            max_cuts: DEFAULT_MAX_CUTS,
+        })
+    }
+
+    /// The same point with another bound on step halvings.
+    pub fn with_max_cuts(mut self, max_cuts: usize) -> Self {
+        self.max_cuts = max_cuts;
+        self
+    }
+
+    /// The last converged point.
+    pub fn point(&self) -> &HistoryPoint {
+        &self.point
+    }
+
+    /// The converged state of every computed direction.
+    pub fn states(&self) -> &[L::State] {
+        &self.states
+    }
+
+    /// The largest `|σ22|` (MPa) so far.
+    pub fn peak_sigma22_mpa(&self) -> f64 {
+        self.peak_sigma22
+    }
+
+    /// Converged steps taken so far.
+    pub fn steps(&self) -> usize {
+        self.steps
+    }
+
+    /// Runs `stages` from the current state.
+    ///
+    /// # Errors
+    /// See [`MixedError`].
+    pub fn run(
+        &mut self,
+        stages: &[MixedStage],
+    ) -> Result<History<L::State>, MixedError<L::Error>> {
+        self.run_observed(stages, 0, None, &mut |_| {})
+    }
+
+    /// Runs `stages`, numbering them from `first_stage`; `stage_start` is the point at which
+    /// the first of them began, when it is resumed in the middle (an unloading to a fraction
+    /// of its starting stress needs it). `observer` is called after every converged step.
+    ///
+    /// # Errors
+    /// See [`MixedError`].
+    pub fn run_observed(
+        &mut self,
+        stages: &[MixedStage],
+        first_stage: usize,
+        stage_start: Option<HistoryPoint>,
+        observer: &mut dyn FnMut(&HistoryPoint),
+    ) -> Result<History<L::State>, MixedError<L::Error>> {
+        let mut history =
+            History { points: vec![self.point], stage_ends: Vec::new(), snapshots: Vec::new() };
+        for (i, stage) in stages.iter().enumerate() {
+            let k = first_stage + i;
+            let start = if i == 0 { stage_start.unwrap_or(self.point) } else { self.point };
+            match stage {
+                MixedStage::Oedometric(s) => {
+                    self.run_oedometric(k, s, &start, &mut history, observer)?
+                }
+                MixedStage::Path(s) => self.run_path(k, s, &mut history, observer)?,
+            }
+            history.stage_ends.push(history.points.len() - 1);
+        }
+        Ok(history)
+    }
+
+    /// The consistent tangent `dS/dG` of the homogenised law at strain `g`, for the update
+    /// from the converged `old` states that produced `new`, summed over the grid.
+    ///
+    /// On a quadrant-reduced grid the entries coupling to the shear (`S12` or `G12`) are
+    /// not represented by the reduced sum and are returned as zero; such grids are used
+    /// only while `G12 = 0` is prescribed, where those entries are not needed.
+    ///
+    /// # Panics
+    /// If `old` or `new` does not have one entry per computed node.
+    #[track_caller]
+    pub fn stress_tangent(&self, g: &Sym2, old: &[L::State], new: &[L::State]) -> Tangent3 {
+        let grid = self.homogenizer.grid();
+        let law = self.homogenizer.law();
+        assert!(old.len() == grid.len() && new.len() == grid.len(), "one state per node");
+        let l = law.pair_length();
+        let mut t = [[0.0; 3]; 3];
+        for ((node, o), n) in grid.nodes().iter().zip(old).zip(new) {
+            let (c1, c2) = (node.direction.c1, node.direction.c2);
+            let (u_eta, u_tau_sq) = node.direction.pair_displacements(g, l);
+            let r = law.response(n, u_eta, u_tau_sq);
+            let d = law.tangent(o, n, u_eta, u_tau_sq);
+            let gc = node.direction.apply(g);
+            let q = c1 * gc[0] + c2 * gc[1];
+            let orth = c1 * gc[1] - c2 * gc[0];
+            // dq/dG and d(u_τ²)/dG in the components (G11, G22, G12), G12 counted twice.
+            let dq = [c1 * c1, c2 * c2, 2.0 * c1 * c2];
+            let dorth = [-c1 * c2, c1 * c2, c1 * c1 - c2 * c2];
+            let p = [c1 * c1, c2 * c2, c1 * c2];
+            let m = [
+                2.0 * gc[0] * c1 - 2.0 * q * c1 * c1,
+                2.0 * gc[1] * c2 - 2.0 * q * c2 * c2,
+                gc[0] * c2 + gc[1] * c1 - 2.0 * q * c1 * c2,
+            ];
+            // dM_ij/dG_k, with d(Gc)/dG: (Gc)₁ = G11 c1 + G12 c2, (Gc)₂ = G12 c1 + G22 c2.
+            let dgc0 = [c1, 0.0, c2];
+            let dgc1 = [0.0, c2, c1];
+            let w = node.weight;
+            let tk = 2.0 * l * l;
+            for k in 0..3 {
+                let ds = 8.0 * l * l * orth * dorth[k];
+                let dn = d.dn_du_eta * l * dq[k] + d.dn_du_tau_sq * ds;
+                let dkt = d.dkt_du_eta * l * dq[k] + d.dkt_du_tau_sq * ds;
+                let dm = [
+                    2.0 * dgc0[k] * c1 - 2.0 * dq[k] * c1 * c1,
+                    2.0 * dgc1[k] * c2 - 2.0 * dq[k] * c2 * c2,
+                    dgc0[k] * c2 + dgc1[k] * c1 - 2.0 * dq[k] * c1 * c2,
+                ];
+                for i in 0..3 {
+                    t[i][k] +=
+                        w * (l * p[i] * dn + tk * (m[i] * dkt + r.tangential_stiffness * dm[i]));
+                }
+            }
+        }
+        if grid.reduction() == Reduction::Quadrant {
+            for (i, row) in t.iter_mut().enumerate() {
+                for (k, v) in row.iter_mut().enumerate() {
+                    if i == 2 || k == 2 {
+                        *v = 0.0;
+                    }
+                }
+            }
+        }
+        t
+    }
+
+    /// The history point of a converged state at strain `g`.
+    fn point_of(
+        &self,
+        stage: usize,
+        strain: &Sym2,
+        ubar: f64,
+        jacobian: f64,
+        h: &Homogenized,
+    ) -> HistoryPoint {
+        let sigma11_mpa = self.geometry.sigma_mpa(h.stress.xx);
+        let sigma22_mpa = self.geometry.sigma_mpa(h.stress.yy);
+        let peak = self.peak_sigma22.max(sigma22_mpa.abs());
+        let k0 = (sigma22_mpa.abs() > K0_FLOOR * peak).then(|| sigma11_mpa / sigma22_mpa);
+        let d_strain = strain.sub(&self.point.strain);
+        let work = self.point.work + 0.5 * self.point.stress.add(&h.stress).ddot(&d_strain);
+        HistoryPoint {
+            stage,
+            ubar,
+            g: -strain.yy,
+            strain: *strain,
+            stress: h.stress,
+            sigma11_mpa,
+            sigma22_mpa,
+            k0,
+            void_ratio: (1.0 + self.geometry.initial_void_ratio) * jacobian - 1.0,
+            g_v: strain.trace(),
+            elastic_energy: h.energy,
+            work,
+        }
+    }
+
+    /// The history point of a general strain: `det F = √det(I + 2G)` and the piston
+    /// displacement `ū = S(√(1 + 2G22) − 1)` of the vertical stretch.
+    fn general_point(&self, stage: usize, strain: &Sym2, h: &Homogenized) -> HistoryPoint {
+        let (c11, c22, c12) = (1.0 + 2.0 * strain.xx, 1.0 + 2.0 * strain.yy, 2.0 * strain.xy);
+        let jacobian = (c11 * c22 - c12 * c12).sqrt();
+        let ubar = self.geometry.side * (c22.sqrt() - 1.0);
+        self.point_of(stage, strain, ubar, jacobian, h)
+    }
+
+    fn commit(&mut self, point: HistoryPoint, history: &mut History<L::State>) {
+        std::mem::swap(&mut self.states, &mut self.trial);
+        self.peak_sigma22 = self.peak_sigma22.max(point.sigma22_mpa.abs());
+        self.point = point;
+        self.steps += 1;
+        history.points.push(point);
+    }
+
+    fn snapshot(&self, k: usize, history: &mut History<L::State>) {
+        let fields = self.homogenizer.fields(&self.point.strain, &self.states);
+        history.snapshots.push(Snapshot { stage: k, g: self.point.g, fields });
+    }
+
+    fn trial(&mut self, g: &Sym2) -> Result<Homogenized, StepError<L::Error>> {
+        self.homogenizer.step(g, &self.states, &mut self.trial)
+    }
+
+    // ----- Mixed path stages ---------------------------------------------------------------
+
+    fn validate_path(&self, k: usize, stage: &PathStage) -> Result<(), SolverError<L::Error>> {
+        let invalid = |field: &'static str, value: f64, expected: &'static str| {
+            Err(SolverError::InvalidStage { stage: k, field, value, expected })
+        };
+        if !(stage.max_step.is_finite() && stage.max_step > 0.0) {
+            return invalid("max_step", stage.max_step, "a strain increment > 0");
+        }
+        const NAMES: [(&str, &str); 3] = [("g11", "s11"), ("g22", "s22"), ("g12", "s12")];
+        for (c, (gname, sname)) in stage.controls.iter().zip(NAMES) {
+            match *c {
+                Control::Strain(v) if !v.is_finite() => {
+                    return invalid(gname, v, "a finite strain");
+                }
+                Control::Stress(v) if !v.is_finite() => {
+                    return invalid(sname, v, "a finite stress in N/m");
+                }
+                _ => {}
+            }
+        }
+        if let Control::Strain(g22) = stage.controls[1] {
+            if g22 <= -0.5 {
+                return invalid("g22", g22, "G22 > -0.5 (a vertical strain G < 0.5)");
+            }
+        }
+        if let Control::Strain(g11) = stage.controls[0] {
+            if g11 <= -0.5 {
+                return invalid("g11", g11, "G11 > -0.5 (det F > 0)");
+            }
+        }
+        if self.homogenizer.grid().reduction() == Reduction::Quadrant
+            && stage.controls[2] != Control::Strain(0.0)
+        {
+            return invalid(
+                "g12",
+                match stage.controls[2] {
+                    Control::Strain(v) | Control::Stress(v) => v,
+                },
+                "G12 = 0 on a quadrant-reduced grid (use an antipodal grid for shear)",
+            );
+        }
+        for &s in &stage.snapshots {
+            if !(s > 0.0 && s <= 1.0) {
+                return invalid("snapshots", s, "fractions of the stage in (0, 1]");
+            }
+        }
+        Ok(())
+    }
+
+    fn run_path(
+        &mut self,
+        k: usize,
+        stage: &PathStage,
+        history: &mut History<L::State>,
+        observer: &mut dyn FnMut(&HistoryPoint),
+    ) -> Result<(), MixedError<L::Error>> {
+        self.validate_path(k, stage)?;
+        let g0 = self.point.strain;
+        let s0 = self.point.stress;
+        let unknown: Vec<usize> =
+            (0..3).filter(|&i| matches!(stage.controls[i], Control::Stress(_))).collect();
+        let known: Vec<usize> =
+            (0..3).filter(|&i| matches!(stage.controls[i], Control::Strain(_))).collect();
+        let target = |i: usize| match stage.controls[i] {
+            Control::Strain(v) | Control::Stress(v) => v,
+        };
+        let mut snapshots: Vec<f64> = stage.snapshots.clone();
+        snapshots.sort_by(f64::total_cmp);
+        snapshots.dedup();
+        let mut next_snapshot = 0;
+
+        // The nominal step from the strain-controlled components; stress-only stages start
+        // from one step and are cut to the strain bound by the predictor.
+        let largest = known.iter().map(|&i| (target(i) - get(&g0, i)).abs()).fold(0.0, f64::max);
+        let nominal = 1.0 / (largest / stage.max_step).ceil().max(1.0);
+        let mut dt = nominal;
+        let mut t = 0.0;
+        let mut tangent = self.stress_tangent(&g0, &self.states, &self.states);
+        let modulus = (0..3).map(|i| tangent[i][i].abs()).fold(0.0, f64::max);
+        let stress_scale = unknown
+            .iter()
+            .map(|&i| target(i).abs().max(get(&s0, i).abs()))
+            .fold(modulus * stage.max_step, f64::max);
+        let tol = NEWTON_TOL * stress_scale;
+
+        while t < 1.0 {
+            let mut cuts = 0;
+            loop {
+                let mut t_to = (t + dt).min(1.0);
+                if let Some(&s) = snapshots.get(next_snapshot) {
+                    t_to = t_to.min(s);
+                }
+                let at = |t: f64| -> (Sym2, [f64; 3]) {
+                    let mut g = self.point.strain;
+                    let mut s = [0.0; 3];
+                    for (i, control) in stage.controls.iter().enumerate() {
+                        let (a, b) = match *control {
+                            Control::Strain(v) => (get(&g0, i), v),
+                            Control::Stress(v) => (get(&s0, i), v),
+                        };
+                        // The end of the stage is its target exactly, not a rounded sum.
+                        let v = if t == 1.0 { b } else { a + t * (b - a) };
+                        match control {
+                            Control::Strain(_) => set(&mut g, i, v),
+                            Control::Stress(_) => s[i] = v,
+                        }
+                    }
+                    (g, s)
+                };
+                let (mut g_guess, s_target) = at(t_to);
+                // Predictor: the tangent of the last converged step, J_uu Δx = ΔS* − J_uk Δg.
+                let mut rhs = [0.0; 3];
+                let mut block = [[0.0; 3]; 3];
+                for (a, &i) in unknown.iter().enumerate() {
+                    rhs[a] = s_target[i] - get(&self.point.stress, i);
+                    for &j in &known {
+                        rhs[a] -= tangent[i][j] * (get(&g_guess, j) - get(&self.point.strain, j));
+                    }
+                    for (b, &j) in unknown.iter().enumerate() {
+                        block[a][b] = tangent[i][j];
+                    }
+                }
+                let predicted = if unknown.is_empty() {
+                    Some([0.0; 3])
+                } else {
+                    solve_small(unknown.len(), block, rhs)
+                };
+                if let Some(dx) = predicted {
+                    let largest = dx.iter().map(|v| v.abs()).fold(0.0, f64::max);
+                    if largest > stage.max_step && cuts <= self.max_cuts {
+                        // Shrink the step so that the predicted increment fits, then retry.
+                        dt = (t_to - t) * 0.9 * stage.max_step / largest;
+                        cuts += 1;
+                        continue;
+                    }
+                    for (a, &i) in unknown.iter().enumerate() {
+                        set(&mut g_guess, i, get(&self.point.strain, i) + dx[a]);
+                    }
+                }
+                match self.solve_step(&unknown, g_guess, &s_target, tol, stage.max_step) {
+                    Ok((g, h, j)) => {
+                        let p = self.general_point(k, &g, &h);
+                        self.commit(p, history);
+                        observer(&p);
+                        tangent = j;
+                        t = t_to;
+                        if snapshots.get(next_snapshot) == Some(&t) {
+                            self.snapshot(k, history);
+                            next_snapshot += 1;
+                        }
+                        dt = (2.0 * dt).min(nominal);
+                        break;
+                    }
+                    Err(_) if cuts < self.max_cuts => {
+                        dt = 0.5 * (t_to - t);
+                        cuts += 1;
+                    }
+                    Err(e) => {
+                        let step = self.steps + 1;
+                        return Err(match e {
+                            Attempt::Law(source) => MixedError::Solver(SolverError::StepFailed {
+                                stage: k,
+                                step,
+                                g_from: self.point.g,
+                                g_to: -g_guess.yy,
+                                cuts,
+                                source,
+                            }),
+                            Attempt::Kinematics(source) => {
+                                MixedError::Solver(SolverError::Kinematics { stage: k, source })
+                            }
+                            Attempt::Newton { reason, residual } => MixedError::NotConverged {
+                                stage: k,
+                                step,
+                                t_from: t,
+                                t_to,
+                                cuts,
+                                reason,
+                                residual,
+                            },
+                        });
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Newton on the stress residual of the `unknown` components from the guess `g`, with a
+    /// backtracking line search, admissibility of every iterate and the increment bound.
+    /// Leaves the trial states at the solution and returns it with its stress and tangent.
+    fn solve_step(
+        &mut self,
+        unknown: &[usize],
+        mut g: Sym2,
+        s_target: &[f64; 3],
+        tol: f64,
+        max_step: f64,
+    ) -> Result<(Sym2, Homogenized, Tangent3), Attempt<L::Error>> {
+        if !admissible(&g) {
+            return Err(Attempt::Kinematics(KinematicsError::NonPositiveJacobian {
+                det: (1.0 + 2.0 * g.xx) * (1.0 + 2.0 * g.yy) - 4.0 * g.xy * g.xy,
+            }));
+        }
+        let residual = |h: &Homogenized| -> ([f64; 3], f64) {
+            let mut r = [0.0; 3];
+            let mut norm = 0.0f64;
+            for (a, &i) in unknown.iter().enumerate() {
+                r[a] = get(&h.stress, i) - s_target[i];
+                norm = norm.max(r[a].abs());
+            }
+            (r, norm)
+        };
+        let mut h = self.trial(&g).map_err(Attempt::Law)?;
+        let (mut r, mut norm) = residual(&h);
+        let mut iterations = 0;
+        while norm > tol {
+            if iterations == MAX_NEWTON {
+                return Err(Attempt::Newton { reason: "iteration limit", residual: norm });
+            }
+            iterations += 1;
+            let j = self.stress_tangent(&g, &self.states, &self.trial);
+            let mut block = [[0.0; 3]; 3];
+            for (a, &i) in unknown.iter().enumerate() {
+                for (b, &c) in unknown.iter().enumerate() {
+                    block[a][b] = j[i][c];
+                }
+            }
+            let Some(dx) = solve_small(unknown.len(), block, r.map(|v| -v)) else {
+                return Err(Attempt::Newton { reason: "singular tangent", residual: norm });
+            };
+            let mut lambda = 1.0;
+            let mut accepted = false;
+            for _ in 0..MAX_BACKTRACK {
+                let mut g_new = g;
+                for (a, &i) in unknown.iter().enumerate() {
+                    set(&mut g_new, i, get(&g, i) + lambda * dx[a]);
+                }
+                if admissible(&g_new) {
+                    if let Ok(h_new) = self.trial(&g_new) {
+                        let (r_new, norm_new) = residual(&h_new);
+                        if norm_new < norm {
+                            (g, h, r, norm) = (g_new, h_new, r_new, norm_new);
+                            accepted = true;
+                            break;
+                        }
+                    }
+                }
+                lambda *= 0.5;
+            }
+            if !accepted {
+                // Leave the trial states consistent with the best iterate before failing.
+                let _ = self.trial(&g);
+                return Err(Attempt::Newton {
+                    reason: "no descent along the Newton step",
+                    residual: norm,
+                });
+            }
+        }
+        for &i in unknown {
+            if (get(&g, i) - get(&self.point.strain, i)).abs() > max_step * (1.0 + 1e-9) {
+                return Err(Attempt::Newton {
+                    reason: "the solution moved a strain component by more than max_step",
+                    residual: norm,
+                });
+            }
+        }
+        let j = self.stress_tangent(&g, &self.states, &self.trial);
+        Ok((g, h, j))
+    }
+
+    // ----- Oedometric stages (as in MaterialPoint) -----------------------------------------
+
+    fn trial_oedometric(
+        &mut self,
+        g: f64,
+    ) -> Result<(OedometricState, Homogenized), TrialError<L::Error>> {
+        let os = self.oedometer.at_vertical_strain(g).map_err(TrialError::Kinematics)?;
+        let h = self.trial(&os.strain).map_err(TrialError::Step)?;
+        Ok((os, h))
+    }
+
+    fn oedometric_point(&self, k: usize, os: &OedometricState, h: &Homogenized) -> HistoryPoint {
+        let mut p = self.point_of(k, &os.strain, os.ubar, os.jacobian(), h);
+        p.g = os.vertical_strain;
+        p
+    }
+
+    fn stop_value(until: Stop, kind: StageKind, s22_start: f64, p: &HistoryPoint) -> Option<f64> {
+        match until {
+            Stop::Strain(_) => None,
+            Stop::Sigma22Mpa(t) => Some(kind.sign() * (p.sigma22_mpa - t)),
+            Stop::S22Zero => Some(p.stress.yy),
+            Stop::PeakFraction(f) => Some(p.stress.yy - f * s22_start),
+        }
+    }
+
+    fn validate_oedometric(
+        &self,
+        k: usize,
+        stage: &Stage,
+        s22_start: f64,
+    ) -> Result<(), SolverError<L::Error>> {
+        let invalid = |field: &'static str, value: f64, expected: &'static str| {
+            Err(SolverError::InvalidStage { stage: k, field, value, expected })
+        };
+        if self.point.strain.xx != 0.0 || self.point.strain.xy != 0.0 {
+            return invalid(
+                "kind",
+                self.point.strain.xx.abs().max(self.point.strain.xy.abs()),
+                "G11 = G12 = 0 at the start of a piston-driven stage (use a mixed stage)",
+            );
+        }
+        if !(stage.max_step.is_finite() && stage.max_step > 0.0) {
+            return invalid("max_step", stage.max_step, "a strain increment > 0");
+        }
+        let sign = stage.kind.sign();
+        let g = self.point.g;
+        match (stage.kind, stage.until) {
+            (_, Stop::Strain(t)) => {
+                if !t.is_finite() || t >= 0.5 {
+                    return invalid("until.strain", t, "a vertical strain G < 0.5");
+                }
+                if sign * (t - g) < 0.0 {
+                    return invalid(
+                        "until.strain",
+                        t,
+                        "a strain beyond the current G in the stage's direction",
+                    );
+                }
+            }
+            (_, Stop::Sigma22Mpa(t)) => {
+                if !t.is_finite() {
+                    return invalid("until.sigma22_mpa", t, "a finite stress in MPa");
+                }
+            }
+            (StageKind::Load, Stop::S22Zero) => {
+                return invalid("until.s22", 0.0, "an unloading stage (S22 = 0 ends an unloading)");
+            }
+            (StageKind::Load, Stop::PeakFraction(f)) => {
+                return invalid("until.peak_fraction", f, "an unloading stage");
+            }
+            (StageKind::Unload, Stop::S22Zero | Stop::PeakFraction(_)) => {
+                if let Stop::PeakFraction(f) = stage.until {
+                    if !(f > 0.0 && f < 1.0) {
+                        return invalid("until.peak_fraction", f, "a fraction in (0, 1)");
+                    }
+                }
+                if s22_start >= 0.0 {
+                    return invalid(
+                        "until.s22",
+                        s22_start,
+                        "a compressed state (S22 < 0) to unload",
+                    );
+                }
+            }
+        }
+        for &s in &stage.snapshots {
+            if !s.is_finite() || s >= 0.5 {
+                return invalid("snapshots", s, "vertical strains G < 0.5");
+            }
+        }
+        Ok(())
+    }
+
+    fn run_oedometric(
+        &mut self,
+        k: usize,
+        stage: &Stage,
+        start: &HistoryPoint,
+        history: &mut History<L::State>,
+        observer: &mut dyn FnMut(&HistoryPoint),
+    ) -> Result<(), SolverError<L::Error>> {
+        let s22_start = start.stress.yy;
+        self.validate_oedometric(k, stage, s22_start)?;
+        let sign = stage.kind.sign();
+        let strain_target = match stage.until {
+            Stop::Strain(t) => Some(t),
+            _ => None,
+        };
+        let end = strain_target.unwrap_or(match stage.kind {
+            StageKind::Load => MAX_VERTICAL_STRAIN,
+            StageKind::Unload => MIN_VERTICAL_STRAIN,
+        });
+        let mut snapshots: Vec<f64> = stage
+            .snapshots
+            .iter()
+            .copied()
+            .filter(|&s| sign * (s - self.point.g) >= 0.0 && sign * (end - s) >= 0.0)
+            .collect();
+        snapshots.sort_by(|a, b| (sign * a).total_cmp(&(sign * b)));
+        snapshots.dedup();
+        let mut next_snapshot = 0;
+        let scale = match stage.until {
+            Stop::Sigma22Mpa(t) => t.abs().max(f64::MIN_POSITIVE),
+            _ => s22_start.abs().max(f64::MIN_POSITIVE),
+        };
+        loop {
+            while next_snapshot < snapshots.len() && snapshots[next_snapshot] == self.point.g {
+                self.snapshot(k, history);
+                next_snapshot += 1;
+            }
+            if self.point.g == end {
+                return match strain_target {
+                    Some(_) => Ok(()),
+                    None => Err(SolverError::StopNotReached {
+                        stage: k,
+                        condition: stage.until.to_string(),
+                        g: end,
+                    }),
+                };
+            }
+            let mut g_to = self.point.g + sign * stage.max_step;
+            for bound in snapshots.get(next_snapshot).into_iter().chain(std::iter::once(&end)) {
+                if sign * (g_to - bound) > 0.0 {
+                    g_to = *bound;
+                }
+            }
+            let (g_to, os, h) = self.attempt(k, g_to)?;
+            let p = self.oedometric_point(k, &os, &h);
+            let v = Self::stop_value(stage.until, stage.kind, s22_start, &p);
+            if let Some(v_to) = v.filter(|&v| v >= 0.0) {
+                let p = self.stop_exactly(k, stage, s22_start, g_to, v_to, scale)?;
+                self.commit(p, history);
+                observer(&p);
+                return Ok(());
+            }
+            self.commit(p, history);
+            observer(&p);
+        }
+    }
+
+    fn attempt(
+        &mut self,
+        k: usize,
+        mut g_to: f64,
+    ) -> Result<(f64, OedometricState, Homogenized), SolverError<L::Error>> {
+        let g_from = self.point.g;
+        let mut cuts = 0;
+        loop {
+            match self.trial_oedometric(g_to) {
+                Ok((os, h)) => return Ok((g_to, os, h)),
+                Err(e) if cuts >= self.max_cuts => {
+                    return Err(e.into_solver(k, self.steps + 1, g_from, g_to, cuts));
+                }
+                Err(_) => {
+                    g_to = g_from + 0.5 * (g_to - g_from);
+                    cuts += 1;
+                }
+            }
+        }
+    }
+
+    fn stop_exactly(
+        &mut self,
+        k: usize,
+        stage: &Stage,
+        s22_start: f64,
+        g_to: f64,
+        v_to: f64,
+        scale: f64,
+    ) -> Result<HistoryPoint, SolverError<L::Error>> {
+        let g_from = self.point.g;
+        let v_from = Self::stop_value(stage.until, stage.kind, s22_start, &self.point)
+            .expect("a stress stop");
+        let step = self.steps + 1;
+        let mut eval = |g: f64| -> Result<f64, SolverError<L::Error>> {
+            let (os, h) =
+                self.trial_oedometric(g).map_err(|e| e.into_solver(k, step, g_from, g, 0))?;
+            let p = self.oedometric_point(k, &os, &h);
+            Ok(Self::stop_value(stage.until, stage.kind, s22_start, &p).expect("a stress stop"))
+        };
+        let (g_stop, _) = brent(&mut eval, g_from, v_from, g_to, v_to, STOP_TOL * scale, 200)?;
+        let (os, h) =
+            self.trial_oedometric(g_stop).map_err(|e| e.into_solver(k, step, g_from, g_stop, 0))?;
+        Ok(self.oedometric_point(k, &os, &h))
+    }
+}
+
+/// A failed oedometric trial step, before the driver knows its stage and step.
+enum TrialError<E> {
+    Kinematics(KinematicsError),
+    Step(StepError<E>),
+}
+
+impl<E> TrialError<E> {
+    fn into_solver(
+        self,
+        stage: usize,
+        step: usize,
+        g_from: f64,
+        g_to: f64,
+        cuts: usize,
+    ) -> SolverError<E> {
+        match self {
+            TrialError::Kinematics(source) => SolverError::Kinematics { stage, source },
+            TrialError::Step(source) => {
+                SolverError::StepFailed { stage, step, g_from, g_to, cuts, source }
+            }
+        }
+    }
+}
+
+// Matrix entries are compared by row and column index.
+#[allow(clippy::needless_range_loop)]
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{MaterialPoint, Program};
+    use gma_homogenizer::OrientationGrid;
+    use gma_law::{EffectSet, Elastic, Full, GmaLaw, PairState, Specimen};
+
+    type Linear = EffectSet<false, false, false, false, false>;
+
+    fn rel(a: f64, b: f64) -> f64 {
+        (a - b).abs() / a.abs().max(b.abs()).max(f64::MIN_POSITIVE)
+    }
+
+    #[test]
+    fn small_solver_agrees_with_faer() {
+        // Seeded pseudo-random, diagonally unbiased 3×3 systems of every size 1..=3.
+        let mut seed = 0x2545_f491_4f6c_dd1du64;
+        let mut next = || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        };
+        for case in 0..200 {
+            let n = 1 + case % 3;
+            let mut a = [[0.0; 3]; 3];
+            let mut b = [0.0; 3];
+            for i in 0..n {
+                for j in 0..n {
+                    a[i][j] = next() * 1e8;
+                }
+                b[i] = next() * 1e6;
+            }
+            let x = solve_small(n, a, b).expect("a random matrix is regular");
+            let m = faer::Mat::from_fn(n, n, |i, j| a[i][j]);
+            let rhs = faer::Mat::from_fn(n, 1, |i, _| b[i]);
+            use faer::linalg::solvers::{DenseSolveCore, Solve};
+            let lu = m.partial_piv_lu();
+            let reference = lu.solve(&rhs);
+            // Two backward-stable solvers agree to the condition number times round-off.
+            let cond = m.norm_l2() * lu.inverse().norm_l2();
+            for i in 0..n {
+                let scale = (0..n).map(|i| reference[(i, 0)].abs()).fold(0.0, f64::max);
+                assert!(
+                    (x[i] - reference[(i, 0)]).abs() <= 1e-14 * cond * scale,
+                    "case {case}: {x:?} vs faer {:?}",
+                    reference[(i, 0)]
+                );
+            }
+        }
+    }
+
+    /// The homogenised tangent against central differences of the homogenised update, at a
+    /// state with shear and damage, in every entry.
+    fn check_tangent<E: gma_law::Effects>(what: &str) {
+        let params = Specimen::Toyoura.params();
+        let law = GmaLaw::<E>::new(params).unwrap();
+        let grid = OrientationGrid::new(36, Reduction::Antipodal).unwrap();
+        let hom = Homogenizer::new(&law, &grid);
+        let point = MixedPoint::new(hom.clone(), Geometry::paper(&params)).unwrap();
+        let mut old = hom.virgin_states();
+        let mut new = old.clone();
+        // A loaded state first, so that the tangent is taken on an yielded, damaged state.
+        hom.step(&Sym2::new(-0.004, -0.01, 0.002), &old, &mut new).unwrap();
+        old.copy_from_slice(&new);
+        let g = Sym2::new(-0.005, -0.012, 0.0025);
+        hom.step(&g, &old, &mut new).unwrap();
+        let t = point.stress_tangent(&g, &old, &new);
+        let mut scratch = new.clone();
+        let h = 1e-8;
+        let modulus = params.k_c * params.l * params.l;
+        for k in 0..3 {
+            let (mut gp, mut gm) = (g, g);
+            set(&mut gp, k, get(&g, k) + h);
+            set(&mut gm, k, get(&g, k) - h);
+            let sp = hom.step(&gp, &old, &mut scratch).unwrap().stress;
+            let sm = hom.step(&gm, &old, &mut scratch).unwrap().stress;
+            for i in 0..3 {
+                let fd = (get(&sp, i) - get(&sm, i)) / (2.0 * h);
+                let err = (t[i][k] - fd).abs() / modulus.max(fd.abs());
+                assert!(err < 1e-5, "{what}: dS{i}/dG{k} analytic {:e} vs FD {fd:e}", t[i][k]);
+            }
+        }
+    }
+
+    #[test]
+    fn homogenised_tangent_matches_finite_differences() {
+        check_tangent::<Full>("full");
+        check_tangent::<Elastic>("elastic");
+        check_tangent::<EffectSet<true, true, true, true, false>>("damage, no plasticity");
+    }
+
+    fn linear_point(
+        law: &GmaLaw<Linear>,
+        grid: &OrientationGrid,
+    ) -> MixedPoint<'static, GmaLaw<Linear>> {
+        // The law and grid are leaked so that the point can be returned; tests only.
+        let law: &'static GmaLaw<Linear> = Box::leak(Box::new(law.clone()));
+        let grid: &'static OrientationGrid = Box::leak(Box::new(grid.clone()));
+        MixedPoint::new(Homogenizer::new(law, grid), Geometry::paper(law.params())).unwrap()
+    }
+
+    #[test]
+    fn linear_springs_follow_the_closed_form_under_mixed_control() {
+        // Linear springs, periodic trapezoid exact for these trigonometric moments:
+        // S11 = πL²[(3k/4 + k_τ) G11 + (k/4 − k_τ) G22], S12 = πL²(k/2 + 2k_τ) G12.
+        let p = Specimen::Toyoura.params();
+        let law = GmaLaw::<Linear>::new(p).unwrap();
+        let pi_l2 = std::f64::consts::PI * p.l * p.l;
+        let (k, kt) = (p.k_c, p.k_tau);
+
+        // Lateral stress free, vertical strain driven.
+        let grid = OrientationGrid::new(72, Reduction::Quadrant).unwrap();
+        let mut point = linear_point(&law, &grid);
+        let stage = PathStage {
+            controls: [Control::Stress(0.0), Control::Strain(-0.01), Control::Strain(0.0)],
+            max_step: 1e-3,
+            snapshots: vec![0.5],
+        };
+        let h = point.run(&[MixedStage::Path(stage)]).unwrap();
+        let end = h.points.last().unwrap();
+        let expected = -(k / 4.0 - kt) / (3.0 * k / 4.0 + kt) * -0.01;
+        assert!(rel(end.strain.xx, expected) < 1e-9, "G11 {} vs {expected}", end.strain.xx);
+        assert_eq!(end.strain.yy, -0.01);
+        assert_eq!(h.snapshots.len(), 1);
+
+        // Isotropic compression by stress: G11 = G22 = −p/(πL² k).
+        let mut point = linear_point(&law, &grid);
+        let s = -2.0e3;
+        let stage = PathStage {
+            controls: [Control::Stress(s), Control::Stress(s), Control::Strain(0.0)],
+            max_step: 1e-3,
+            snapshots: vec![],
+        };
+        let h = point.run(&[MixedStage::Path(stage)]).unwrap();
+        let end = h.points.last().unwrap();
+        let g_iso = s / (pi_l2 * k);
+        assert!(rel(end.strain.xx, g_iso) < 1e-9 && rel(end.strain.yy, g_iso) < 1e-9);
+        // The strain bound of max_step holds step by step.
+        assert!(h.points.windows(2).all(|w| (w[1].strain.xx - w[0].strain.xx).abs() <= 1e-3));
+
+        // Simple shear by stress on an antipodal grid.
+        let grid = OrientationGrid::new(72, Reduction::Antipodal).unwrap();
+        let mut point = linear_point(&law, &grid);
+        let stage = PathStage {
+            controls: [Control::Strain(0.0), Control::Strain(0.0), Control::Stress(500.0)],
+            max_step: 1e-3,
+            snapshots: vec![],
+        };
+        let end = *point.run(&[MixedStage::Path(stage)]).unwrap().points.last().unwrap();
+        let expected = 500.0 / (pi_l2 * (k / 2.0 + 2.0 * kt));
+        assert!(rel(end.strain.xy, expected) < 1e-9, "G12 {} vs {expected}", end.strain.xy);
+    }
+
+    #[test]
+    fn quadrant_grids_refuse_shear() {
+        let p = Specimen::Toyoura.params();
+        let law = GmaLaw::<Linear>::new(p).unwrap();
+        let grid = OrientationGrid::new(72, Reduction::Quadrant).unwrap();
+        let mut point = linear_point(&law, &grid);
+        let stage = PathStage {
+            controls: [Control::Strain(0.0), Control::Strain(0.0), Control::Stress(1.0)],
+            max_step: 1e-3,
+            snapshots: vec![],
+        };
+        match point.run(&[MixedStage::Path(stage)]) {
+            Err(MixedError::Solver(SolverError::InvalidStage { field: "g12", .. })) => {}
+            other => panic!("expected a refusal naming g12, got {other:?}"),
+        }
+    }
+
+    #[test]
+    fn nonlinear_elastic_stress_control_recovers_the_oedometric_strain() {
+        // The nonlinear elastic law is path independent, so prescribing the lateral stress the
+        // oedometer produced at G = 0.03 must bring G11 back to zero.
+        let p = Specimen::Toyoura.params();
+        let law = GmaLaw::<Elastic>::new(p).unwrap();
+        let grid = OrientationGrid::new(72, Reduction::Quadrant).unwrap();
+        let hom = Homogenizer::new(&law, &grid);
+        let mut oed = MaterialPoint::new(hom.clone(), Geometry::paper(&p)).unwrap();
+        let h = oed.run(&Program::new([Stage::load(Stop::Strain(0.03), 1e-3)])).unwrap();
+        let s11 = h.points.last().unwrap().stress.xx;
+        let mut point = MixedPoint::new(hom, Geometry::paper(&p)).unwrap();
+        let stage = PathStage {
+            controls: [Control::Stress(s11), Control::Strain(-0.03), Control::Strain(0.0)],
+            max_step: 1e-3,
+            snapshots: vec![],
+        };
+        let end = *point.run(&[MixedStage::Path(stage)]).unwrap().points.last().unwrap();
+        assert!(end.strain.xx.abs() < 1e-10, "G11 = {:e}", end.strain.xx);
+        assert!(rel(end.stress.yy, h.points.last().unwrap().stress.yy) < 1e-8);
+    }
+
+    #[test]
+    fn oedometric_stages_and_resuming_reproduce_the_material_point() {
+        let p = Specimen::Toyoura.params();
+        let law = GmaLaw::<Full>::new(p).unwrap();
+        let grid = OrientationGrid::new(36, Reduction::Quadrant).unwrap();
+        let hom = Homogenizer::new(&law, &grid);
+        let stages = [
+            Stage::load(Stop::Sigma22Mpa(10.0), 2e-3),
+            Stage::unload(Stop::PeakFraction(0.05), 2e-3).with_snapshots([0.02]),
+            Stage::load(Stop::Strain(0.06), 2e-3),
+        ];
+        let mut reference = MaterialPoint::new(hom.clone(), Geometry::paper(&p)).unwrap();
+        let expected = reference.run(&Program::new(stages.clone())).unwrap();
+        let mixed: Vec<MixedStage> = stages.iter().cloned().map(MixedStage::Oedometric).collect();
+        let mut point = MixedPoint::new(hom.clone(), Geometry::paper(&p)).unwrap();
+        let got = point.run(&mixed).unwrap();
+        assert_eq!(got.points, expected.points, "the same steps, the same bits");
+        assert_eq!(got.stage_ends, expected.stage_ends);
+        assert_eq!(got.snapshots.len(), expected.snapshots.len());
+
+        // Resume in the middle of the unloading from the states saved there.
+        let cut = expected.stage_ends[0] + 3;
+        let mut first = MaterialPoint::new(hom.clone(), Geometry::paper(&p)).unwrap();
+        let mut partial = Program::new(stages[..1].iter().cloned());
+        let mut s = stages[1].clone();
+        s.until = Stop::Strain(expected.points[cut].g);
+        s.snapshots.clear();
+        partial.stages.push(s);
+        first.run(&partial).unwrap();
+        let saved: Vec<PairState> = first.states().to_vec();
+        let peak = expected.points[..=cut].iter().map(|q| q.sigma22_mpa.abs()).fold(0.0, f64::max);
+        let mut resumed =
+            MixedPoint::from_states(hom, Geometry::paper(&p), saved, *first.point(), peak).unwrap();
+        let start = expected.points[expected.stage_ends[0]];
+        let rest = resumed.run_observed(&mixed[1..], 1, Some(start), &mut |_| {}).unwrap();
+        let last = rest.points.last().unwrap();
+        let want = expected.points.last().unwrap();
+        assert!(
+            rel(last.stress.yy, want.stress.yy) < 1e-12,
+            "{} vs {}",
+            last.stress.yy,
+            want.stress.yy
+        );
+        assert_eq!(last.g, want.g);
+    }
+}
