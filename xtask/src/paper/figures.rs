@@ -3,7 +3,6 @@
 
 use std::path::{Path, PathBuf};
 
-use gma_homogenizer::OrientationGrid;
 use gma_law::{PairState, Specimen};
 use gma_report::{
     Axis, Column, LineFigure, LinePanel, PolarGrid, PolarPanel, RadialScale, Series, Table, Value,
@@ -83,7 +82,7 @@ impl Writer<'_> {
 }
 
 /// Writes every figure into `out` and returns them in the paper's order.
-pub fn write_all(out: &Path, runs: &[Run], grid: &OrientationGrid) -> anyhow::Result<Vec<Figure>> {
+pub fn write_all(out: &Path, runs: &[Run]) -> anyhow::Result<Vec<Figure>> {
     let mut w = Writer { out, figures: Vec::new() };
     fig3_to_6(&mut w, runs)?;
     fig7_8(&mut w, runs)?;
@@ -94,14 +93,14 @@ pub fn write_all(out: &Path, runs: &[Run], grid: &OrientationGrid) -> anyhow::Re
     ] {
         let run = find(runs, Purpose::TwoCycles(stop), Specimen::Toyoura);
         fig11(&mut w, run, suffix, note)?;
-        polar_figures(&mut w, run, grid, suffix, note)?;
+        polar_figures(&mut w, run, suffix, note)?;
     }
     Ok(w.figures)
 }
 
 fn fig3_to_6(w: &mut Writer<'_>, runs: &[Run]) -> anyhow::Result<()> {
     let peak_runs: Vec<&Run> =
-        Specimen::ALL.iter().map(|&s| find(runs, Purpose::Peak(22.5), s)).collect();
+        Specimen::ALL.iter().map(|&s| find(runs, Purpose::Fig3, s)).collect();
     let rows = |f: &dyn Fn(&HistoryPoint) -> Vec<Value>, loading_only: bool| {
         peak_runs
             .iter()
@@ -356,13 +355,7 @@ fn in_window(g: f64, (lo, hi): (f64, f64)) -> bool {
     g >= lo - 1e-12 && g <= hi + 1e-12
 }
 
-fn polar_figures(
-    w: &mut Writer<'_>,
-    run: &Run,
-    grid: &OrientationGrid,
-    suffix: &str,
-    note: &str,
-) -> anyhow::Result<()> {
+fn polar_figures(w: &mut Writer<'_>, run: &Run, suffix: &str, note: &str) -> anyhow::Result<()> {
     for (name, unit, fig, value) in FIELDS {
         let id = format!("{fig}{suffix}");
         let title = format!(
@@ -389,7 +382,7 @@ fn polar_figures(
                 }
                 for snap in in_panel.iter().take(LEVELS_PER_WINDOW) {
                     let values: Vec<f64> = snap.fields.iter().map(value).collect();
-                    let curve = grid.expand(&values);
+                    let curve = run.grid.expand(&values);
                     for &(theta, v) in &curve {
                         rows.push(vec![
                             Value::from(*stage),

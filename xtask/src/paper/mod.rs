@@ -11,7 +11,6 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::{Context, bail};
-use gma_homogenizer::OrientationGrid;
 
 /// Options of `reproduce-paper`.
 #[derive(Debug, clap::Args)]
@@ -28,9 +27,6 @@ pub struct Args {
     #[arg(long, conflicts_with = "check")]
     bless: bool,
 }
-
-/// The grid of the paper's figures.
-const N_THETA: usize = 360;
 
 fn workspace_root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -51,17 +47,23 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     };
     std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
 
-    let grid = OrientationGrid::new(N_THETA, OrientationGrid::best_reduction(N_THETA, true))?;
     let start = Instant::now();
-    let all = runs::run_all(&grid)?;
+    let all = runs::run_all(&root.join("fixtures/scenes"))?;
+    let n_theta = all[0].grid.n_theta();
+    if let Some(r) = all.iter().find(|r| r.grid.n_theta() != n_theta) {
+        bail!(
+            "the paper's scenes use one grid: found N_theta = {} and {n_theta}",
+            r.grid.n_theta()
+        );
+    }
     let simulate_s = start.elapsed().as_secs_f64();
     let draw = Instant::now();
-    let figures = figures::write_all(&out, &all, &grid)?;
+    let figures = figures::write_all(&out, &all)?;
     let draw_s = draw.elapsed().as_secs_f64();
     let total = start.elapsed().as_secs_f64();
-    let summary = summary::summary(&all, N_THETA, total);
+    let summary = summary::summary(&all, n_theta, total);
     gma_report::write_json(out.join("summary.json"), &summary)?;
-    report::write(&out, &all, &figures, &grid, simulate_s, draw_s)?;
+    report::write(&out, &all, &figures, simulate_s, draw_s)?;
     eprintln!(
         "{} figures in {}: simulations {:.2} s, drawing {:.2} s",
         figures.len(),

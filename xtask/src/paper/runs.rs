@@ -1,16 +1,17 @@
-//! The simulations behind the paper's figures (`MODEL.md` §8), run in parallel over the
-//! independent runs.
+//! The simulations behind the paper's figures (`MODEL.md` §8): the scene files of
+//! `fixtures/scenes/`, run in parallel over the independent runs.
 
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
 
-use anyhow::Context;
+use anyhow::{Context, bail};
 use gma_homogenizer::{Homogenizer, OrientationGrid};
-use gma_law::{Full, GmaLaw, PairState, Specimen};
-use gma_solver::{Geometry, History, MaterialPoint, Program, Stage, Stop};
+use gma_law::{EffectFlags, Full, GmaLaw, PairState, Specimen};
+use gma_scene::Scene;
+use gma_solver::{History, MaterialPoint, MixedStage, Program, Stop};
 use rayon::prelude::*;
 
-/// The largest strain increment of the paper's protocols.
-pub const MAX_STEP: f64 = 1e-4;
 /// The peaks of Figs. 7–8 (MPa).
 pub const PEAKS_MPA: [f64; 4] = [5.0, 10.0, 15.0, 22.5];
 /// The strain windows of the polar figures' columns.
@@ -18,15 +19,45 @@ pub const WINDOWS: [(f64, f64); 4] = [(0.0, 0.025), (0.025, 0.05), (0.05, 0.075)
 /// Strain levels per window.
 pub const LEVELS_PER_WINDOW: usize = 10;
 
-/// What a run is for.
+/// What a run is for, read from its scene file's name in `fixtures/scenes/`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Purpose {
-    /// Figs. 3–8: load to a peak σ22 (MPa), unload to S22 = 0.
+    /// `fig3-<specimen>.toml` (Figs. 3–6 and the peak numbers): load to 22.5 MPa, unload.
+    Fig3,
+    /// `fig7-<specimen>-peak<P>.toml` (Figs. 7–8): load to a peak σ22 (MPa), unload.
     Peak(f64),
-    /// Figs. 9–10: load to G = 0.05, on to G = 0.1, unload to S22 = 0.
+    /// `fig9-<specimen>.toml` (Figs. 9–10): load to G = 0.05, on to G = 0.1, unload.
     Strain,
-    /// Fig. 11: two cycles to G = 0.1; the unloading stop is the variant.
+    /// `fig11-two-cycles-<variant>.toml` (Figs. 11–16): two cycles to G = 0.1; the unloading
+    /// stop is the variant.
     TwoCycles(Stop),
+}
+
+impl Purpose {
+    /// The purpose and specimen of a scene file name, if it is one of the paper's.
+    fn of_file(stem: &str) -> Option<(Purpose, Specimen)> {
+        let specimen_of = |name: &str| Specimen::from_name(name);
+        if let Some(rest) = stem.strip_prefix("fig3-") {
+            return specimen_of(rest).map(|s| (Purpose::Fig3, s));
+        }
+        if let Some(rest) = stem.strip_prefix("fig9-") {
+            return specimen_of(rest).map(|s| (Purpose::Strain, s));
+        }
+        if let Some(rest) = stem.strip_prefix("fig7-") {
+            let (name, peak) = rest.rsplit_once("-peak")?;
+            let peak: f64 = peak.replace('p', ".").parse().ok()?;
+            return specimen_of(name).map(|s| (Purpose::Peak(peak), s));
+        }
+        match stem {
+            "fig11-two-cycles-s22-zero" => {
+                Some((Purpose::TwoCycles(Stop::S22Zero), Specimen::Toyoura))
+            }
+            "fig11-two-cycles-peak-fraction" => {
+                Some((Purpose::TwoCycles(Stop::PeakFraction(0.01)), Specimen::Toyoura))
+            }
+            _ => None,
+        }
+    }
 }
 
 /// One run: its purpose, its specimen and its results.
@@ -36,6 +67,8 @@ pub struct Run {
     pub purpose: Purpose,
     /// The specimen.
     pub specimen: Specimen,
+    /// The grid it ran on.
+    pub grid: OrientationGrid,
     /// The history of all stages, stage indices global.
     pub history: History<PairState>,
     /// The converged states at the end of each stage.
@@ -46,56 +79,57 @@ pub struct Run {
     pub seconds: f64,
 }
 
-/// The strain levels of the polar snapshots: ten equally spaced in each window, ends
-/// included.
-pub fn snapshot_levels() -> Vec<f64> {
-    let mut levels: Vec<f64> = WINDOWS
-        .iter()
-        .flat_map(|&(lo, hi)| {
-            (0..LEVELS_PER_WINDOW)
-                .map(move |k| lo + (hi - lo) * k as f64 / (LEVELS_PER_WINDOW - 1) as f64)
-        })
-        .collect();
-    levels.sort_by(f64::total_cmp);
-    levels.dedup();
-    levels
+/// A paper scene: its file, what it is for, and the scene itself.
+struct PaperScene {
+    path: PathBuf,
+    purpose: Purpose,
+    specimen: Specimen,
+    scene: Scene,
 }
 
-fn stages(purpose: Purpose) -> Vec<Stage> {
-    match purpose {
-        Purpose::Peak(p) => {
-            vec![Stage::load(Stop::Sigma22Mpa(p), MAX_STEP), Stage::unload(Stop::S22Zero, MAX_STEP)]
+/// Reads the paper's scenes from `dir`: the protocols live there and nowhere else.
+fn read_scenes(dir: &Path) -> anyhow::Result<Vec<PaperScene>> {
+    let mut scenes = Vec::new();
+    let mut paths: Vec<PathBuf> = std::fs::read_dir(dir)
+        .with_context(|| format!("reading the paper's scenes in {}", dir.display()))?
+        .map(|e| e.map(|e| e.path()))
+        .collect::<Result<_, _>>()?;
+    paths.sort();
+    for path in paths {
+        let Some(stem) = path.file_stem().and_then(|s| s.to_str()) else { continue };
+        let Some((purpose, specimen)) = Purpose::of_file(stem) else { continue };
+        let scene =
+            Scene::from_path(&path).with_context(|| format!("reading {}", path.display()))?;
+        if scene.effects != EffectFlags::default() || !scene.oedometric_only() {
+            bail!("{}: the paper's scenes run the full model in the oedometer", path.display());
         }
-        Purpose::Strain => vec![
-            Stage::load(Stop::Strain(0.05), MAX_STEP),
-            Stage::load(Stop::Strain(0.1), MAX_STEP),
-            Stage::unload(Stop::S22Zero, MAX_STEP),
-        ],
-        Purpose::TwoCycles(unload) => {
-            let levels = snapshot_levels();
-            vec![
-                Stage::load(Stop::Strain(0.1), MAX_STEP).with_snapshots(levels.clone()),
-                Stage::unload(unload, MAX_STEP).with_snapshots(levels.clone()),
-                Stage::load(Stop::Strain(0.1), MAX_STEP).with_snapshots(levels.clone()),
-                Stage::unload(unload, MAX_STEP).with_snapshots(levels),
-            ]
+        if scene.preset != Some(specimen) {
+            bail!("{}: expected the {} preset", path.display(), specimen.name());
         }
+        scenes.push(PaperScene { path, purpose, specimen, scene });
     }
+    Ok(scenes)
 }
 
-/// Runs the stages of `purpose` one at a time, so that the states at each stage end are kept,
+/// Runs the stages of a scene one at a time, so that the states at each stage end are kept,
 /// and joins their histories.
-fn run_one(purpose: Purpose, specimen: Specimen, grid: &OrientationGrid) -> anyhow::Result<Run> {
+fn run_one(ps: &PaperScene) -> anyhow::Result<Run> {
     let start = Instant::now();
-    let params = specimen.params();
-    let law = GmaLaw::<Full>::new(params)?;
-    let mut point = MaterialPoint::new(Homogenizer::new(&law, grid), Geometry::paper(&params))?;
+    let (purpose, specimen, scene) = (ps.purpose, ps.specimen, &ps.scene);
+    let grid = scene.grid()?;
+    let law = GmaLaw::<Full>::new(scene.params)?.with_max_iterations(scene.solver.max_iterations);
+    let mut point = MaterialPoint::new(Homogenizer::new(&law, &grid), scene.geometry)?
+        .with_max_cuts(scene.solver.max_cuts);
     let mut history: Option<History<PairState>> = None;
     let mut stage_states = Vec::new();
-    for (k, stage) in stages(purpose).into_iter().enumerate() {
+    let stages = scene.stages.iter().map(|s| match s {
+        MixedStage::Oedometric(stage) => stage.clone(),
+        MixedStage::Path(_) => unreachable!("checked by read_scenes"),
+    });
+    for (k, stage) in stages.enumerate() {
         let mut part = point
             .run(&Program::new([stage]))
-            .with_context(|| format!("{} {purpose:?}, stage {k}", specimen.name()))?;
+            .with_context(|| format!("{}, stage {k}", ps.path.display()))?;
         stage_states.push(point.states().to_vec());
         for p in &mut part.points {
             p.stage = k;
@@ -115,45 +149,56 @@ fn run_one(purpose: Purpose, specimen: Specimen, grid: &OrientationGrid) -> anyh
             }
         });
     }
+    let steps = point.steps();
+    drop(point);
     Ok(Run {
         purpose,
         specimen,
+        grid,
         history: history.expect("every purpose has stages"),
         stage_states,
-        steps: point.steps(),
+        steps,
         seconds: start.elapsed().as_secs_f64(),
     })
 }
 
-/// Every run behind the paper's figures, in a fixed order, with a progress line per run on
-/// stderr.
-pub fn run_all(grid: &OrientationGrid) -> anyhow::Result<Vec<Run>> {
-    let mut specs: Vec<(Purpose, Specimen)> = Vec::new();
-    for specimen in Specimen::ALL {
-        for peak in PEAKS_MPA {
-            specs.push((Purpose::Peak(peak), specimen));
-        }
-        specs.push((Purpose::Strain, specimen));
-    }
-    specs.push((Purpose::TwoCycles(Stop::S22Zero), Specimen::Toyoura));
-    specs.push((Purpose::TwoCycles(Stop::PeakFraction(0.01)), Specimen::Toyoura));
-    let total = specs.len();
-    let done = std::sync::atomic::AtomicUsize::new(0);
-    specs
-        .into_par_iter()
-        .map(|(purpose, specimen)| {
-            let run = run_one(purpose, specimen, grid)?;
-            let k = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
+/// Every run of the paper's scenes in `dir`, in file order, with a progress line per run on
+/// stderr. The runs are independent and run in parallel.
+pub fn run_all(dir: &Path) -> anyhow::Result<Vec<Run>> {
+    let scenes = read_scenes(dir)?;
+    let total = scenes.len();
+    let done = AtomicUsize::new(0);
+    let runs: Vec<Run> = scenes
+        .par_iter()
+        .map(|ps| {
+            let run = run_one(ps)?;
+            let k = done.fetch_add(1, Ordering::Relaxed) + 1;
             eprintln!(
-                "[{k:2}/{total}] {:<12} {:<28} {:6} steps {:7.3} s",
-                specimen.name(),
-                format!("{purpose:?}"),
+                "[{k:2}/{total}] {:<40} {:6} steps {:7.3} s",
+                ps.path.file_name().map(|n| n.to_string_lossy()).unwrap_or_default(),
                 run.steps,
                 run.seconds
             );
             Ok(run)
         })
-        .collect()
+        .collect::<anyhow::Result<_>>()?;
+    // Every figure needs its runs: fail here, naming the missing file, rather than in a figure.
+    for s in Specimen::ALL {
+        for purpose in [Purpose::Fig3, Purpose::Strain]
+            .into_iter()
+            .chain(PEAKS_MPA.iter().map(|&p| Purpose::Peak(p)))
+        {
+            if !runs.iter().any(|r| r.purpose == purpose && r.specimen == s) {
+                bail!("{}: no scene for {purpose:?} of {}", dir.display(), s.name());
+            }
+        }
+    }
+    for stop in [Stop::S22Zero, Stop::PeakFraction(0.01)] {
+        if !runs.iter().any(|r| r.purpose == Purpose::TwoCycles(stop)) {
+            bail!("{}: no two-cycle scene stopping at {stop}", dir.display());
+        }
+    }
+    Ok(runs)
 }
 
 /// The run of `purpose` for `specimen`.
@@ -161,7 +206,7 @@ pub fn run_all(grid: &OrientationGrid) -> anyhow::Result<Vec<Run>> {
 /// # Panics
 /// If there is no such run (a programming error of the figure code).
 #[track_caller]
-pub fn find<'a>(runs: &'a [Run], purpose: Purpose, specimen: Specimen) -> &'a Run {
+pub fn find(runs: &[Run], purpose: Purpose, specimen: Specimen) -> &Run {
     runs.iter()
         .find(|r| r.purpose == purpose && r.specimen == specimen)
         .unwrap_or_else(|| panic!("no run {purpose:?} for {}", specimen.name()))

@@ -33,8 +33,11 @@ fn every_effect_on_gives_the_core_bit_for_bit() {
     let grid = OrientationGrid::new(360, Reduction::Quadrant).unwrap();
     let mut point =
         MaterialPoint::new(Homogenizer::new(&law, &grid), Geometry::paper(&params)).unwrap();
-    let program =
-        Program::new([Stage::load(Stop::Strain(0.1), 1e-4), Stage::unload(Stop::S22Zero, 1e-4)]);
+    let program = Program::new([
+        Stage::load(Stop::Strain(0.05), 1e-4),
+        Stage::load(Stop::Strain(0.1), 1e-4),
+        Stage::unload(Stop::S22Zero, 1e-4),
+    ]);
     let core = point.run(&program).unwrap();
     assert_eq!(out.reduction, Reduction::Quadrant, "G12 = 0 throughout: the quadrant is used");
     assert_eq!(out.points, core.points);
