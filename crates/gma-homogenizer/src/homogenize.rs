@@ -18,9 +18,13 @@ pub enum Parallelism {
     Rayon,
 }
 
-/// Below this many computed nodes the rayon path runs sequentially: spawning a parallel
-/// iterator from the main thread costs about 15 µs here, which pays off only above roughly
-/// 500–1000 directions of full-model work (measured by the `step` bench of `gma-solver`).
+/// Below this many computed nodes the rayon path runs sequentially. Measured by this crate's
+/// `step` bench (a loading step of the full law, 2 cores, medians): with the chunks of
+/// [`CHUNK`] directions, rayon gains nothing on one chunk (91 nodes: 21.7 against 22.5 µs),
+/// 4 % on three (257 nodes: 58.3 against 60.8 µs, the chunks do not split evenly over two
+/// threads), 1.79× on nine (1025 nodes: 151 against 270 µs) and 1.98× on 4097 nodes (0.54
+/// against 1.06 ms). The threshold therefore sits where a grid has enough chunks to keep
+/// both cores busy.
 pub const DEFAULT_PARALLEL_THRESHOLD: usize = 1024;
 
 /// The directions are summed in fixed chunks of this size, whatever the parallelism, and the

@@ -150,6 +150,95 @@ where
     }))
 }
 
+/// As [`decreasing_root`], but Newton's method starts at `lo` itself, whose residual and
+/// derivative `start = (g(lo), g'(lo))` the caller already has, so a good start costs no
+/// evaluation at a trial upper end. `hi_guess > lo` is only evaluated when a Newton step is
+/// rejected before any upper end is known; it is then moved right by doubling as in
+/// [`decreasing_root`].
+pub(crate) fn decreasing_root_from<E, F>(
+    mut g: F,
+    lo: f64,
+    start: (f64, f64),
+    hi_guess: f64,
+    settings: Settings,
+) -> Result<Result<Root, RootFailure>, E>
+where
+    F: FnMut(f64) -> Result<(f64, f64), E>,
+{
+    debug_assert!(start.0 > 0.0 && hi_guess > lo);
+    let (mut lo, mut g_lo) = (lo, start.0);
+    // No upper end is known until a residual ≤ 0 has been seen.
+    let (mut hi, mut g_hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    let (mut trial_hi, mut step) = (hi_guess, hi_guess - lo);
+    let (mut x, mut gx, mut dx) = (lo, start.0, start.1);
+    let mut best = g_lo.abs();
+    let mut previous_abs = f64::INFINITY;
+    let mut expansions = 0;
+    for iteration in 1..=settings.max_iterations {
+        let newton = x - gx / dx;
+        let shrinking = gx.abs() <= 0.5 * previous_abs;
+        let next = if dx < 0.0 && newton > lo && newton < hi && shrinking {
+            newton
+        } else if hi.is_finite() {
+            bisect(lo, hi)
+        } else {
+            trial_hi
+        };
+        if next <= lo || next >= hi {
+            // The bracket is two adjacent floats: the root is resolved to the last bit.
+            let (x_best, g_best) = if g_lo.abs() < g_hi.abs() { (lo, g_lo) } else { (hi, g_hi) };
+            return Ok(if g_best.abs() <= settings.accept {
+                Ok(Root { x: x_best })
+            } else {
+                Err(RootFailure {
+                    reason: "the bracket collapsed with a residual above tolerance",
+                    iterations: iteration,
+                    residual: g_best,
+                })
+            });
+        }
+        previous_abs = gx.abs();
+        x = next;
+        (gx, dx) = g(x)?;
+        if !gx.is_finite() {
+            return Ok(Err(RootFailure {
+                reason: "the residual is not finite",
+                iterations: iteration,
+                residual: gx,
+            }));
+        }
+        best = best.min(gx.abs());
+        if gx.abs() <= settings.tol {
+            return Ok(Ok(Root { x }));
+        }
+        if gx > 0.0 {
+            lo = x;
+            g_lo = gx;
+            // Keep the trial upper end ahead of the bracket's lower end.
+            while !hi.is_finite() && trial_hi <= lo {
+                step *= 2.0;
+                trial_hi = lo + step;
+                expansions += 1;
+                if expansions > MAX_EXPANSIONS || !trial_hi.is_finite() {
+                    return Ok(Err(RootFailure {
+                        reason: "no sign change found: the residual stays positive",
+                        iterations: iteration,
+                        residual: gx,
+                    }));
+                }
+            }
+        } else {
+            hi = x;
+            g_hi = gx;
+        }
+    }
+    Ok(Err(RootFailure {
+        reason: "iteration limit reached",
+        iterations: settings.max_iterations,
+        residual: best,
+    }))
+}
+
 /// The bisection point of a bracket: geometric where the bracket spans more than a factor of
 /// four of positive numbers (damage in `y = tan(πD/2)` spans decades), arithmetic otherwise.
 fn bisect(lo: f64, hi: f64) -> f64 {
@@ -186,6 +275,31 @@ mod tests {
         // g(y) = 1 − y²/4 has its root at 2; a Newton step in D of tan² would wander off.
         let r = solve(|y| (1.0 - 0.25 * y * y, -0.5 * y), 0.0, 1e-3);
         assert!((r.x - 2.0).abs() < 1e-13);
+    }
+
+    fn solve_from(g: impl Fn(f64) -> (f64, f64), lo: f64, hi: f64) -> Root {
+        decreasing_root_from::<(), _>(|x| Ok(g(x)), lo, g(lo), hi, SETTINGS).unwrap().unwrap()
+    }
+
+    #[test]
+    fn newton_from_the_left_end_finds_a_cube_root() {
+        // Concave: the first Newton step from the left overshoots, and the bracket catches it.
+        let r = solve_from(|x| (2.0 - x * x * x, -3.0 * x * x), 0.5, 0.6);
+        assert!((r.x - 2f64.cbrt()).abs() < 1e-14);
+    }
+
+    #[test]
+    fn newton_from_the_left_end_expands_a_short_guess() {
+        // A zero derivative at the start rejects Newton, and the guess 0.1 is below the root 1:
+        // the trial upper end must be doubled until it brackets the root.
+        let r = solve_from(|x| (1.0 - x * x, -2.0 * x), 0.0, 0.1);
+        assert!((r.x - 1.0).abs() < 1e-13);
+    }
+
+    #[test]
+    fn newton_from_the_left_end_survives_a_wrong_derivative() {
+        let r = solve_from(|x| (1.0 - x, 1.0), 0.0, 0.3);
+        assert!((r.x - 1.0).abs() < 1e-13);
     }
 
     #[test]
