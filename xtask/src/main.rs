@@ -3,6 +3,7 @@
 
 use clap::{Parser, Subcommand};
 
+mod accuracy;
 mod paper;
 
 /// Project automation for gma.
@@ -17,10 +18,13 @@ struct Cli {
 enum Command {
     /// Regenerate the figure datasets of the paper.
     ReproducePaper(paper::Args),
+    /// Measure what accuracy costs in time (N_theta and step) and write docs/accuracy.md.
+    Accuracy(accuracy::Args),
 }
 
 fn main() -> anyhow::Result<()> {
     match Cli::parse().command {
         Command::ReproducePaper(args) => paper::run(&args),
+        Command::Accuracy(args) => accuracy::run_study(&args),
     }
 }
