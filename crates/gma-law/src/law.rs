@@ -520,11 +520,17 @@ impl<E: Effects> GmaLaw<E> {
             };
             Ok((phi, slope))
         };
-        let (phi0, _) = outer(0.0)?;
+        let (phi0, slope0) = outer(0.0)?;
         if phi0 <= tol {
             return inner(0.0);
         }
-        let hi = phi0 / (2.0 * a * self.p.sigma_cc);
+        // The explicit bound φ(0)/(2aσ_cc) ignores the force's own slope; with stiff Duffing
+        // springs and a small σ_cc it lies orders of magnitude beyond the root, where the inner
+        // tension solve must cancel a huge λ_c by an equally huge λ_t and u_el loses every
+        // digit. Twice the Newton step from 0 is near the root; the doubling of the bracket
+        // search moves it out if it is short.
+        let explicit = phi0 / (2.0 * a * self.p.sigma_cc);
+        let hi = if slope0 < 0.0 { (2.0 * phi0 / -slope0).min(explicit) } else { explicit };
         let root =
             self.root(outer, phi0, hi, self.force_scale, "lambda_c", u_eta, u_tau_sq, old)?;
         let mut n = inner(root.x)?;
