@@ -14,8 +14,11 @@ use crate::read::{Section, join};
 
 /// The default number of grain-pair directions `N_θ` (`MODEL.md` §4).
 pub const DEFAULT_N_THETA: usize = 360;
-/// The default largest strain increment per step.
-pub const DEFAULT_MAX_STEP: f64 = 1e-4;
+/// The default largest strain increment per step, set by the accuracy study
+/// (`docs/accuracy.md`): on the paper's two-cycle protocol at N_θ = 360 a step of 1e-3 keeps
+/// every quantity within 1e-5 of the reference (the step is a matter of output resolution,
+/// 100 points per 0.1 of strain; N_θ is what buys accuracy) at a tenth of the cost of 1e-4.
+pub const DEFAULT_MAX_STEP: f64 = 1e-3;
 
 /// Which symmetry reduction of the orientation grid a scene asks for.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]

@@ -100,7 +100,7 @@ pub fn write_all(out: &Path, runs: &[Run]) -> anyhow::Result<Vec<Figure>> {
 
 fn fig3_to_6(w: &mut Writer<'_>, runs: &[Run]) -> anyhow::Result<()> {
     let peak_runs: Vec<&Run> =
-        Specimen::ALL.iter().map(|&s| find(runs, Purpose::Fig3, s)).collect();
+        Specimen::ALL.iter().map(|&s| find(runs, Purpose::Peak(22.5), s)).collect();
     let rows = |f: &dyn Fn(&HistoryPoint) -> Vec<Value>, loading_only: bool| {
         peak_runs
             .iter()

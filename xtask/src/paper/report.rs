@@ -81,7 +81,7 @@ pub fn write(
     ])
     .significant_digits(4);
     for s in Specimen::ALL {
-        let r = find(runs, Purpose::Fig3, s);
+        let r = find(runs, Purpose::Peak(22.5), s);
         let f9 = find(runs, Purpose::Strain, s);
         let p = s.params();
         let peak = r.history.stage_end(0);
@@ -101,9 +101,9 @@ pub fn write(
 
     let g3: Vec<f64> = Specimen::ALL
         .iter()
-        .map(|&s| find(runs, Purpose::Fig3, s).history.stage_end(0).g)
+        .map(|&s| find(runs, Purpose::Peak(22.5), s).history.stage_end(0).g)
         .collect();
-    let fig3 = |s| find(runs, Purpose::Fig3, s);
+    let fig3 = |s| find(runs, Purpose::Peak(22.5), s);
     let text = |id: &str| -> String {
         match id {
             "fig3" => format!(

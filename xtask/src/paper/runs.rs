@@ -22,9 +22,9 @@ pub const LEVELS_PER_WINDOW: usize = 10;
 /// What a run is for, read from its scene file's name in `fixtures/scenes/`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Purpose {
-    /// `fig3-<specimen>.toml` (Figs. 3–6 and the peak numbers): load to 22.5 MPa, unload.
-    Fig3,
-    /// `fig7-<specimen>-peak<P>.toml` (Figs. 7–8): load to a peak σ22 (MPa), unload.
+    /// Figs. 3–8: load to a peak σ22 (MPa), unload to S22 = 0. The 22.5 MPa run of each
+    /// specimen is `fig3-<specimen>.toml` (Figs. 3–6, the peak numbers and Fig. 7's top
+    /// curve); the lower peaks are `fig7-<specimen>-peak<P>.toml`.
     Peak(f64),
     /// `fig9-<specimen>.toml` (Figs. 9–10): load to G = 0.05, on to G = 0.1, unload.
     Strain,
@@ -38,7 +38,7 @@ impl Purpose {
     fn of_file(stem: &str) -> Option<(Purpose, Specimen)> {
         let specimen_of = |name: &str| Specimen::from_name(name);
         if let Some(rest) = stem.strip_prefix("fig3-") {
-            return specimen_of(rest).map(|s| (Purpose::Fig3, s));
+            return specimen_of(rest).map(|s| (Purpose::Peak(22.5), s));
         }
         if let Some(rest) = stem.strip_prefix("fig9-") {
             return specimen_of(rest).map(|s| (Purpose::Strain, s));
@@ -184,9 +184,8 @@ pub fn run_all(dir: &Path) -> anyhow::Result<Vec<Run>> {
         .collect::<anyhow::Result<_>>()?;
     // Every figure needs its runs: fail here, naming the missing file, rather than in a figure.
     for s in Specimen::ALL {
-        for purpose in [Purpose::Fig3, Purpose::Strain]
-            .into_iter()
-            .chain(PEAKS_MPA.iter().map(|&p| Purpose::Peak(p)))
+        for purpose in
+            std::iter::once(Purpose::Strain).chain(PEAKS_MPA.iter().map(|&p| Purpose::Peak(p)))
         {
             if !runs.iter().any(|r| r.purpose == purpose && r.specimen == s) {
                 bail!("{}: no scene for {purpose:?} of {}", dir.display(), s.name());

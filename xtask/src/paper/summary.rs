@@ -20,7 +20,7 @@ pub fn summary(runs: &[Run], n_theta: usize, wall_time_s: f64) -> Value {
     for s in Specimen::ALL {
         let p = s.params();
         let norm = p.k_c * p.l * p.l;
-        let fig3 = find(runs, Purpose::Fig3, s);
+        let fig3 = find(runs, Purpose::Peak(22.5), s);
         let fig9 = find(runs, Purpose::Strain, s);
         let peak = fig3.history.stage_end(0);
         let at_peak = &fig3.stage_states[0];
