@@ -22,12 +22,10 @@
 //! against faer.
 
 use gma_homogenizer::{Homogenized, Homogenizer, Reduction, StepError};
-use gma_kinematics::{KinematicsError, Oedometer, OedometricState, Sym2};
+use gma_kinematics::{KinematicsError, Sym2};
 use gma_law::{ConsistentTangent, PairLaw};
 
-use crate::brent::brent;
-use crate::point::{DEFAULT_MAX_CUTS, MAX_VERTICAL_STRAIN, MIN_VERTICAL_STRAIN};
-use crate::{Geometry, History, HistoryPoint, Snapshot, SolverError, Stage, StageKind, Stop};
+use crate::{Geometry, History, HistoryPoint, MaterialPoint, SolverError, Stage};
 
 /// Stress residuals of a mixed step are iterated down to this fraction of the stress scale.
 const NEWTON_TOL: f64 = 1e-10;
@@ -35,10 +33,6 @@ const NEWTON_TOL: f64 = 1e-10;
 const MAX_NEWTON: usize = 40;
 /// Backtracking halvings of one Newton step.
 const MAX_BACKTRACK: usize = 30;
-/// As in [`crate::MaterialPoint`].
-const STOP_TOL: f64 = 1e-12;
-/// As in [`crate::MaterialPoint`].
-const K0_FLOOR: f64 = 1e-9;
 
 /// How one component pair is controlled over a [`PathStage`]: its value at the end of the
 /// stage (the path is linear from the stage's starting value).
@@ -111,15 +105,9 @@ enum Attempt<E> {
 /// A material point under general mixed strain/stress control.
 #[derive(Debug)]
 pub struct MixedPoint<'a, L: PairLaw> {
-    homogenizer: Homogenizer<'a, L>,
-    geometry: Geometry,
-    oedometer: Oedometer,
-    states: Vec<L::State>,
-    trial: Vec<L::State>,
-    point: HistoryPoint,
-    peak_sigma22: f64,
-    steps: usize,
-    max_cuts: usize,
+    /// The converged state, the oedometric stages and the bookkeeping are the material
+    /// point's; this type adds the stages under mixed control.
+    core: MaterialPoint<'a, L>,
 }
 
 /// `d(S11, S22, S12)/d(G11, G22, G12)`: row = stress component, column = strain component.
@@ -187,31 +175,14 @@ impl<'a, L: ConsistentTangent> MixedPoint<'a, L> {
         homogenizer: Homogenizer<'a, L>,
         geometry: Geometry,
     ) -> Result<Self, SolverError<L::Error>> {
-        let states = homogenizer.virgin_states();
-        let point = HistoryPoint {
-            stage: 0,
-            ubar: 0.0,
-            g: 0.0,
-            strain: Sym2::ZERO,
-            stress: Sym2::ZERO,
-            sigma11_mpa: 0.0,
-            sigma22_mpa: 0.0,
-            k0: None,
-            void_ratio: geometry.initial_void_ratio,
-            g_v: 0.0,
-            elastic_energy: 0.0,
-            work: 0.0,
-        };
-        Self::from_states(homogenizer, geometry, states, point, 0.0)
+        Ok(Self { core: MaterialPoint::new(homogenizer, geometry)? })
     }
 
-    /// A point resuming from converged per-direction `states` (one per computed node of the
-    /// homogenizer's grid), the converged `point` they belong to, and the largest `|σ22|`
-    /// (MPa) seen before (which decides where `K0` is reported).
+    /// A point resuming from converged per-direction `states`; see
+    /// [`MaterialPoint::from_states`].
     ///
     /// # Errors
-    /// [`SolverError::InvalidGeometry`] for a bad geometry, and [`SolverError::InvalidStage`]
-    /// (field `states`) when the number of states does not match the grid.
+    /// As [`MaterialPoint::from_states`].
     pub fn from_states(
         homogenizer: Homogenizer<'a, L>,
         geometry: Geometry,
@@ -219,54 +190,35 @@ impl<'a, L: ConsistentTangent> MixedPoint<'a, L> {
         point: HistoryPoint,
         peak_sigma22_mpa: f64,
     ) -> Result<Self, SolverError<L::Error>> {
-        geometry.validate()?;
-        let oedometer = Oedometer::new(geometry.side)
-            .map_err(|source| SolverError::Kinematics { stage: 0, source })?;
-        if states.len() != homogenizer.grid().len() {
-            return Err(SolverError::InvalidStage {
-                stage: point.stage,
-                field: "states",
-                value: states.len() as f64,
-                expected: "one state per computed node of the grid",
-            });
-        }
-        Ok(Self {
-            homogenizer,
-            geometry,
-            oedometer,
-            trial: states.clone(),
-            states,
-            point,
-            peak_sigma22: peak_sigma22_mpa.abs(),
-            steps: 0,
-            max_cuts: DEFAULT_MAX_CUTS,
-        })
+        let core =
+            MaterialPoint::from_states(homogenizer, geometry, states, point, peak_sigma22_mpa)?;
+        Ok(Self { core })
     }
 
     /// The same point with another bound on step halvings.
     pub fn with_max_cuts(mut self, max_cuts: usize) -> Self {
-        self.max_cuts = max_cuts;
+        self.core = self.core.with_max_cuts(max_cuts);
         self
     }
 
     /// The last converged point.
     pub fn point(&self) -> &HistoryPoint {
-        &self.point
+        self.core.point()
     }
 
     /// The converged state of every computed direction.
     pub fn states(&self) -> &[L::State] {
-        &self.states
+        self.core.states()
     }
 
     /// The largest `|σ22|` (MPa) so far.
     pub fn peak_sigma22_mpa(&self) -> f64 {
-        self.peak_sigma22
+        self.core.peak_sigma22_mpa()
     }
 
     /// Converged steps taken so far.
     pub fn steps(&self) -> usize {
-        self.steps
+        self.core.steps()
     }
 
     /// Runs `stages` from the current state.
@@ -293,14 +245,18 @@ impl<'a, L: ConsistentTangent> MixedPoint<'a, L> {
         stage_start: Option<HistoryPoint>,
         observer: &mut dyn FnMut(&HistoryPoint),
     ) -> Result<History<L::State>, MixedError<L::Error>> {
-        let mut history =
-            History { points: vec![self.point], stage_ends: Vec::new(), snapshots: Vec::new() };
+        let mut history = History {
+            points: vec![self.core.point],
+            stage_ends: Vec::new(),
+            snapshots: Vec::new(),
+        };
         for (i, stage) in stages.iter().enumerate() {
             let k = first_stage + i;
-            let start = if i == 0 { stage_start.unwrap_or(self.point) } else { self.point };
+            let start =
+                if i == 0 { stage_start.unwrap_or(self.core.point) } else { self.core.point };
             match stage {
                 MixedStage::Oedometric(s) => {
-                    self.run_oedometric(k, s, &start, &mut history, observer)?
+                    self.core.run_stage(k, s, start.stress.yy, &mut history, observer)?
                 }
                 MixedStage::Path(s) => self.run_path(k, s, &mut history, observer)?,
             }
@@ -320,8 +276,8 @@ impl<'a, L: ConsistentTangent> MixedPoint<'a, L> {
     /// If `old` or `new` does not have one entry per computed node.
     #[track_caller]
     pub fn stress_tangent(&self, g: &Sym2, old: &[L::State], new: &[L::State]) -> Tangent3 {
-        let grid = self.homogenizer.grid();
-        let law = self.homogenizer.law();
+        let grid = self.core.homogenizer.grid();
+        let law = self.core.homogenizer.law();
         assert!(old.len() == grid.len() && new.len() == grid.len(), "one state per node");
         let l = law.pair_length();
         let mut t = [[0.0; 3]; 3];
@@ -375,60 +331,13 @@ impl<'a, L: ConsistentTangent> MixedPoint<'a, L> {
     }
 
     /// The history point of a converged state at strain `g`.
-    fn point_of(
-        &self,
-        stage: usize,
-        strain: &Sym2,
-        ubar: f64,
-        jacobian: f64,
-        h: &Homogenized,
-    ) -> HistoryPoint {
-        let sigma11_mpa = self.geometry.sigma_mpa(h.stress.xx);
-        let sigma22_mpa = self.geometry.sigma_mpa(h.stress.yy);
-        let peak = self.peak_sigma22.max(sigma22_mpa.abs());
-        let k0 = (sigma22_mpa.abs() > K0_FLOOR * peak).then(|| sigma11_mpa / sigma22_mpa);
-        let d_strain = strain.sub(&self.point.strain);
-        let work = self.point.work + 0.5 * self.point.stress.add(&h.stress).ddot(&d_strain);
-        HistoryPoint {
-            stage,
-            ubar,
-            g: -strain.yy,
-            strain: *strain,
-            stress: h.stress,
-            sigma11_mpa,
-            sigma22_mpa,
-            k0,
-            void_ratio: (1.0 + self.geometry.initial_void_ratio) * jacobian - 1.0,
-            g_v: strain.trace(),
-            elastic_energy: h.energy,
-            work,
-        }
-    }
-
     /// The history point of a general strain: `det F = √det(I + 2G)` and the piston
     /// displacement `ū = S(√(1 + 2G22) − 1)` of the vertical stretch.
     fn general_point(&self, stage: usize, strain: &Sym2, h: &Homogenized) -> HistoryPoint {
         let (c11, c22, c12) = (1.0 + 2.0 * strain.xx, 1.0 + 2.0 * strain.yy, 2.0 * strain.xy);
         let jacobian = (c11 * c22 - c12 * c12).sqrt();
-        let ubar = self.geometry.side * (c22.sqrt() - 1.0);
-        self.point_of(stage, strain, ubar, jacobian, h)
-    }
-
-    fn commit(&mut self, point: HistoryPoint, history: &mut History<L::State>) {
-        std::mem::swap(&mut self.states, &mut self.trial);
-        self.peak_sigma22 = self.peak_sigma22.max(point.sigma22_mpa.abs());
-        self.point = point;
-        self.steps += 1;
-        history.points.push(point);
-    }
-
-    fn snapshot(&self, k: usize, history: &mut History<L::State>) {
-        let fields = self.homogenizer.fields(&self.point.strain, &self.states);
-        history.snapshots.push(Snapshot { stage: k, g: self.point.g, fields });
-    }
-
-    fn trial(&mut self, g: &Sym2) -> Result<Homogenized, StepError<L::Error>> {
-        self.homogenizer.step(g, &self.states, &mut self.trial)
+        let ubar = self.core.geometry.side * (c22.sqrt() - 1.0);
+        self.core.point_at(stage, strain, ubar, jacobian, h)
     }
 
     // ----- Mixed path stages ---------------------------------------------------------------
@@ -462,7 +371,7 @@ impl<'a, L: ConsistentTangent> MixedPoint<'a, L> {
                 return invalid("g11", g11, "G11 > -0.5 (det F > 0)");
             }
         }
-        if self.homogenizer.grid().reduction() == Reduction::Quadrant
+        if self.core.homogenizer.grid().reduction() == Reduction::Quadrant
             && stage.controls[2] != Control::Strain(0.0)
         {
             return invalid(
@@ -489,8 +398,8 @@ impl<'a, L: ConsistentTangent> MixedPoint<'a, L> {
         observer: &mut dyn FnMut(&HistoryPoint),
     ) -> Result<(), MixedError<L::Error>> {
         self.validate_path(k, stage)?;
-        let g0 = self.point.strain;
-        let s0 = self.point.stress;
+        let g0 = self.core.point.strain;
+        let s0 = self.core.point.stress;
         let unknown: Vec<usize> =
             (0..3).filter(|&i| matches!(stage.controls[i], Control::Stress(_))).collect();
         let known: Vec<usize> =
@@ -509,7 +418,7 @@ impl<'a, L: ConsistentTangent> MixedPoint<'a, L> {
         let nominal = 1.0 / (largest / stage.max_step).ceil().max(1.0);
         let mut dt = nominal;
         let mut t = 0.0;
-        let mut tangent = self.stress_tangent(&g0, &self.states, &self.states);
+        let mut tangent = self.stress_tangent(&g0, &self.core.states, &self.core.states);
         let modulus = (0..3).map(|i| tangent[i][i].abs()).fold(0.0, f64::max);
         let stress_scale = unknown
             .iter()
@@ -525,7 +434,7 @@ impl<'a, L: ConsistentTangent> MixedPoint<'a, L> {
                     t_to = t_to.min(s);
                 }
                 let at = |t: f64| -> (Sym2, [f64; 3]) {
-                    let mut g = self.point.strain;
+                    let mut g = self.core.point.strain;
                     let mut s = [0.0; 3];
                     for (i, control) in stage.controls.iter().enumerate() {
                         let (a, b) = match *control {
@@ -546,9 +455,10 @@ impl<'a, L: ConsistentTangent> MixedPoint<'a, L> {
                 let mut rhs = [0.0; 3];
                 let mut block = [[0.0; 3]; 3];
                 for (a, &i) in unknown.iter().enumerate() {
-                    rhs[a] = s_target[i] - get(&self.point.stress, i);
+                    rhs[a] = s_target[i] - get(&self.core.point.stress, i);
                     for &j in &known {
-                        rhs[a] -= tangent[i][j] * (get(&g_guess, j) - get(&self.point.strain, j));
+                        rhs[a] -=
+                            tangent[i][j] * (get(&g_guess, j) - get(&self.core.point.strain, j));
                     }
                     for (b, &j) in unknown.iter().enumerate() {
                         block[a][b] = tangent[i][j];
@@ -561,41 +471,41 @@ impl<'a, L: ConsistentTangent> MixedPoint<'a, L> {
                 };
                 if let Some(dx) = predicted {
                     let largest = dx.iter().map(|v| v.abs()).fold(0.0, f64::max);
-                    if largest > stage.max_step && cuts <= self.max_cuts {
+                    if largest > stage.max_step && cuts <= self.core.max_cuts {
                         // Shrink the step so that the predicted increment fits, then retry.
                         dt = (t_to - t) * 0.9 * stage.max_step / largest;
                         cuts += 1;
                         continue;
                     }
                     for (a, &i) in unknown.iter().enumerate() {
-                        set(&mut g_guess, i, get(&self.point.strain, i) + dx[a]);
+                        set(&mut g_guess, i, get(&self.core.point.strain, i) + dx[a]);
                     }
                 }
                 match self.solve_step(&unknown, g_guess, &s_target, tol, stage.max_step) {
                     Ok((g, h, j)) => {
                         let p = self.general_point(k, &g, &h);
-                        self.commit(p, history);
+                        self.core.commit(p, history);
                         observer(&p);
                         tangent = j;
                         t = t_to;
                         if snapshots.get(next_snapshot) == Some(&t) {
-                            self.snapshot(k, history);
+                            self.core.snapshot(k, history);
                             next_snapshot += 1;
                         }
                         dt = (2.0 * dt).min(nominal);
                         break;
                     }
-                    Err(_) if cuts < self.max_cuts => {
+                    Err(_) if cuts < self.core.max_cuts => {
                         dt = 0.5 * (t_to - t);
                         cuts += 1;
                     }
                     Err(e) => {
-                        let step = self.steps + 1;
+                        let step = self.core.steps + 1;
                         return Err(match e {
                             Attempt::Law(source) => MixedError::Solver(SolverError::StepFailed {
                                 stage: k,
                                 step,
-                                g_from: self.point.g,
+                                g_from: self.core.point.g,
                                 g_to: -g_guess.yy,
                                 cuts,
                                 source,
@@ -645,7 +555,7 @@ impl<'a, L: ConsistentTangent> MixedPoint<'a, L> {
             }
             (r, norm)
         };
-        let mut h = self.trial(&g).map_err(Attempt::Law)?;
+        let mut h = self.core.trial_strain(&g).map_err(Attempt::Law)?;
         let (mut r, mut norm) = residual(&h);
         let mut iterations = 0;
         while norm > tol {
@@ -653,7 +563,7 @@ impl<'a, L: ConsistentTangent> MixedPoint<'a, L> {
                 return Err(Attempt::Newton { reason: "iteration limit", residual: norm });
             }
             iterations += 1;
-            let j = self.stress_tangent(&g, &self.states, &self.trial);
+            let j = self.stress_tangent(&g, &self.core.states, &self.core.trial);
             let mut block = [[0.0; 3]; 3];
             for (a, &i) in unknown.iter().enumerate() {
                 for (b, &c) in unknown.iter().enumerate() {
@@ -671,7 +581,7 @@ impl<'a, L: ConsistentTangent> MixedPoint<'a, L> {
                     set(&mut g_new, i, get(&g, i) + lambda * dx[a]);
                 }
                 if admissible(&g_new) {
-                    if let Ok(h_new) = self.trial(&g_new) {
+                    if let Ok(h_new) = self.core.trial_strain(&g_new) {
                         let (r_new, norm_new) = residual(&h_new);
                         if norm_new < norm {
                             (g, h, r, norm) = (g_new, h_new, r_new, norm_new);
@@ -684,7 +594,7 @@ impl<'a, L: ConsistentTangent> MixedPoint<'a, L> {
             }
             if !accepted {
                 // Leave the trial states consistent with the best iterate before failing.
-                let _ = self.trial(&g);
+                let _ = self.core.trial_strain(&g);
                 return Err(Attempt::Newton {
                     reason: "no descent along the Newton step",
                     residual: norm,
@@ -692,246 +602,15 @@ impl<'a, L: ConsistentTangent> MixedPoint<'a, L> {
             }
         }
         for &i in unknown {
-            if (get(&g, i) - get(&self.point.strain, i)).abs() > max_step * (1.0 + 1e-9) {
+            if (get(&g, i) - get(&self.core.point.strain, i)).abs() > max_step * (1.0 + 1e-9) {
                 return Err(Attempt::Newton {
                     reason: "the solution moved a strain component by more than max_step",
                     residual: norm,
                 });
             }
         }
-        let j = self.stress_tangent(&g, &self.states, &self.trial);
+        let j = self.stress_tangent(&g, &self.core.states, &self.core.trial);
         Ok((g, h, j))
-    }
-
-    // ----- Oedometric stages (as in MaterialPoint) -----------------------------------------
-
-    fn trial_oedometric(
-        &mut self,
-        g: f64,
-    ) -> Result<(OedometricState, Homogenized), TrialError<L::Error>> {
-        let os = self.oedometer.at_vertical_strain(g).map_err(TrialError::Kinematics)?;
-        let h = self.trial(&os.strain).map_err(TrialError::Step)?;
-        Ok((os, h))
-    }
-
-    fn oedometric_point(&self, k: usize, os: &OedometricState, h: &Homogenized) -> HistoryPoint {
-        let mut p = self.point_of(k, &os.strain, os.ubar, os.jacobian(), h);
-        p.g = os.vertical_strain;
-        p
-    }
-
-    fn stop_value(until: Stop, kind: StageKind, s22_start: f64, p: &HistoryPoint) -> Option<f64> {
-        match until {
-            Stop::Strain(_) => None,
-            Stop::Sigma22Mpa(t) => Some(kind.sign() * (p.sigma22_mpa - t)),
-            Stop::S22Zero => Some(p.stress.yy),
-            Stop::PeakFraction(f) => Some(p.stress.yy - f * s22_start),
-        }
-    }
-
-    fn validate_oedometric(
-        &self,
-        k: usize,
-        stage: &Stage,
-        s22_start: f64,
-    ) -> Result<(), SolverError<L::Error>> {
-        let invalid = |field: &'static str, value: f64, expected: &'static str| {
-            Err(SolverError::InvalidStage { stage: k, field, value, expected })
-        };
-        if self.point.strain.xx != 0.0 || self.point.strain.xy != 0.0 {
-            return invalid(
-                "kind",
-                self.point.strain.xx.abs().max(self.point.strain.xy.abs()),
-                "G11 = G12 = 0 at the start of a piston-driven stage (use a mixed stage)",
-            );
-        }
-        if !(stage.max_step.is_finite() && stage.max_step > 0.0) {
-            return invalid("max_step", stage.max_step, "a strain increment > 0");
-        }
-        let sign = stage.kind.sign();
-        let g = self.point.g;
-        match (stage.kind, stage.until) {
-            (_, Stop::Strain(t)) => {
-                if !t.is_finite() || t >= 0.5 {
-                    return invalid("until.strain", t, "a vertical strain G < 0.5");
-                }
-                if sign * (t - g) < 0.0 {
-                    return invalid(
-                        "until.strain",
-                        t,
-                        "a strain beyond the current G in the stage's direction",
-                    );
-                }
-            }
-            (_, Stop::Sigma22Mpa(t)) => {
-                if !t.is_finite() {
-                    return invalid("until.sigma22_mpa", t, "a finite stress in MPa");
-                }
-            }
-            (StageKind::Load, Stop::S22Zero) => {
-                return invalid("until.s22", 0.0, "an unloading stage (S22 = 0 ends an unloading)");
-            }
-            (StageKind::Load, Stop::PeakFraction(f)) => {
-                return invalid("until.peak_fraction", f, "an unloading stage");
-            }
-            (StageKind::Unload, Stop::S22Zero | Stop::PeakFraction(_)) => {
-                if let Stop::PeakFraction(f) = stage.until {
-                    if !(f > 0.0 && f < 1.0) {
-                        return invalid("until.peak_fraction", f, "a fraction in (0, 1)");
-                    }
-                }
-                if s22_start >= 0.0 {
-                    return invalid(
-                        "until.s22",
-                        s22_start,
-                        "a compressed state (S22 < 0) to unload",
-                    );
-                }
-            }
-        }
-        for &s in &stage.snapshots {
-            if !s.is_finite() || s >= 0.5 {
-                return invalid("snapshots", s, "vertical strains G < 0.5");
-            }
-        }
-        Ok(())
-    }
-
-    fn run_oedometric(
-        &mut self,
-        k: usize,
-        stage: &Stage,
-        start: &HistoryPoint,
-        history: &mut History<L::State>,
-        observer: &mut dyn FnMut(&HistoryPoint),
-    ) -> Result<(), SolverError<L::Error>> {
-        let s22_start = start.stress.yy;
-        self.validate_oedometric(k, stage, s22_start)?;
-        let sign = stage.kind.sign();
-        let strain_target = match stage.until {
-            Stop::Strain(t) => Some(t),
-            _ => None,
-        };
-        let end = strain_target.unwrap_or(match stage.kind {
-            StageKind::Load => MAX_VERTICAL_STRAIN,
-            StageKind::Unload => MIN_VERTICAL_STRAIN,
-        });
-        let mut snapshots: Vec<f64> = stage
-            .snapshots
-            .iter()
-            .copied()
-            .filter(|&s| sign * (s - self.point.g) >= 0.0 && sign * (end - s) >= 0.0)
-            .collect();
-        snapshots.sort_by(|a, b| (sign * a).total_cmp(&(sign * b)));
-        snapshots.dedup();
-        let mut next_snapshot = 0;
-        let scale = match stage.until {
-            Stop::Sigma22Mpa(t) => t.abs().max(f64::MIN_POSITIVE),
-            _ => s22_start.abs().max(f64::MIN_POSITIVE),
-        };
-        loop {
-            while next_snapshot < snapshots.len() && snapshots[next_snapshot] == self.point.g {
-                self.snapshot(k, history);
-                next_snapshot += 1;
-            }
-            if self.point.g == end {
-                return match strain_target {
-                    Some(_) => Ok(()),
-                    None => Err(SolverError::StopNotReached {
-                        stage: k,
-                        condition: stage.until.to_string(),
-                        g: end,
-                    }),
-                };
-            }
-            let mut g_to = self.point.g + sign * stage.max_step;
-            for bound in snapshots.get(next_snapshot).into_iter().chain(std::iter::once(&end)) {
-                if sign * (g_to - bound) > 0.0 {
-                    g_to = *bound;
-                }
-            }
-            let (g_to, os, h) = self.attempt(k, g_to)?;
-            let p = self.oedometric_point(k, &os, &h);
-            let v = Self::stop_value(stage.until, stage.kind, s22_start, &p);
-            if let Some(v_to) = v.filter(|&v| v >= 0.0) {
-                let p = self.stop_exactly(k, stage, s22_start, g_to, v_to, scale)?;
-                self.commit(p, history);
-                observer(&p);
-                return Ok(());
-            }
-            self.commit(p, history);
-            observer(&p);
-        }
-    }
-
-    fn attempt(
-        &mut self,
-        k: usize,
-        mut g_to: f64,
-    ) -> Result<(f64, OedometricState, Homogenized), SolverError<L::Error>> {
-        let g_from = self.point.g;
-        let mut cuts = 0;
-        loop {
-            match self.trial_oedometric(g_to) {
-                Ok((os, h)) => return Ok((g_to, os, h)),
-                Err(e) if cuts >= self.max_cuts => {
-                    return Err(e.into_solver(k, self.steps + 1, g_from, g_to, cuts));
-                }
-                Err(_) => {
-                    g_to = g_from + 0.5 * (g_to - g_from);
-                    cuts += 1;
-                }
-            }
-        }
-    }
-
-    fn stop_exactly(
-        &mut self,
-        k: usize,
-        stage: &Stage,
-        s22_start: f64,
-        g_to: f64,
-        v_to: f64,
-        scale: f64,
-    ) -> Result<HistoryPoint, SolverError<L::Error>> {
-        let g_from = self.point.g;
-        let v_from = Self::stop_value(stage.until, stage.kind, s22_start, &self.point)
-            .expect("a stress stop");
-        let step = self.steps + 1;
-        let mut eval = |g: f64| -> Result<f64, SolverError<L::Error>> {
-            let (os, h) =
-                self.trial_oedometric(g).map_err(|e| e.into_solver(k, step, g_from, g, 0))?;
-            let p = self.oedometric_point(k, &os, &h);
-            Ok(Self::stop_value(stage.until, stage.kind, s22_start, &p).expect("a stress stop"))
-        };
-        let (g_stop, _) = brent(&mut eval, g_from, v_from, g_to, v_to, STOP_TOL * scale, 200)?;
-        let (os, h) =
-            self.trial_oedometric(g_stop).map_err(|e| e.into_solver(k, step, g_from, g_stop, 0))?;
-        Ok(self.oedometric_point(k, &os, &h))
-    }
-}
-
-/// A failed oedometric trial step, before the driver knows its stage and step.
-enum TrialError<E> {
-    Kinematics(KinematicsError),
-    Step(StepError<E>),
-}
-
-impl<E> TrialError<E> {
-    fn into_solver(
-        self,
-        stage: usize,
-        step: usize,
-        g_from: f64,
-        g_to: f64,
-        cuts: usize,
-    ) -> SolverError<E> {
-        match self {
-            TrialError::Kinematics(source) => SolverError::Kinematics { stage, source },
-            TrialError::Step(source) => {
-                SolverError::StepFailed { stage, step, g_from, g_to, cuts, source }
-            }
-        }
     }
 }
 
@@ -940,7 +619,7 @@ impl<E> TrialError<E> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::{MaterialPoint, Program};
+    use crate::{Program, Stop};
     use gma_homogenizer::OrientationGrid;
     use gma_law::{EffectSet, Elastic, Full, GmaLaw, PairState, Specimen};
 

@@ -2,7 +2,7 @@
 //! keeping the converged state of every direction between steps.
 
 use gma_homogenizer::{Homogenized, Homogenizer, StepError};
-use gma_kinematics::{Oedometer, OedometricState};
+use gma_kinematics::{Oedometer, OedometricState, Sym2};
 use gma_law::PairLaw;
 
 use crate::brent::brent;
@@ -28,15 +28,18 @@ const K0_FLOOR: f64 = 1e-9;
 /// A material point under oedometric compression.
 #[derive(Debug)]
 pub struct MaterialPoint<'a, L: PairLaw> {
-    homogenizer: Homogenizer<'a, L>,
-    geometry: Geometry,
+    pub(crate) homogenizer: Homogenizer<'a, L>,
+    pub(crate) geometry: Geometry,
     oedometer: Oedometer,
-    states: Vec<L::State>,
-    trial: Vec<L::State>,
-    point: HistoryPoint,
+    /// The converged state of every computed direction.
+    pub(crate) states: Vec<L::State>,
+    /// The buffer a trial step writes into; swapped with `states` on commit.
+    pub(crate) trial: Vec<L::State>,
+    /// The last converged point.
+    pub(crate) point: HistoryPoint,
     peak_sigma22: f64,
-    steps: usize,
-    max_cuts: usize,
+    pub(crate) steps: usize,
+    pub(crate) max_cuts: usize,
 }
 
 impl<'a, L: PairLaw> MaterialPoint<'a, L> {
@@ -48,17 +51,13 @@ impl<'a, L: PairLaw> MaterialPoint<'a, L> {
         homogenizer: Homogenizer<'a, L>,
         geometry: Geometry,
     ) -> Result<Self, SolverError<L::Error>> {
-        geometry.validate()?;
-        let oedometer = Oedometer::new(geometry.side)
-            .map_err(|source| SolverError::Kinematics { stage: 0, source })?;
         let states = homogenizer.virgin_states();
-        let start = oedometer.at_vertical_strain(0.0).expect("G = 0 is a deformation");
         let point = HistoryPoint {
             stage: 0,
             ubar: 0.0,
             g: 0.0,
-            strain: start.strain,
-            stress: gma_kinematics::Sym2::ZERO,
+            strain: Sym2::ZERO,
+            stress: Sym2::ZERO,
             sigma11_mpa: 0.0,
             sigma22_mpa: 0.0,
             k0: None,
@@ -67,6 +66,34 @@ impl<'a, L: PairLaw> MaterialPoint<'a, L> {
             elastic_energy: 0.0,
             work: 0.0,
         };
+        Self::from_states(homogenizer, geometry, states, point, 0.0)
+    }
+
+    /// A point resuming from converged per-direction `states` (one per computed node of the
+    /// homogenizer's grid), the converged `point` they belong to, and the largest `|σ22|`
+    /// (MPa) seen before (which decides where `K0` is reported).
+    ///
+    /// # Errors
+    /// [`SolverError::InvalidGeometry`] for a bad geometry, and [`SolverError::InvalidStage`]
+    /// (field `states`) when the number of states does not match the grid.
+    pub fn from_states(
+        homogenizer: Homogenizer<'a, L>,
+        geometry: Geometry,
+        states: Vec<L::State>,
+        point: HistoryPoint,
+        peak_sigma22_mpa: f64,
+    ) -> Result<Self, SolverError<L::Error>> {
+        geometry.validate()?;
+        let oedometer = Oedometer::new(geometry.side)
+            .map_err(|source| SolverError::Kinematics { stage: 0, source })?;
+        if states.len() != homogenizer.grid().len() {
+            return Err(SolverError::InvalidStage {
+                stage: point.stage,
+                field: "states",
+                value: states.len() as f64,
+                expected: "one state per computed node of the grid",
+            });
+        }
         Ok(Self {
             homogenizer,
             geometry,
@@ -74,7 +101,7 @@ impl<'a, L: PairLaw> MaterialPoint<'a, L> {
             trial: states.clone(),
             states,
             point,
-            peak_sigma22: 0.0,
+            peak_sigma22: peak_sigma22_mpa.abs(),
             steps: 0,
             max_cuts: DEFAULT_MAX_CUTS,
         })
@@ -106,6 +133,11 @@ impl<'a, L: PairLaw> MaterialPoint<'a, L> {
         self.steps
     }
 
+    /// The largest `|σ22|` (MPa) so far.
+    pub fn peak_sigma22_mpa(&self) -> f64 {
+        self.peak_sigma22
+    }
+
     /// Runs a program from the current state.
     ///
     /// # Errors
@@ -127,7 +159,8 @@ impl<'a, L: PairLaw> MaterialPoint<'a, L> {
         let mut history =
             History { points: vec![self.point], stage_ends: Vec::new(), snapshots: Vec::new() };
         for (k, stage) in program.stages.iter().enumerate() {
-            self.run_stage(k, stage, &mut history, observer)?;
+            let s22_start = self.point.stress.yy;
+            self.run_stage(k, stage, s22_start, &mut history, observer)?;
             history.stage_ends.push(history.points.len() - 1);
         }
         Ok(history)
@@ -144,30 +177,52 @@ impl<'a, L: PairLaw> MaterialPoint<'a, L> {
         Ok((os, h))
     }
 
-    fn point_of(&self, stage: usize, os: &OedometricState, h: &Homogenized) -> HistoryPoint {
+    /// The history point of a trial at `strain` with piston displacement `ubar` and
+    /// `det F = jacobian`, continuing the work from the converged point.
+    pub(crate) fn point_at(
+        &self,
+        stage: usize,
+        strain: &Sym2,
+        ubar: f64,
+        jacobian: f64,
+        h: &Homogenized,
+    ) -> HistoryPoint {
         let sigma11_mpa = self.geometry.sigma_mpa(h.stress.xx);
         let sigma22_mpa = self.geometry.sigma_mpa(h.stress.yy);
         let peak = self.peak_sigma22.max(sigma22_mpa.abs());
         let k0 = (sigma22_mpa.abs() > K0_FLOOR * peak).then(|| sigma11_mpa / sigma22_mpa);
-        let d_strain = os.strain.sub(&self.point.strain);
+        let d_strain = strain.sub(&self.point.strain);
         let work = self.point.work + 0.5 * self.point.stress.add(&h.stress).ddot(&d_strain);
         HistoryPoint {
             stage,
-            ubar: os.ubar,
-            g: os.vertical_strain,
-            strain: os.strain,
+            ubar,
+            g: -strain.yy,
+            strain: *strain,
             stress: h.stress,
             sigma11_mpa,
             sigma22_mpa,
             k0,
-            void_ratio: (1.0 + self.geometry.initial_void_ratio) * os.jacobian() - 1.0,
-            g_v: os.strain.trace(),
+            void_ratio: (1.0 + self.geometry.initial_void_ratio) * jacobian - 1.0,
+            g_v: strain.trace(),
             elastic_energy: h.energy,
             work,
         }
     }
 
-    fn commit(&mut self, point: HistoryPoint, history: &mut History<L::State>) {
+    fn point_of(&self, stage: usize, os: &OedometricState, h: &Homogenized) -> HistoryPoint {
+        let mut p = self.point_at(stage, &os.strain, os.ubar, os.jacobian(), h);
+        // The map's own G, not −G22 recomputed, so that strain stops land bit-exactly.
+        p.g = os.vertical_strain;
+        p
+    }
+
+    /// Steps every direction from the converged states to a general strain `g`, into the
+    /// trial buffer.
+    pub(crate) fn trial_strain(&mut self, g: &Sym2) -> Result<Homogenized, StepError<L::Error>> {
+        self.homogenizer.step(g, &self.states, &mut self.trial)
+    }
+
+    pub(crate) fn commit(&mut self, point: HistoryPoint, history: &mut History<L::State>) {
         std::mem::swap(&mut self.states, &mut self.trial);
         self.peak_sigma22 = self.peak_sigma22.max(point.sigma22_mpa.abs());
         self.point = point;
@@ -185,10 +240,23 @@ impl<'a, L: PairLaw> MaterialPoint<'a, L> {
         }
     }
 
-    fn validate_stage(&self, k: usize, stage: &Stage) -> Result<(), SolverError<L::Error>> {
+    fn validate_stage(
+        &self,
+        k: usize,
+        stage: &Stage,
+        s22_start: f64,
+    ) -> Result<(), SolverError<L::Error>> {
         let invalid = |field: &'static str, value: f64, expected: &'static str| {
             Err(SolverError::InvalidStage { stage: k, field, value, expected })
         };
+        // A point resumed from a mixed-control state may not be on the oedometric path.
+        if self.point.strain.xx != 0.0 || self.point.strain.xy != 0.0 {
+            return invalid(
+                "kind",
+                self.point.strain.xx.abs().max(self.point.strain.xy.abs()),
+                "G11 = G12 = 0 at the start of a piston-driven stage (use a mixed stage)",
+            );
+        }
         if !(stage.max_step.is_finite() && stage.max_step > 0.0) {
             return invalid("max_step", stage.max_step, "a strain increment > 0");
         }
@@ -226,7 +294,7 @@ impl<'a, L: PairLaw> MaterialPoint<'a, L> {
                 return invalid("until.peak_fraction", f, "an unloading stage");
             }
             (StageKind::Unload, Stop::S22Zero) => {
-                if self.point.stress.yy >= 0.0 {
+                if s22_start >= 0.0 {
                     return invalid(
                         "until.s22",
                         self.point.stress.yy,
@@ -255,16 +323,18 @@ impl<'a, L: PairLaw> MaterialPoint<'a, L> {
         Ok(())
     }
 
-    fn run_stage(
+    /// Runs one piston-driven stage numbered `k`; `s22_start` is `S22` where the stage began
+    /// (the current point, unless the stage is resumed in the middle).
+    pub(crate) fn run_stage(
         &mut self,
         k: usize,
         stage: &Stage,
+        s22_start: f64,
         history: &mut History<L::State>,
         observer: &mut dyn FnMut(&HistoryPoint),
     ) -> Result<(), SolverError<L::Error>> {
-        self.validate_stage(k, stage)?;
+        self.validate_stage(k, stage, s22_start)?;
         let sign = stage.kind.sign();
-        let s22_start = self.point.stress.yy;
         let strain_target = match stage.until {
             Stop::Strain(t) => Some(t),
             _ => None,
@@ -372,7 +442,7 @@ impl<'a, L: PairLaw> MaterialPoint<'a, L> {
         Ok(self.point_of(k, &os, &h))
     }
 
-    fn snapshot(&self, k: usize, history: &mut History<L::State>) {
+    pub(crate) fn snapshot(&self, k: usize, history: &mut History<L::State>) {
         let fields = self.homogenizer.fields(&self.point.strain, &self.states);
         history.snapshots.push(Snapshot { stage: k, g: self.point.g, fields });
     }
