@@ -9,13 +9,15 @@
 //! paper's vertical strain `G = −G22`.
 //!
 //! It knows nothing of grain pairs, damage, orientation grids, threads or files: it is pure
-//! geometry on stack values.
+//! geometry on stack values, with the small (n ≤ 3) linear solve that the layers above share.
 #![deny(missing_docs)]
 
 mod oedometer;
+mod small;
 mod tensor;
 
 pub use oedometer::{Oedometer, OedometricState};
+pub use small::solve_small;
 pub use tensor::{Mat2, Sym2, UnitDirection};
 
 /// What can go wrong when a deformation is not a deformation.

@@ -14,6 +14,7 @@
 //! through them, so their derivatives appear in the tangent exactly as in the law's Newton
 //! derivatives.
 
+use gma_kinematics::solve_small;
 use std::f64::consts::{FRAC_1_PI, FRAC_2_PI};
 
 use crate::{Effects, GmaLaw, PairLaw, PairState, Params};
@@ -81,39 +82,6 @@ fn coefficients<E: Effects>(p: &Params, u: f64) -> Coefficients {
     Coefficients { k, dk, kk: knn_over_l2 * k, dkk: knn_over_l2 * dk, b, db, b_tau, db_tau }
 }
 
-/// Solves the `n × n` system `a x = b` (n ≤ 3) by Gaussian elimination with partial
-/// pivoting; a singular system (which the strictly monotone KKT residuals exclude) gives
-/// zeros rather than NaN.
-// Index loops read as the textbook elimination; iterators would hide the pivoting.
-#[allow(clippy::needless_range_loop)]
-fn solve_small(n: usize, mut a: [[f64; 3]; 3], mut b: [f64; 3]) -> [f64; 3] {
-    for col in 0..n {
-        let pivot = (col..n).max_by(|&i, &j| a[i][col].abs().total_cmp(&a[j][col].abs()));
-        let Some(pivot) = pivot else { return [0.0; 3] };
-        if a[pivot][col] == 0.0 {
-            return [0.0; 3];
-        }
-        a.swap(col, pivot);
-        b.swap(col, pivot);
-        for row in col + 1..n {
-            let f = a[row][col] / a[col][col];
-            for k in col..n {
-                a[row][k] -= f * a[col][k];
-            }
-            b[row] -= f * b[col];
-        }
-    }
-    let mut x = [0.0; 3];
-    for row in (0..n).rev() {
-        let mut s = b[row];
-        for k in row + 1..n {
-            s -= a[row][k] * x[k];
-        }
-        x[row] = s / a[row][row];
-    }
-    x
-}
-
 impl<E: Effects> ConsistentTangent for GmaLaw<E> {
     fn tangent(&self, old: &PairState, new: &PairState, u_eta: f64, u_tau_sq: f64) -> PairTangent {
         let p = self.params();
@@ -158,7 +126,9 @@ impl<E: Effects> ConsistentTangent for GmaLaw<E> {
                 jac[i][j] = rows[ri][cj + 1];
             }
         }
-        let x = solve_small(n, jac, rhs);
+        // The strictly monotone KKT residuals make the active Jacobian regular; should round-off
+        // make it singular, no variable is taken to move rather than a NaN.
+        let x = solve_small(n, jac, rhs).unwrap_or([0.0; 3]);
         let (mut dlc, mut dlt, mut dy) = (0.0, 0.0, 0.0);
         for (i, &v) in active.iter().enumerate() {
             match v {
@@ -272,19 +242,5 @@ mod tests {
         let t = law.tangent(&PairState::VIRGIN, &new, -1e-4, 1e-9);
         assert_eq!(t.dn_du_eta, p.k_c);
         assert_eq!(t.dkt_du_tau_sq, 0.0);
-    }
-
-    #[test]
-    fn small_solver_solves() {
-        let a = [[4.0, 1.0, 2.0], [1.0, -3.0, 0.5], [2.0, 0.5, 5.0]];
-        let x_true = [1.0, -2.0, 0.5];
-        let mut b = [0.0; 3];
-        for i in 0..3 {
-            b[i] = (0..3).map(|j| a[i][j] * x_true[j]).sum();
-        }
-        let x = solve_small(3, a, b);
-        for i in 0..3 {
-            assert!((x[i] - x_true[i]).abs() < 1e-14, "{x:?}");
-        }
     }
 }

@@ -40,7 +40,7 @@ mod program;
 
 pub use geometry::{Geometry, PAPER_RADIUS, PAPER_SIDE, VOID_RATIO_A, initial_void_ratio};
 pub use history::{History, HistoryPoint, Snapshot};
-pub use mixed::{Control, MixedError, MixedPoint, MixedStage, PathStage, Tangent3, solve_small};
+pub use mixed::{Control, MixedError, MixedPoint, MixedStage, PathStage, Tangent3};
 pub use point::{DEFAULT_MAX_CUTS, MAX_VERTICAL_STRAIN, MIN_VERTICAL_STRAIN, MaterialPoint};
 pub use program::{Program, Stage, StageKind, Stop};
 

@@ -22,7 +22,7 @@
 //! against faer.
 
 use gma_homogenizer::{Homogenized, Homogenizer, Reduction, StepError};
-use gma_kinematics::{KinematicsError, Sym2};
+use gma_kinematics::{KinematicsError, Sym2, solve_small};
 use gma_law::{ConsistentTangent, PairLaw};
 
 use crate::{Geometry, History, HistoryPoint, MaterialPoint, SolverError, Stage};
@@ -133,37 +133,6 @@ fn set(s: &mut Sym2, k: usize, v: f64) {
 fn admissible(g: &Sym2) -> bool {
     let (c11, c22, c12) = (1.0 + 2.0 * g.xx, 1.0 + 2.0 * g.yy, 2.0 * g.xy);
     g.is_finite() && c11 > 0.0 && c11 * c22 - c12 * c12 > 0.0
-}
-
-/// Solves `a x = b` for the leading `n × n` block (n ≤ 3) by Gaussian elimination with
-/// partial pivoting. Returns `None` for a singular block.
-// Index loops read as the textbook elimination; iterators would hide the pivoting.
-#[allow(clippy::needless_range_loop)]
-pub fn solve_small(n: usize, mut a: [[f64; 3]; 3], mut b: [f64; 3]) -> Option<[f64; 3]> {
-    for col in 0..n {
-        let pivot = (col..n).max_by(|&i, &j| a[i][col].abs().total_cmp(&a[j][col].abs()))?;
-        if a[pivot][col] == 0.0 || !a[pivot][col].is_finite() {
-            return None;
-        }
-        a.swap(col, pivot);
-        b.swap(col, pivot);
-        for row in col + 1..n {
-            let f = a[row][col] / a[col][col];
-            for k in col..n {
-                a[row][k] -= f * a[col][k];
-            }
-            b[row] -= f * b[col];
-        }
-    }
-    let mut x = [0.0; 3];
-    for row in (0..n).rev() {
-        let mut s = b[row];
-        for k in row + 1..n {
-            s -= a[row][k] * x[k];
-        }
-        x[row] = s / a[row][row];
-    }
-    x.iter().all(|v| v.is_finite()).then_some(x)
 }
 
 impl<'a, L: ConsistentTangent> MixedPoint<'a, L> {
