@@ -380,6 +380,16 @@ fn polar_figures(w: &mut Writer<'_>, run: &Run, suffix: &str, note: &str) -> any
                     let (a, b) = (span[0].g, span[span.len() - 1].g);
                     panel = panel.note(format!("not reached: the stage runs G = {a:.4} → {b:.4}"));
                 }
+                // A field that is zero in every direction at every level of the window (λ_t
+                // before any unloading) is said so, rather than drawn as dots at the centre.
+                let all_zero = !in_panel.is_empty()
+                    && in_panel.iter().all(|s| s.fields.iter().all(|f| value(f) == 0.0));
+                if all_zero {
+                    panel = panel.note(format!(
+                        "{} = 0 in every direction",
+                        unit.split(' ').next().unwrap_or(name)
+                    ));
+                }
                 for snap in in_panel.iter().take(LEVELS_PER_WINDOW) {
                     let values: Vec<f64> = snap.fields.iter().map(value).collect();
                     let curve = run.grid.expand(&values);
@@ -393,7 +403,9 @@ fn polar_figures(w: &mut Writer<'_>, run: &Run, suffix: &str, note: &str) -> any
                             v.into(),
                         ]);
                     }
-                    panel = panel.curve(curve);
+                    if !all_zero {
+                        panel = panel.curve(curve);
+                    }
                 }
                 polar = polar.panel(panel);
             }
