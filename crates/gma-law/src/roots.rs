@@ -97,57 +97,8 @@ where
 
     // Newton from the upper end: the residuals here are convex-like near the root from above
     // (energy terms growing like y², forces like u³), so the first step lands inside.
-    let (mut x, mut gx, mut dx) = (hi, g_hi, d_hi);
-    let mut best = g_hi.abs().min(g_lo.abs());
-    let mut previous_abs = f64::INFINITY;
-    for iteration in 1..=settings.max_iterations {
-        let newton = x - gx / dx;
-        let shrinking = gx.abs() <= 0.5 * previous_abs;
-        let next = if dx < 0.0 && newton > lo && newton < hi && shrinking {
-            newton
-        } else {
-            bisect(lo, hi)
-        };
-        if next <= lo || next >= hi {
-            // The bracket is two adjacent floats: the root is resolved to the last bit.
-            let (x_best, g_best) = if g_lo.abs() < g_hi.abs() { (lo, g_lo) } else { (hi, g_hi) };
-            return Ok(if g_best.abs() <= settings.accept {
-                Ok(Root { x: x_best })
-            } else {
-                Err(RootFailure {
-                    reason: "the bracket collapsed with a residual above tolerance",
-                    iterations: iteration,
-                    residual: g_best,
-                })
-            });
-        }
-        previous_abs = gx.abs();
-        x = next;
-        (gx, dx) = g(x)?;
-        if !gx.is_finite() {
-            return Ok(Err(RootFailure {
-                reason: "the residual is not finite",
-                iterations: iteration,
-                residual: gx,
-            }));
-        }
-        best = best.min(gx.abs());
-        if gx.abs() <= settings.tol {
-            return Ok(Ok(Root { x }));
-        }
-        if gx > 0.0 {
-            lo = x;
-            g_lo = gx;
-        } else {
-            hi = x;
-            g_hi = gx;
-        }
-    }
-    Ok(Err(RootFailure {
-        reason: "iteration limit reached",
-        iterations: settings.max_iterations,
-        residual: best,
-    }))
+    let bracket = Bracket { lo, g_lo, hi, g_hi };
+    refine(g, bracket, (hi, g_hi, d_hi), (f64::INFINITY, 0.0), settings)
 }
 
 /// As [`decreasing_root`], but Newton's method starts at `lo` itself, whose residual and
@@ -156,7 +107,7 @@ where
 /// rejected before any upper end is known; it is then moved right by doubling as in
 /// [`decreasing_root`].
 pub(crate) fn decreasing_root_from<E, F>(
-    mut g: F,
+    g: F,
     lo: f64,
     start: (f64, f64),
     hi_guess: f64,
@@ -166,12 +117,36 @@ where
     F: FnMut(f64) -> Result<(f64, f64), E>,
 {
     debug_assert!(start.0 > 0.0 && hi_guess > lo);
-    let (mut lo, mut g_lo) = (lo, start.0);
     // No upper end is known until a residual ≤ 0 has been seen.
-    let (mut hi, mut g_hi) = (f64::INFINITY, f64::NEG_INFINITY);
-    let (mut trial_hi, mut step) = (hi_guess, hi_guess - lo);
-    let (mut x, mut gx, mut dx) = (lo, start.0, start.1);
-    let mut best = g_lo.abs();
+    let bracket = Bracket { lo, g_lo: start.0, hi: f64::INFINITY, g_hi: f64::NEG_INFINITY };
+    refine(g, bracket, (lo, start.0, start.1), (hi_guess, hi_guess - lo), settings)
+}
+
+/// A bracket `[lo, hi]` with `g(lo) > 0 ≥ g(hi)`; `hi` is infinite while no end is known.
+#[derive(Debug, Clone, Copy)]
+struct Bracket {
+    lo: f64,
+    g_lo: f64,
+    hi: f64,
+    g_hi: f64,
+}
+
+/// The safeguarded Newton iteration shared by both entry points: from the point `x` with
+/// residual and derivative `(gx, dx)`, take the Newton step when it stays strictly inside the
+/// bracket and shrinks the residual, bisect otherwise; while no upper end is known, the
+/// trial end `(trial_hi, step)` stands in for the bisection and is doubled ahead of `lo`.
+fn refine<E, F>(
+    mut g: F,
+    bracket: Bracket,
+    (mut x, mut gx, mut dx): (f64, f64, f64),
+    (mut trial_hi, mut step): (f64, f64),
+    settings: Settings,
+) -> Result<Result<Root, RootFailure>, E>
+where
+    F: FnMut(f64) -> Result<(f64, f64), E>,
+{
+    let Bracket { mut lo, mut g_lo, mut hi, mut g_hi } = bracket;
+    let mut best = g_lo.abs().min(g_hi.abs());
     let mut previous_abs = f64::INFINITY;
     let mut expansions = 0;
     for iteration in 1..=settings.max_iterations {
