@@ -15,7 +15,8 @@
 //!    leaves the other's threshold violated (possible only when `σ_tc < −2σ_tt` or
 //!    `σ_tc < −2σ_cc`), both are solved together by a nested monotone iteration, whose outer
 //!    residual is strictly decreasing because the plastic potential is strictly convex
-//!    (checked by [`crate::Params::validate`]).
+//!    (checked by [`crate::Params::validate`]); its first bracket end is twice the Newton step,
+//!    since the explicit end can lie orders of magnitude beyond the root with stiff springs.
 //! 2. *Normal damage.* The damage residual is solved in `y = tan(πD/2) ∈ [y_old, ∞)`, each
 //!    evaluation re-solving step 1 from the converged plastic variables. The residual is
 //!    multiplied by `cos²(πD/2) = 1/(1 + y²)`, an equivalent threshold (same sign, same
@@ -26,8 +27,8 @@
 //!    That nested solve is the safeguard. First, damage and the plastic variable active with
 //!    it are solved by Newton's method on both residuals at once, from the trial state (or
 //!    from the plastic solution at the old damage), and the result is kept only if it
-//!    satisfies every KKT condition; since the KKT solution is unique, both give the same
-//!    state to the solver tolerance (a test compares them). Within an update the frozen
+//!    satisfies every KKT condition; both give the same state to the solver tolerance where
+//!    the solution is unique (a test compares them on 8000 seeded steps per effect set). Within an update the frozen
 //!    coefficients and `1 − D` of the iterates follow from the trial state's by the addition
 //!    theorem of `atan`, so an update costs one library `atan` and one `atan2`
 //!    (`docs/performance.md`).
