@@ -70,21 +70,23 @@ pub struct GmaLaw<E: Effects = Full> {
 
 /// The frozen coefficients at one `u_el`, with their derivatives in `u_el`.
 #[derive(Debug, Clone, Copy)]
-struct Coef {
+pub(crate) struct Coef {
     /// `k_η(u_el)` (Eqn. 21).
-    k: f64,
+    pub(crate) k: f64,
     /// `dk_η/du_el`.
-    dk: f64,
+    pub(crate) dk: f64,
     /// `k_ηη = k_nn k_η / L²` (Eqn. 22).
-    kk: f64,
+    pub(crate) kk: f64,
     /// `dk_ηη/du_el`.
-    dkk: f64,
+    pub(crate) dkk: f64,
     /// `B_η(u_el)` (Eqn. 35).
-    b_eta: f64,
+    pub(crate) b_eta: f64,
     /// `dB_η/du_el`.
-    db_eta: f64,
+    pub(crate) db_eta: f64,
     /// `B_τ(u_el)` (Eqn. 36).
-    b_tau: f64,
+    pub(crate) b_tau: f64,
+    /// `dB_τ/du_el` (used by the consistent tangent only).
+    pub(crate) db_tau: f64,
     /// The `u_el` these are the coefficients of.
     u: f64,
     /// `atan(u_el/α)` (zero without the switch): the reference for [`Coef`]s at nearby `u_el`.
@@ -259,7 +261,7 @@ impl<E: Effects> GmaLaw<E> {
 
     /// The frozen coefficients at `u` (one `atan`, or none without the switch).
     #[inline]
-    fn coef(&self, u: f64) -> Coef {
+    pub(crate) fn coef(&self, u: f64) -> Coef {
         let angle = if E::TENSION_COMPRESSION { (u / self.p.alpha).atan() } else { 0.0 };
         self.coef_with_angle(u, angle)
     }
@@ -289,7 +291,7 @@ impl<E: Effects> GmaLaw<E> {
     #[inline]
     fn coef_with_angle(&self, u: f64, angle: f64) -> Coef {
         let p = &self.p;
-        let (k, dk, b_eta, db_eta, b_tau) = if E::TENSION_COMPRESSION {
+        let (k, dk, b_eta, db_eta, b_tau, db_tau) = if E::TENSION_COMPRESSION {
             let h = 0.5 + FRAC_1_PI * angle;
             let dh = FRAC_1_PI * p.alpha / (p.alpha * p.alpha + u * u);
             (
@@ -298,9 +300,10 @@ impl<E: Effects> GmaLaw<E> {
                 p.b_c + (p.b_t - p.b_c) * h,
                 (p.b_t - p.b_c) * dh,
                 p.b_tau0 * (p.alpha1 + (1.0 - p.alpha1) * h),
+                p.b_tau0 * (1.0 - p.alpha1) * dh,
             )
         } else {
-            (p.k_c, 0.0, p.b_c, 0.0, p.alpha1 * p.b_tau0)
+            (p.k_c, 0.0, p.b_c, 0.0, p.alpha1 * p.b_tau0, 0.0)
         };
         Coef {
             k,
@@ -310,6 +313,7 @@ impl<E: Effects> GmaLaw<E> {
             b_eta,
             db_eta,
             b_tau,
+            db_tau,
             u,
             angle,
         }

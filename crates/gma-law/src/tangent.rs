@@ -8,16 +8,15 @@
 //! converged states: a variable is active when it grew over the step. `D_τ` has a closed
 //! form and is differentiated directly.
 //!
-//! Everything is recomputed here from [`Params`] and the public state, so that this file does
-//! not depend on the internals of `law.rs` (which are optimised independently). The frozen
-//! coefficients are frozen in the force, but the discrete update is a function of `u_el`
-//! through them, so their derivatives appear in the tangent exactly as in the law's Newton
-//! derivatives.
+//! The frozen coefficients and their derivatives come from the law's own evaluation
+//! (`GmaLaw::coef`), so the tangent and the update cannot disagree on Eqns. 21, 22, 35 and 36.
+//! They are frozen in the force, but the discrete update is a function of `u_el` through them,
+//! so their derivatives appear in the tangent exactly as in the law's Newton derivatives.
 
 use gma_kinematics::solve_small;
-use std::f64::consts::{FRAC_1_PI, FRAC_2_PI};
+use std::f64::consts::FRAC_2_PI;
 
-use crate::{Effects, GmaLaw, PairLaw, PairState, Params};
+use crate::{Effects, GmaLaw, PairLaw, PairState};
 
 /// Derivatives of one direction's converged response with respect to its pair displacements.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -45,48 +44,11 @@ pub trait ConsistentTangent: PairLaw {
     ) -> PairTangent;
 }
 
-/// The frozen coefficients at `u_el` with their first derivatives.
-struct Coefficients {
-    k: f64,
-    dk: f64,
-    kk: f64,
-    dkk: f64,
-    b: f64,
-    db: f64,
-    b_tau: f64,
-    db_tau: f64,
-}
-
-fn coefficients<E: Effects>(p: &Params, u: f64) -> Coefficients {
-    let knn_over_l2 = if E::DUFFING { p.k_nn / (p.l * p.l) } else { 0.0 };
-    let (h, dh) = if E::TENSION_COMPRESSION {
-        (0.5 + FRAC_1_PI * (u / p.alpha).atan(), FRAC_1_PI * p.alpha / (p.alpha * p.alpha + u * u))
-    } else {
-        (0.0, 0.0)
-    };
-    let (k, dk) = if E::TENSION_COMPRESSION {
-        (p.k_c + (p.k_t - p.k_c) * h, (p.k_t - p.k_c) * dh)
-    } else {
-        (p.k_c, 0.0)
-    };
-    let (b, db) = if E::TENSION_COMPRESSION {
-        (p.b_c + (p.b_t - p.b_c) * h, (p.b_t - p.b_c) * dh)
-    } else {
-        (p.b_c, 0.0)
-    };
-    let (b_tau, db_tau) = if E::TENSION_COMPRESSION {
-        (p.b_tau0 * (p.alpha1 + (1.0 - p.alpha1) * h), p.b_tau0 * (1.0 - p.alpha1) * dh)
-    } else {
-        (p.alpha1 * p.b_tau0, 0.0)
-    };
-    Coefficients { k, dk, kk: knn_over_l2 * k, dkk: knn_over_l2 * dk, b, db, b_tau, db_tau }
-}
-
 impl<E: Effects> ConsistentTangent for GmaLaw<E> {
     fn tangent(&self, old: &PairState, new: &PairState, u_eta: f64, u_tau_sq: f64) -> PairTangent {
         let p = self.params();
         let u = u_eta - new.lambda_t + new.lambda_c;
-        let c = coefficients::<E>(p, u);
+        let c = self.coef(u);
         let a = new.one_minus_d_eta;
         let y = new.tan_d_eta;
         let u2 = u * u;
@@ -105,12 +67,17 @@ impl<E: Effects> ConsistentTangent for GmaLaw<E> {
             + lc * (p.sigma_c + p.sigma_cc * lc);
         let a_y = -FRAC_2_PI / (1.0 + y * y);
         let dpsi = f + u2 * (0.5 * c.dk + 0.25 * c.dkk * u2);
-        let g = dpsi - 0.5 * y * y * (c.dk * c.b * c.b + 2.0 * c.k * c.b * c.db);
+        let g = dpsi - 0.5 * y * y * (c.dk * c.b_eta * c.b_eta + 2.0 * c.k * c.b_eta * c.db_eta);
         // Rows: residual r_c, r_t, r_D; columns: ∂/∂u_η, ∂/∂λ_c, ∂/∂λ_t, ∂/∂y.
         let rows = [
             [-fp, -fp - 2.0 * a * p.sigma_cc, fp - a * p.sigma_tc, -a_y * phi_c],
             [fp, fp - a * p.sigma_tc, -fp - 2.0 * a * p.sigma_tt, -a_y * phi_t],
-            [g, g + 2.0 * a * phi_c, -g + 2.0 * a * phi_t, 2.0 * a_y * phi - c.k * c.b * c.b * y],
+            [
+                g,
+                g + 2.0 * a * phi_c,
+                -g + 2.0 * a * phi_t,
+                2.0 * a_y * phi - c.k * c.b_eta * c.b_eta * y,
+            ],
         ];
         let active: Vec<usize> = [active_c, active_t, active_d]
             .iter()
