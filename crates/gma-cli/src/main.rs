@@ -13,7 +13,7 @@ use std::time::Instant;
 
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
-use gma_law::{Params, Specimen};
+use gma_law::{Param, Params, Specimen};
 use gma_scene::{RunError, RunOutput, SavedState, Scene, SceneError};
 use gma_solver::{HistoryPoint, MixedStage};
 
@@ -151,15 +151,15 @@ fn cmd_presets(json: bool) -> Result<()> {
     let names: Vec<&str> = Specimen::ALL.iter().map(|s| s.name()).collect();
     println!("{:<10} {:>14} {:>14} {:>14}  unit", "parameter", names[0], names[1], names[2]);
     let all: Vec<Params> = Specimen::ALL.iter().map(|s| s.params()).collect();
-    for (i, (name, _)) in all[0].named().iter().enumerate() {
-        let v: Vec<f64> = all.iter().map(|p| p.named()[i].1).collect();
+    for param in Param::ALL {
+        let v: Vec<f64> = all.iter().map(|p| param.get(p)).collect();
         println!(
             "{:<10} {:>14.6e} {:>14.6e} {:>14.6e}  {}",
-            name,
+            param.name(),
             v[0],
             v[1],
             v[2],
-            Params::unit(name)
+            param.unit()
         );
     }
     let e0: Vec<f64> = all.iter().map(gma_solver::initial_void_ratio).collect();

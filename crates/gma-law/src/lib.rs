@@ -26,7 +26,7 @@ mod tangent;
 
 pub use effects::{EffectFlags, EffectSet, Effects, Elastic, Full};
 pub use law::{DEFAULT_MAX_ITERATIONS, GmaLaw, KktReport, KktTriple};
-pub use params::{Params, Specimen, TOYOURA_K_C};
+pub use params::{Param, Params, Specimen, TOYOURA_K_C};
 pub use state::PairState;
 pub use tangent::{ConsistentTangent, PairTangent};
 

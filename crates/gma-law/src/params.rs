@@ -93,6 +93,205 @@ impl Specimen {
     }
 }
 
+/// One parameter of [`Params`]: its name, unit and meaning in one table, so that every list of
+/// parameters (scene keys, the presets table, fitting, the Python front end) is this one and
+/// the compiler checks it is complete (each `match` below is exhaustive).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Param {
+    /// [`Params::k_c`].
+    KC,
+    /// [`Params::k_t`].
+    KT,
+    /// [`Params::k_tau`].
+    KTau,
+    /// [`Params::b_c`].
+    BC,
+    /// [`Params::b_t`].
+    BT,
+    /// [`Params::b_tau0`].
+    BTau0,
+    /// [`Params::alpha`].
+    Alpha,
+    /// [`Params::alpha1`].
+    Alpha1,
+    /// [`Params::k_nn`].
+    KNn,
+    /// [`Params::sigma_t`].
+    SigmaT,
+    /// [`Params::sigma_c`].
+    SigmaC,
+    /// [`Params::sigma_tt`].
+    SigmaTt,
+    /// [`Params::sigma_cc`].
+    SigmaCc,
+    /// [`Params::sigma_tc`].
+    SigmaTc,
+    /// [`Params::l`].
+    L,
+}
+
+impl Param {
+    /// How many parameters there are.
+    pub const COUNT: usize = 15;
+
+    /// Every parameter, in the declaration order of [`Params`].
+    pub const ALL: [Param; Param::COUNT] = [
+        Param::KC,
+        Param::KT,
+        Param::KTau,
+        Param::BC,
+        Param::BT,
+        Param::BTau0,
+        Param::Alpha,
+        Param::Alpha1,
+        Param::KNn,
+        Param::SigmaT,
+        Param::SigmaC,
+        Param::SigmaTt,
+        Param::SigmaCc,
+        Param::SigmaTc,
+        Param::L,
+    ];
+
+    /// The name used in scene files, tables and messages (the field name of [`Params`]).
+    pub const fn name(self) -> &'static str {
+        match self {
+            Param::KC => "k_c",
+            Param::KT => "k_t",
+            Param::KTau => "k_tau",
+            Param::BC => "b_c",
+            Param::BT => "b_t",
+            Param::BTau0 => "b_tau0",
+            Param::Alpha => "alpha",
+            Param::Alpha1 => "alpha1",
+            Param::KNn => "k_nn",
+            Param::SigmaT => "sigma_t",
+            Param::SigmaC => "sigma_c",
+            Param::SigmaTt => "sigma_tt",
+            Param::SigmaCc => "sigma_cc",
+            Param::SigmaTc => "sigma_tc",
+            Param::L => "l",
+        }
+    }
+
+    /// The parameter of a name, if it is one.
+    pub fn from_name(name: &str) -> Option<Param> {
+        Param::ALL.into_iter().find(|p| p.name() == name)
+    }
+
+    /// The SI unit, as written in headers and messages.
+    pub const fn unit(self) -> &'static str {
+        match self {
+            Param::KC
+            | Param::KT
+            | Param::KTau
+            | Param::SigmaTt
+            | Param::SigmaCc
+            | Param::SigmaTc => "J/m^4",
+            Param::BC | Param::BT | Param::BTau0 | Param::Alpha | Param::L => "m",
+            Param::SigmaT | Param::SigmaC => "N/m^2",
+            Param::Alpha1 | Param::KNn => "1",
+        }
+    }
+
+    /// Whether the parameter must be `> 0` (the others must be `≥ 0`, except `sigma_tc`, which
+    /// is bounded below by convexity; see [`Params::validate`]).
+    pub const fn strictly_positive(self) -> bool {
+        match self {
+            Param::KC
+            | Param::KT
+            | Param::BC
+            | Param::BT
+            | Param::BTau0
+            | Param::Alpha
+            | Param::Alpha1
+            | Param::SigmaTt
+            | Param::SigmaCc
+            | Param::L => true,
+            Param::KTau | Param::KNn | Param::SigmaT | Param::SigmaC | Param::SigmaTc => false,
+        }
+    }
+
+    /// Whether Table 1 makes the parameter proportional to `k_c` (what
+    /// [`Params::scaled_to_k_c`] scales).
+    pub const fn scales_with_k_c(self) -> bool {
+        match self {
+            Param::KC
+            | Param::KT
+            | Param::KTau
+            | Param::SigmaT
+            | Param::SigmaC
+            | Param::SigmaTt
+            | Param::SigmaCc
+            | Param::SigmaTc => true,
+            Param::BC
+            | Param::BT
+            | Param::BTau0
+            | Param::Alpha
+            | Param::Alpha1
+            | Param::KNn
+            | Param::L => false,
+        }
+    }
+
+    /// The parameter's value in `p`.
+    pub fn get(self, p: &Params) -> f64 {
+        *Self::slot_ref(self, p)
+    }
+
+    /// Sets the parameter's value in `p` (no validation: see [`Params::validate`]).
+    pub fn set(self, p: &mut Params, value: f64) {
+        *self.slot(p) = value;
+    }
+
+    fn slot_ref(self, p: &Params) -> &f64 {
+        match self {
+            Param::KC => &p.k_c,
+            Param::KT => &p.k_t,
+            Param::KTau => &p.k_tau,
+            Param::BC => &p.b_c,
+            Param::BT => &p.b_t,
+            Param::BTau0 => &p.b_tau0,
+            Param::Alpha => &p.alpha,
+            Param::Alpha1 => &p.alpha1,
+            Param::KNn => &p.k_nn,
+            Param::SigmaT => &p.sigma_t,
+            Param::SigmaC => &p.sigma_c,
+            Param::SigmaTt => &p.sigma_tt,
+            Param::SigmaCc => &p.sigma_cc,
+            Param::SigmaTc => &p.sigma_tc,
+            Param::L => &p.l,
+        }
+    }
+
+    fn slot(self, p: &mut Params) -> &mut f64 {
+        match self {
+            Param::KC => &mut p.k_c,
+            Param::KT => &mut p.k_t,
+            Param::KTau => &mut p.k_tau,
+            Param::BC => &mut p.b_c,
+            Param::BT => &mut p.b_t,
+            Param::BTau0 => &mut p.b_tau0,
+            Param::Alpha => &mut p.alpha,
+            Param::Alpha1 => &mut p.alpha1,
+            Param::KNn => &mut p.k_nn,
+            Param::SigmaT => &mut p.sigma_t,
+            Param::SigmaC => &mut p.sigma_c,
+            Param::SigmaTt => &mut p.sigma_tt,
+            Param::SigmaCc => &mut p.sigma_cc,
+            Param::SigmaTc => &mut p.sigma_tc,
+            Param::L => &mut p.l,
+        }
+    }
+}
+
+impl std::fmt::Display for Param {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
 /// `k_c` of Toyoura sand (J/m⁴), Table 1.
 pub const TOYOURA_K_C: f64 = 2.93e8;
 
@@ -122,34 +321,8 @@ impl Params {
     }
 
     /// Every parameter with its name, in declaration order (for tables and error messages).
-    pub fn named(&self) -> [(&'static str, f64); 15] {
-        [
-            ("k_c", self.k_c),
-            ("k_t", self.k_t),
-            ("k_tau", self.k_tau),
-            ("b_c", self.b_c),
-            ("b_t", self.b_t),
-            ("b_tau0", self.b_tau0),
-            ("alpha", self.alpha),
-            ("alpha1", self.alpha1),
-            ("k_nn", self.k_nn),
-            ("sigma_t", self.sigma_t),
-            ("sigma_c", self.sigma_c),
-            ("sigma_tt", self.sigma_tt),
-            ("sigma_cc", self.sigma_cc),
-            ("sigma_tc", self.sigma_tc),
-            ("l", self.l),
-        ]
-    }
-
-    /// The SI unit of a parameter named as in [`Params::named`].
-    pub fn unit(name: &str) -> &'static str {
-        match name {
-            "k_c" | "k_t" | "k_tau" | "sigma_tt" | "sigma_cc" | "sigma_tc" => "J/m^4",
-            "b_c" | "b_t" | "b_tau0" | "alpha" | "l" => "m",
-            "sigma_t" | "sigma_c" => "N/m^2",
-            _ => "1",
-        }
+    pub fn named(&self) -> [(&'static str, f64); Param::COUNT] {
+        Param::ALL.map(|p| (p.name(), p.get(self)))
     }
 
     /// Checks that the parameters describe a physical, well-posed law.
@@ -166,36 +339,19 @@ impl Params {
         let bad = |name: &'static str, value: f64, expected: &'static str| {
             Err(LawError::InvalidParameter { name, value, expected })
         };
-        for (name, value) in self.named() {
+        for p in Param::ALL {
+            let value = p.get(self);
             if !value.is_finite() {
-                return bad(name, value, "a finite number");
+                return bad(p.name(), value, "a finite number");
             }
         }
-        let positive = [
-            ("k_c", self.k_c),
-            ("k_t", self.k_t),
-            ("b_c", self.b_c),
-            ("b_t", self.b_t),
-            ("b_tau0", self.b_tau0),
-            ("alpha", self.alpha),
-            ("alpha1", self.alpha1),
-            ("sigma_tt", self.sigma_tt),
-            ("sigma_cc", self.sigma_cc),
-            ("l", self.l),
-        ];
-        for (name, value) in positive {
-            if value <= 0.0 {
-                return bad(name, value, "a value > 0");
+        for p in Param::ALL {
+            let value = p.get(self);
+            if p.strictly_positive() && value <= 0.0 {
+                return bad(p.name(), value, "a value > 0");
             }
-        }
-        for (name, value) in [
-            ("k_tau", self.k_tau),
-            ("k_nn", self.k_nn),
-            ("sigma_t", self.sigma_t),
-            ("sigma_c", self.sigma_c),
-        ] {
-            if value < 0.0 {
-                return bad(name, value, "a value ≥ 0");
+            if !p.strictly_positive() && p != Param::SigmaTc && value < 0.0 {
+                return bad(p.name(), value, "a value ≥ 0");
             }
         }
         if self.sigma_tc <= -2.0 * (self.sigma_tt * self.sigma_cc).sqrt() {
@@ -213,17 +369,12 @@ impl Params {
     /// equivalence class behind the paper's universal scaling (Fig. 9b).
     pub fn scaled_to_k_c(&self, k_c: f64) -> Self {
         let r = k_c / self.k_c;
-        Self {
-            k_c,
-            k_t: r * self.k_t,
-            k_tau: r * self.k_tau,
-            sigma_t: r * self.sigma_t,
-            sigma_c: r * self.sigma_c,
-            sigma_tt: r * self.sigma_tt,
-            sigma_cc: r * self.sigma_cc,
-            sigma_tc: r * self.sigma_tc,
-            ..*self
+        let mut scaled = *self;
+        for p in Param::ALL.into_iter().filter(|p| p.scales_with_k_c() && *p != Param::KC) {
+            p.set(&mut scaled, r * p.get(self));
         }
+        scaled.k_c = k_c;
+        scaled
     }
 }
 
@@ -242,6 +393,33 @@ mod tests {
         let p = Specimen::Toyoura.params();
         assert_eq!(p.sigma_c, 0.34 * 2.93e8 * 0.01);
         assert_eq!(p.b_t, 0.1 * (6.08 * 0.01));
+    }
+
+    #[test]
+    fn the_parameter_table_names_reads_and_writes_every_field_once() {
+        let mut p = Specimen::Toyoura.params();
+        for (k, param) in Param::ALL.into_iter().enumerate() {
+            assert_eq!(Param::from_name(param.name()), Some(param));
+            // A distinct value per parameter: a setter that wrote another field would be seen.
+            param.set(&mut p, 1000.0 + k as f64);
+        }
+        let json = serde_json::to_value(p).unwrap();
+        for (k, param) in Param::ALL.into_iter().enumerate() {
+            assert_eq!(param.get(&p), 1000.0 + k as f64, "{param}");
+            assert_eq!(json[param.name()], 1000.0 + k as f64, "{param} is the field of its name");
+        }
+        assert_eq!(json.as_object().unwrap().len(), Param::COUNT);
+        assert_eq!(Param::from_name("L"), None);
+    }
+
+    #[test]
+    fn scaling_to_k_c_scales_exactly_the_parameters_table_1_ties_to_it() {
+        let p = Specimen::Toyoura.params();
+        let q = p.scaled_to_k_c(2.0 * p.k_c);
+        for param in Param::ALL {
+            let factor = if param.scales_with_k_c() { 2.0 } else { 1.0 };
+            assert_eq!(param.get(&q), factor * param.get(&p), "{param}");
+        }
     }
 
     #[test]

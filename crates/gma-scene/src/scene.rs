@@ -2,7 +2,7 @@
 //! physical and well-posed before anything runs (`docs/scenes.md` documents every key).
 
 use gma_homogenizer::{OrientationGrid, Reduction};
-use gma_law::{EffectFlags, LawError, Params, Specimen};
+use gma_law::{EffectFlags, LawError, Param, Params, Specimen};
 use gma_solver::{
     Control, Geometry, MixedStage, PAPER_RADIUS, PAPER_SIDE, PathStage, Stage, StageKind, Stop,
     initial_void_ratio,
@@ -367,7 +367,7 @@ fn read_material(
     m: &Section,
     present: bool,
 ) -> Result<(Option<Specimen>, Params, Option<f64>), SceneError> {
-    let names: Vec<&str> = Params::table1(1.0).named().iter().map(|(n, _)| *n).collect();
+    let names: Vec<&str> = Param::ALL.iter().map(|p| p.name()).collect();
     let mut valid = names.clone();
     valid.extend(["preset", "initial_void_ratio"]);
     m.only(&valid)?;
@@ -378,31 +378,10 @@ fn read_material(
     };
     let mut values =
         preset.map(|s| s.params()).unwrap_or_else(|| Params::table1(gma_law::TOYOURA_K_C));
-    let mut set = |name: &str, v: f64| {
-        let p = &mut values;
-        let slot = match name {
-            "k_c" => &mut p.k_c,
-            "k_t" => &mut p.k_t,
-            "k_tau" => &mut p.k_tau,
-            "b_c" => &mut p.b_c,
-            "b_t" => &mut p.b_t,
-            "b_tau0" => &mut p.b_tau0,
-            "alpha" => &mut p.alpha,
-            "alpha1" => &mut p.alpha1,
-            "k_nn" => &mut p.k_nn,
-            "sigma_t" => &mut p.sigma_t,
-            "sigma_c" => &mut p.sigma_c,
-            "sigma_tt" => &mut p.sigma_tt,
-            "sigma_cc" => &mut p.sigma_cc,
-            "sigma_tc" => &mut p.sigma_tc,
-            _ => &mut p.l,
-        };
-        *slot = v;
-    };
-    for name in &names {
-        let unit = Params::unit(name);
+    for param in Param::ALL {
+        let (name, unit) = (param.name(), param.unit());
         match m.f64(name, &format!("{name} in {unit}"))? {
-            Some(v) => set(name, v),
+            Some(v) => param.set(&mut values, v),
             None if preset.is_none() => {
                 return Err(SceneError::Missing {
                     key: join(m.path, name),
