@@ -1,19 +1,23 @@
-//! `cargo xtask accuracy`: what accuracy costs in time. Runs the paper's two-cycle protocol
-//! (Fig. 11, mid-dense) over a range of orientation counts `N_θ` and strain steps, measures
-//! the relative error of the quantities users read against references the study computes
-//! itself, and writes `docs/accuracy.md` with its figures.
+//! `cargo xtask accuracy`: what accuracy costs in time. Runs the scene
+//! `fixtures/accuracy/two-cycles.toml` (the paper's two cycles of Fig. 11, mid-dense) through
+//! the scene runner over a range of orientation counts `N_θ` and strain steps, measures the
+//! relative error of the quantities users read against references the study computes itself,
+//! and writes `docs/accuracy.md` with its figures.
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::Context;
-use gma_homogenizer::{Homogenizer, OrientationGrid, Reduction};
-use gma_law::{Full, GmaLaw, Specimen};
+use gma_homogenizer::{OrientationGrid, Reduction};
 use gma_report::{
     Axis, Cell, KeyTable, LegendPosition, LineFigure, LinePanel, MarkdownReport, Marker, Series,
     format_significant,
 };
-use gma_solver::{Geometry, MaterialPoint, Program, Stage, Stop};
+use gma_scene::{Scene, Symmetry};
+use gma_solver::MixedStage;
+
+/// The study's scene: its protocol, material and outputs.
+const SCENE: &str = "fixtures/accuracy/two-cycles.toml";
 
 /// Options of `accuracy`.
 #[derive(Debug, clap::Args)]
@@ -57,9 +61,10 @@ const MARKERS: [Marker; 4] = [Marker::Circle, Marker::Square, Marker::Triangle, 
 /// The relative-error targets of the recommendation table.
 const TARGETS: [f64; 3] = [1e-3, 1e-6, 1e-9];
 
-/// The default setting the study evaluates (and whose place on the frontier it marks).
-const DEFAULT_N_THETA: usize = 360;
-const DEFAULT_STEP: f64 = 1e-4;
+/// The default setting the study evaluates (and whose place on the frontier it marks): the
+/// scene defaults.
+const DEFAULT_N_THETA: usize = gma_scene::DEFAULT_N_THETA;
+const DEFAULT_STEP: f64 = gma_scene::DEFAULT_MAX_STEP;
 
 /// The rule that picks the recommended default: the cheapest setting with at most this
 /// largest relative error over the quantities ...
@@ -91,28 +96,34 @@ struct Outcome {
     steps: usize,
 }
 
-/// Fig. 11's protocol, with a stop at G = 0.01 on the first loading (before any direction
-/// yields): load to G = 0.1, unload to S22 = 0, reload to G = 0.1, unload to S22 = 0.
-fn protocol(step: f64) -> Program {
-    Program::new([
-        Stage::load(Stop::Strain(0.01), step),
-        Stage::load(Stop::Strain(0.1), step).with_snapshots([0.1]),
-        Stage::unload(Stop::S22Zero, step),
-        Stage::load(Stop::Strain(0.1), step),
-        Stage::unload(Stop::S22Zero, step),
-    ])
+/// The study's scene at `setting`: its grid and every stage's step replaced, nothing else.
+fn scene_at(base: &Scene, setting: Setting) -> Scene {
+    let mut scene = base.clone();
+    scene.n_theta = setting.n_theta;
+    scene.symmetry = match setting.reduction {
+        Reduction::Full => Symmetry::None,
+        Reduction::Antipodal => Symmetry::Antipodal,
+        Reduction::Quadrant => Symmetry::Quadrant,
+    };
+    for stage in &mut scene.stages {
+        match stage {
+            MixedStage::Oedometric(s) => s.max_step = setting.step,
+            MixedStage::Path(s) => s.max_step = setting.step,
+        }
+    }
+    scene
 }
 
 /// Runs `setting`, repeated (up to 5 times, until 0.2 s are spent) when a run is short, and
 /// keeps the fastest wall time: the least disturbed by the other work on the machine.
-fn run(setting: Setting) -> anyhow::Result<Outcome> {
-    let mut best = run_once(setting)?;
+fn run(base: &Scene, setting: Setting) -> anyhow::Result<Outcome> {
+    let mut best = run_once(base, setting)?;
     let mut spent = best.seconds;
     for _ in 0..4 {
         if spent >= 0.2 {
             break;
         }
-        let again = run_once(setting)?;
+        let again = run_once(base, setting)?;
         spent += again.seconds;
         if again.seconds < best.seconds {
             best = again;
@@ -121,36 +132,36 @@ fn run(setting: Setting) -> anyhow::Result<Outcome> {
     Ok(best)
 }
 
-fn run_once(setting: Setting) -> anyhow::Result<Outcome> {
-    let params = Specimen::Toyoura.params();
-    let law = GmaLaw::<Full>::new(params)?;
-    let grid = OrientationGrid::new(setting.n_theta, setting.reduction)?;
+fn run_once(base: &Scene, setting: Setting) -> anyhow::Result<Outcome> {
+    let scene = scene_at(base, setting);
     let start = Instant::now();
-    let mut point = MaterialPoint::new(Homogenizer::new(&law, &grid), Geometry::paper(&params))?;
-    let h = point
-        .run(&protocol(setting.step))
-        .with_context(|| format!("N_theta = {}, step {:e}", setting.n_theta, setting.step))?;
+    let out = gma_scene::run(&scene, &mut |_| {}).map_err(|e| {
+        anyhow::anyhow!("N_theta = {}, step {:e}: {e}", setting.n_theta, setting.step)
+    })?;
     let seconds = start.elapsed().as_secs_f64();
     let max_d = |states: &mut dyn Iterator<Item = f64>| states.fold(0.0, f64::max);
-    let snapshot = h.snapshots.first().context("the snapshot at G = 0.1")?;
+    let snapshot =
+        out.snapshots.iter().find(|s| s.stage == 1).context("the snapshot at G = 0.1")?;
+    let end = |k: usize| &out.points[out.stage_ends[k]];
+    let last = out.stage_states.last().context("the states at the end")?;
     let values = [
-        h.stage_end(0).stress.yy,
-        h.stage_end(1).stress.yy,
-        h.stage_end(1).stress.xx,
-        max_d(&mut snapshot.fields.iter().map(|f| f.state.d_eta())),
-        h.stage_end(2).g,
-        h.stage_end(3).stress.yy,
-        h.stage_end(4).g,
-        max_d(&mut point.states().iter().map(|s| s.d_eta())),
+        end(0).stress.yy,
+        end(1).stress.yy,
+        end(1).stress.xx,
+        max_d(&mut snapshot.rows.iter().map(|r| r.d_eta)),
+        end(2).g,
+        end(3).stress.yy,
+        end(4).g,
+        max_d(&mut last.iter().map(|s| s.d_eta())),
     ];
-    Ok(Outcome { setting, values, seconds, steps: point.steps() })
+    Ok(Outcome { setting, values, seconds, steps: out.steps })
 }
 
-fn run_all(settings: &[Setting]) -> anyhow::Result<Vec<Outcome>> {
+fn run_all(base: &Scene, settings: &[Setting]) -> anyhow::Result<Vec<Outcome>> {
     settings
         .iter()
         .map(|&s| {
-            let o = run(s)?;
+            let o = run(base, s)?;
             eprintln!(
                 "  N_theta {:6} {:?} step {:8.1e}: {:6} steps, {:8.3} s",
                 s.n_theta, s.reduction, s.step, o.steps, o.seconds
@@ -218,15 +229,18 @@ pub fn run_study(args: &Args) -> anyhow::Result<()> {
             (
                 vec![8, 16, 32, 64, 128, 256, 360, 512, 1024, 2048, 4096, 8192, 16384, 32768],
                 [131072, 65536],
-                vec![0.09, 1e-2, 1e-3, 1e-5, 1e-6],
+                vec![0.09, 1e-2, 1e-3, 1e-4, 1e-5, 1e-6],
                 [1e-7, 1e-6],
             )
         };
 
+    let base = Scene::from_path(SCENE).with_context(|| format!("reading {SCENE}"))?;
     eprintln!("orientation count (step {DEFAULT_STEP:e}):");
-    let n_runs =
-        run_all(&n_levels.iter().map(|&n| Setting::quadrant(n, DEFAULT_STEP)).collect::<Vec<_>>())?;
-    let n_refs = run_all(&n_ref.map(|n| Setting::quadrant(n, DEFAULT_STEP)))?;
+    let n_runs = run_all(
+        &base,
+        &n_levels.iter().map(|&n| Setting::quadrant(n, DEFAULT_STEP)).collect::<Vec<_>>(),
+    )?;
+    let n_refs = run_all(&base, &n_ref.map(|n| Setting::quadrant(n, DEFAULT_STEP)))?;
     let n_reference = reference(&n_refs[0], &n_refs[1]);
 
     eprintln!("strain step (N_theta {DEFAULT_N_THETA}):");
@@ -235,9 +249,10 @@ pub fn run_study(args: &Args) -> anyhow::Result<()> {
         step_levels.push(step_ref[1]);
     }
     let step_runs = run_all(
+        &base,
         &step_levels.iter().map(|&s| Setting::quadrant(DEFAULT_N_THETA, s)).collect::<Vec<_>>(),
     )?;
-    let step_finest = run(Setting::quadrant(DEFAULT_N_THETA, step_ref[0]))?;
+    let step_finest = run(&base, Setting::quadrant(DEFAULT_N_THETA, step_ref[0]))?;
     eprintln!("  step {:e}: {:.3} s", step_ref[0], step_finest.seconds);
     let step_next = step_runs
         .iter()
@@ -261,11 +276,18 @@ pub fn run_study(args: &Args) -> anyhow::Result<()> {
         }
         v
     };
-    let combo_runs = run_all(&combos)?;
-    let reductions = run_all(&[
-        Setting { n_theta: DEFAULT_N_THETA, step: DEFAULT_STEP, reduction: Reduction::Full },
-        Setting { n_theta: DEFAULT_N_THETA, step: DEFAULT_STEP, reduction: Reduction::Antipodal },
-    ])?;
+    let combo_runs = run_all(&base, &combos)?;
+    let reductions = run_all(
+        &base,
+        &[
+            Setting { n_theta: DEFAULT_N_THETA, step: DEFAULT_STEP, reduction: Reduction::Full },
+            Setting {
+                n_theta: DEFAULT_N_THETA,
+                step: DEFAULT_STEP,
+                reduction: Reduction::Antipodal,
+            },
+        ],
+    )?;
 
     // The combined reference: the finest grid at the default step, corrected by the step
     // error of the default step measured on the default grid (errors in N_θ and in the step
@@ -349,7 +371,7 @@ pub fn run_study(args: &Args) -> anyhow::Result<()> {
     }
     page.table(t);
     let mut panel = LinePanel::new(
-        "Error against N_θ (step 1e-4)",
+        format!("Error against N_θ (step {DEFAULT_STEP:e})"),
         Axis::log10("N_θ"),
         Axis::log10("relative error"),
     )
@@ -417,8 +439,9 @@ pub fn run_study(args: &Args) -> anyhow::Result<()> {
         pre_yield.join(", ")
     ));
     // Symmetry reduction.
+    let reduction_title = format!("reduction (N_θ = {DEFAULT_N_THETA}, step {DEFAULT_STEP:e})");
     let mut t = KeyTable::new([
-        "reduction (N_θ = 360, step 1e-4)",
+        reduction_title.as_str(),
         "nodes",
         "wall (s)",
         "largest rel. difference to quadrant",

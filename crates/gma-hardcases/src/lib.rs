@@ -553,7 +553,7 @@ impl<'a, E: Effects> PointAudit<'a, E> {
     ///
     /// # Errors
     /// As [`PointAudit::step_to`], or [`Violation::Replay`] for a mismatch.
-    pub fn replay(&mut self, history: &History<PairState>) -> Result<(), Violation> {
+    pub fn replay(&mut self, history: &History) -> Result<(), Violation> {
         for p in &history.points[1..] {
             let h = self.step_to(&p.strain)?;
             if h.stress != p.stress || h.energy != p.elastic_energy {

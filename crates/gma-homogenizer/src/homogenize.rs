@@ -177,7 +177,7 @@ impl<'a, L: PairLaw> Homogenizer<'a, L> {
                     self.law.update(o, u_eta, u_tau_sq).map_err(|source| StepError::Direction {
                         index: first + i,
                         theta_deg: node.direction.theta.to_degrees(),
-                        source,
+                        source: Box::new(source),
                     })?;
                 *n = state;
                 sum = sum.add(&contribution(node, g, l, &r));

@@ -12,11 +12,15 @@
 
 mod grid;
 mod homogenize;
+mod material;
+mod tangent;
 
 pub use grid::{Node, OrientationGrid, Reduction};
 pub use homogenize::{
     DEFAULT_PARALLEL_THRESHOLD, DirectionField, Homogenized, Homogenizer, Parallelism,
 };
+pub use material::{DirectionStates, LawMaterial, Material, MaterialError, MaterialSpec, build};
+pub use tangent::Tangent3;
 
 use gma_kinematics::Sym2;
 
@@ -53,8 +57,9 @@ pub enum StepError<E> {
         index: usize,
         /// Its angle in degrees.
         theta_deg: f64,
-        /// The law's error.
-        source: E,
+        /// The law's error (boxed: it carries the direction's state, and a step's result
+        /// stays small on the path that does not fail).
+        source: Box<E>,
     },
     /// A shear strain on a grid reduced by the `θ ↔ π − θ` symmetry, which it breaks.
     #[error("G12 = {g12:e} on a quadrant-reduced grid: that reduction needs G12 = 0")]

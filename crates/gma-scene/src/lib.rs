@@ -4,25 +4,26 @@
 //!
 //! - [`Scene::from_toml`] reads a scene key by key: every error names the full key, the value
 //!   found and what was expected, and an unknown key comes with the nearest valid one.
-//! - [`dispatch`] turns the scene's runtime [`gma_law::EffectFlags`] into one of the 32
-//!   monomorphised laws `GmaLaw<EffectSet<..>>` with a single match hoisted out of the whole
-//!   run: an effect that is off is absent from the compiled per-direction kernel, and no
-//!   direction ever branches on an effect.
+//! - [`Scene::material`] builds the scene's material through the one factory of
+//!   gma-homogenizer: the runtime [`gma_law::EffectFlags`] pick one of 32 compiled
+//!   per-direction kernels, and everything above it (this crate, the solver, the command
+//!   line) is compiled once against `dyn Material`.
 //! - [`run`] and [`replay`] run a scene (or resume a failed run from a [`SavedState`]) and
-//!   return plain data ([`RunOutput`]) for the `gma` command line and `xtask reproduce-paper`.
-//!   Scenes whose stages are all piston-driven run through [`gma_solver::MaterialPoint`]
-//!   itself, so with every effect on their results are the core's, bit for bit; scenes with
-//!   mixed stages run through [`gma_solver::MixedPoint`].
+//!   return plain data ([`RunOutput`]); they are the one run path of `gma run`,
+//!   `xtask reproduce-paper` and `xtask accuracy`. Every scene runs through
+//!   [`gma_solver::MixedPoint`], whose piston-driven stages are
+//!   [`gma_solver::MaterialPoint`]'s, bit for bit.
+//! - Validation happens once, here: [`Scene::from_toml`] checks every key before a run, and
+//!   the few conditions only a run can find (a stress that is never reached) come back from
+//!   the solver as typed errors, mapped to their keys by type.
 //!
 //! Not for: writing files or drawing (the command line does that with `gma-report`).
 #![deny(missing_docs)]
 
-mod dispatch;
 mod read;
 mod run;
 mod scene;
 
-pub use dispatch::{LawVisitor, dispatch};
 pub use run::{PolarRow, PolarSnapshot, RunError, RunOutput, SavedState, replay, run};
 pub use scene::{
     DEFAULT_MAX_STEP, DEFAULT_N_THETA, Field, Output, PolarOutput, Scene, SolverSettings, Symmetry,

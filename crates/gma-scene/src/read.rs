@@ -44,6 +44,16 @@ pub(crate) fn show(v: &Value) -> String {
 }
 
 /// The Levenshtein distance between two keys.
+/// A number as a person writes it: plain where that is short, in exponent form where it is
+/// very small or very large (`1e-300`, not three hundred zeros).
+pub(crate) fn number(v: f64) -> String {
+    if v != 0.0 && v.is_finite() && !(1e-4..1e7).contains(&v.abs()) {
+        format!("{v:e}")
+    } else {
+        v.to_string()
+    }
+}
+
 pub(crate) fn edit_distance(a: &str, b: &str) -> usize {
     let b: Vec<char> = b.chars().collect();
     let mut row: Vec<usize> = (0..=b.len()).collect();

@@ -1,15 +1,14 @@
 //! Running a scene, or replaying a failed run from its saved state, and the plain data a run
 //! returns.
 
-use gma_homogenizer::{DirectionField, Homogenizer, OrientationGrid, Reduction};
-use gma_law::{Effects, GmaLaw, LawError, PairState};
+use gma_homogenizer::{DirectionField, OrientationGrid, Reduction};
+use gma_law::PairState;
 use gma_solver::{
-    History, HistoryPoint, MaterialPoint, MixedError, MixedPoint, MixedStage, Program, SolverError,
-    Stop,
+    History, HistoryPoint, MixedError, MixedPoint, MixedStage, SolverError, StageQuantity, Stop,
 };
 use serde::{Deserialize, Serialize};
 
-use crate::{LawVisitor, Scene, SceneError, dispatch};
+use crate::{Scene, SceneError};
 
 /// One direction of a polar snapshot, over the full circle.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -50,6 +49,9 @@ pub struct RunOutput {
     pub first_stage: usize,
     /// Polar snapshots in the order they were taken (only if the scene asks for them).
     pub snapshots: Vec<PolarSnapshot>,
+    /// For each stage run, the converged state of every computed direction at its end.
+    #[serde(skip)]
+    pub stage_states: Vec<Vec<PairState>>,
     /// `N_θ`.
     pub n_theta: usize,
     /// The symmetry reduction used.
@@ -104,7 +106,7 @@ pub enum RunError {
 /// [`RunError::Input`] for a scene that cannot be run as written, [`RunError::Failed`] with
 /// the saved state when the solver fails.
 pub fn run(scene: &Scene, observer: &mut dyn FnMut(&HistoryPoint)) -> Result<RunOutput, RunError> {
-    go(scene, None, observer)
+    run_from(scene, None, observer)
 }
 
 /// Resumes a scene from a saved state (the reproducer of a failed run): the failing stage is
@@ -125,264 +127,221 @@ pub fn replay(
         }
         .into());
     }
-    go(scene, Some(state), observer)
+    run_from(scene, Some(state), observer)
 }
 
-fn go(
+/// A run that stopped: the error, and the converged states and point before the failing step.
+type Interrupted = (MixedError, Vec<PairState>, HistoryPoint);
+
+/// The one run path: the scene's material from the factory, then its stages from the virgin
+/// state or from a saved one.
+fn run_from(
     scene: &Scene,
     resume: Option<&SavedState>,
     observer: &mut dyn FnMut(&HistoryPoint),
 ) -> Result<RunOutput, RunError> {
-    let visitor = Visit { scene, resume, observer };
-    dispatch(scene.effects, scene.params, scene.solver.max_iterations, visitor).map_err(
-        |e| match e {
-            LawError::InvalidParameter { name, value, expected } => {
-                RunError::Input(SceneError::Invalid {
-                    key: format!("material.{name}"),
-                    value: value.to_string(),
-                    expected: expected.to_owned(),
-                })
+    let material = scene.material()?;
+    let grid = material.grid();
+    if let Some(s) = resume {
+        if s.n_theta != grid.n_theta()
+            || s.reduction != grid.reduction()
+            || s.states.len() != grid.len()
+        {
+            return Err(SceneError::Invalid {
+                key: "state.states".into(),
+                value: format!(
+                    "{} states of N_θ = {} ({:?})",
+                    s.states.len(),
+                    s.n_theta,
+                    s.reduction
+                ),
+                expected: format!(
+                    "the scene's grid: N_θ = {} ({:?}, {} computed directions)",
+                    grid.n_theta(),
+                    grid.reduction(),
+                    grid.len()
+                ),
             }
-            other => RunError::Input(SceneError::Invalid {
-                key: "material".into(),
-                value: String::new(),
-                expected: other.to_string(),
-            }),
-        },
-    )?
-}
-
-/// A run that stopped: the error, and the converged states and point before the failing step.
-type Interrupted = (MixedError<LawError>, Vec<PairState>, HistoryPoint);
-
-struct Visit<'s, 'o> {
-    scene: &'s Scene,
-    resume: Option<&'s SavedState>,
-    observer: &'o mut dyn FnMut(&HistoryPoint),
-}
-
-/// The key of a stage's stop condition, for messages.
-fn stop_key(stage: usize, stop: Option<Stop>) -> String {
-    let which = match stop {
-        Some(Stop::Strain(_)) => "strain",
-        Some(Stop::Sigma22Mpa(_)) => "sigma22_mpa",
-        Some(Stop::S22Zero) => "s22",
-        Some(Stop::PeakFraction(_)) => "peak_fraction",
-        None => return format!("stage[{stage}]"),
-    };
-    format!("stage[{stage}].until.{which}")
-}
-
-impl LawVisitor for Visit<'_, '_> {
-    type Output = Result<RunOutput, RunError>;
-
-    fn visit<E: Effects>(self, law: GmaLaw<E>) -> Self::Output {
-        let Visit { scene, resume, observer } = self;
-        let grid = scene.grid()?;
-        if let Some(s) = resume {
-            if s.n_theta != grid.n_theta()
-                || s.reduction != grid.reduction()
-                || s.states.len() != grid.len()
-            {
-                return Err(SceneError::Invalid {
-                    key: "state.states".into(),
-                    value: format!(
-                        "{} states of N_θ = {} ({:?})",
-                        s.states.len(),
-                        s.n_theta,
-                        s.reduction
-                    ),
-                    expected: format!(
-                        "the scene's grid: N_θ = {} ({:?}, {} computed directions)",
-                        grid.n_theta(),
-                        grid.reduction(),
-                        grid.len()
-                    ),
-                }
-                .into());
-            }
+            .into());
         }
-        let homogenizer = Homogenizer::new(&law, &grid);
-        let first = resume.map_or(0, |s| s.stage);
-        let initial = resume.map_or_else(
-            || HistoryPoint {
-                stage: 0,
-                ubar: 0.0,
-                g: 0.0,
-                strain: gma_kinematics::Sym2::ZERO,
-                stress: gma_kinematics::Sym2::ZERO,
-                sigma11_mpa: 0.0,
-                sigma22_mpa: 0.0,
-                k0: None,
-                void_ratio: scene.geometry.initial_void_ratio,
-                g_v: 0.0,
-                elastic_energy: 0.0,
-                work: 0.0,
-            },
-            |s| s.point,
-        );
-        // Every converged point is seen here, so that a failure can still report the stage
-        // start and the peak stress of the run so far.
-        let mut seen: Vec<HistoryPoint> = vec![initial];
-        let mut watch = |p: &HistoryPoint| {
-            seen.push(*p);
-            observer(p);
-        };
-        let result: Result<(History<PairState>, usize), Interrupted> =
-            if resume.is_none() && scene.oedometric_only() {
-                let program = Program::new(scene.stages.iter().map(|s| match s {
-                    MixedStage::Oedometric(stage) => stage.clone(),
-                    MixedStage::Path(_) => unreachable!("oedometric_only was checked"),
-                }));
-                let mut point = MaterialPoint::new(homogenizer, scene.geometry)
-                    .map_err(|e| input_error(scene, e.into()))?
-                    .with_max_cuts(scene.solver.max_cuts);
-                let r = point.run_observed(&program, &mut watch);
-                match r {
-                    Ok(h) => Ok((h, point.steps())),
-                    Err(e) => Err((e.into(), point.states().to_vec(), *point.point())),
-                }
-            } else {
-                let mut point = match resume {
-                    None => MixedPoint::new(homogenizer, scene.geometry),
-                    Some(s) => MixedPoint::from_states(
-                        homogenizer,
-                        scene.geometry,
-                        s.states.clone(),
-                        s.point,
-                        s.peak_sigma22_mpa,
-                    ),
-                }
-                .map_err(|e| input_error(scene, e.into()))?
-                .with_max_cuts(scene.solver.max_cuts);
-                let r = point.run_observed(
-                    &scene.stages[first..],
-                    first,
-                    resume.map(|s| s.stage_start),
-                    &mut watch,
-                );
-                match r {
-                    Ok(h) => Ok((h, point.steps())),
-                    Err(e) => Err((e, point.states().to_vec(), *point.point())),
-                }
-            };
-        match result {
-            Ok((history, steps)) => Ok(RunOutput {
-                points: history.points,
-                stage_ends: history.stage_ends,
-                first_stage: first,
-                snapshots: history
-                    .snapshots
-                    .iter()
-                    .map(|s| polar(&grid, s.stage, s.g, &s.fields))
-                    .collect(),
-                n_theta: grid.n_theta(),
-                reduction: grid.reduction(),
-                steps,
-            }),
-            Err((error, states, point)) => {
-                let message = match classify(scene, &error, &seen) {
-                    Ok(input) => return Err(input.into()),
-                    Err(message) => message,
-                };
-                let stage = failing_stage(&error).unwrap_or(first);
-                let stage_start = if stage == first {
-                    resume.map_or(seen[0], |s| s.stage_start)
-                } else {
-                    *seen.iter().rev().find(|p| p.stage + 1 == stage).unwrap_or(&seen[0])
-                };
-                let peak = seen
-                    .iter()
-                    .map(|p| p.sigma22_mpa.abs())
-                    .fold(resume.map_or(0.0, |s| s.peak_sigma22_mpa), f64::max);
-                Err(RunError::Failed {
-                    state: Box::new(SavedState {
-                        scene: scene.name.clone(),
-                        stage,
-                        n_theta: grid.n_theta(),
-                        reduction: grid.reduction(),
-                        point,
-                        stage_start,
-                        peak_sigma22_mpa: peak,
-                        states,
-                        error: message.clone(),
-                    }),
-                    message,
-                })
+    }
+    let first = resume.map_or(0, |s| s.stage);
+    let initial = resume
+        .map_or_else(|| HistoryPoint::initial(scene.geometry.initial_void_ratio), |s| s.point);
+    // Every converged point is seen here, so that a failure can still report the stage start
+    // and the peak stress of the run so far.
+    let mut seen: Vec<HistoryPoint> = vec![initial];
+    let mut watch = |p: &HistoryPoint| {
+        seen.push(*p);
+        observer(p);
+    };
+    let mut point = match resume {
+        None => MixedPoint::new(material.as_ref(), scene.geometry),
+        Some(s) => MixedPoint::from_states(
+            material.as_ref(),
+            scene.geometry,
+            s.states.clone(),
+            s.point,
+            s.peak_sigma22_mpa,
+        ),
+    }
+    .map_err(|e| input_error(scene, &MixedError::Solver(e)))?
+    .with_max_cuts(scene.solver.max_cuts);
+    let result: Result<(History, usize), Interrupted> = match point.run_observed(
+        &scene.stages[first..],
+        first,
+        resume.map(|s| s.stage_start),
+        &mut watch,
+    ) {
+        Ok(h) => Ok((h, point.steps())),
+        Err(e) => Err((e, point.states().to_vec(), *point.point())),
+    };
+    match result {
+        Ok((history, steps)) => Ok(RunOutput {
+            points: history.points,
+            stage_ends: history.stage_ends,
+            first_stage: first,
+            snapshots: history
+                .snapshots
+                .iter()
+                .map(|s| polar(grid, s.stage, s.g, &s.fields))
+                .collect(),
+            stage_states: history.stage_states,
+            n_theta: grid.n_theta(),
+            reduction: grid.reduction(),
+            steps,
+        }),
+        Err((error, states, point)) => {
+            if let Some(input) = as_input_error(scene, &error, &seen) {
+                return Err(input.into());
             }
+            let message = error.to_string();
+            let stage = failing_stage(&error).unwrap_or(first);
+            let stage_start = if stage == first {
+                resume.map_or(seen[0], |s| s.stage_start)
+            } else {
+                *seen.iter().rev().find(|p| p.stage + 1 == stage).unwrap_or(&seen[0])
+            };
+            let peak = seen
+                .iter()
+                .map(|p| p.sigma22_mpa.abs())
+                .fold(resume.map_or(0.0, |s| s.peak_sigma22_mpa), f64::max);
+            Err(RunError::Failed {
+                state: Box::new(SavedState {
+                    scene: scene.name.clone(),
+                    stage,
+                    n_theta: grid.n_theta(),
+                    reduction: grid.reduction(),
+                    point,
+                    stage_start,
+                    peak_sigma22_mpa: peak,
+                    states,
+                    error: message.clone(),
+                }),
+                message,
+            })
         }
     }
 }
 
 /// A construction error: always bad input.
-fn input_error(scene: &Scene, e: MixedError<LawError>) -> RunError {
-    match classify(scene, &e, &[]) {
-        Ok(input) => input.into(),
-        Err(message) => {
-            SceneError::Invalid { key: "scene".into(), value: String::new(), expected: message }
-                .into()
+fn input_error(scene: &Scene, e: &MixedError) -> RunError {
+    match as_input_error(scene, e, &[]) {
+        Some(input) => input.into(),
+        None => SceneError::Invalid {
+            key: "scene".into(),
+            value: String::new(),
+            expected: e.to_string(),
         }
+        .into(),
     }
 }
 
-fn failing_stage(e: &MixedError<LawError>) -> Option<usize> {
+fn failing_stage(e: &MixedError) -> Option<usize> {
     match e {
-        MixedError::Solver(SolverError::StepFailed { stage, .. })
-        | MixedError::Solver(SolverError::Kinematics { stage, .. })
-        | MixedError::Solver(SolverError::InvalidStage { stage, .. })
-        | MixedError::Solver(SolverError::StopNotReached { stage, .. })
-        | MixedError::NotConverged { stage, .. } => Some(*stage),
-        MixedError::Solver(SolverError::InvalidGeometry { .. }) => None,
+        MixedError::Solver(s) => s.stage(),
+        MixedError::NotConverged { stage, .. } => Some(*stage),
     }
 }
 
-/// Sorts a solver error into bad input (exit code 2 in the command line), `Ok`, or a solver
-/// failure (which gets a reproducer), `Err` with its message.
-fn classify(
-    scene: &Scene,
-    e: &MixedError<LawError>,
-    seen: &[HistoryPoint],
-) -> Result<SceneError, String> {
-    let stop_of = |stage: usize| match scene.stages.get(stage) {
-        Some(MixedStage::Oedometric(s)) => Some(s.until),
-        _ => None,
+/// The scene key of a stage quantity.
+fn stage_key(scene: &Scene, stage: usize, quantity: StageQuantity) -> String {
+    const STRAINS: [&str; 3] = ["g11", "g22", "g12"];
+    const STRESSES: [&str; 3] = ["s11", "s22", "s12"];
+    let name = match quantity {
+        StageQuantity::MaxStep => "max_step".to_owned(),
+        StageQuantity::StopStrain => "until.strain".to_owned(),
+        StageQuantity::StopSigma22 => "until.sigma22_mpa".to_owned(),
+        StageQuantity::StopS22Zero => "until.s22".to_owned(),
+        StageQuantity::StopStartFraction => "until.start_fraction".to_owned(),
+        StageQuantity::Snapshot(i) => format!("snapshots[{i}]"),
+        StageQuantity::StartStrain => "kind".to_owned(),
+        StageQuantity::StrainControl(i) => STRAINS[i].to_owned(),
+        StageQuantity::StressControl(i) => match scene.stages.get(stage) {
+            Some(MixedStage::Path(_)) | None => STRESSES[i].to_owned(),
+            Some(MixedStage::Oedometric(_)) => "kind".to_owned(),
+        },
+        StageQuantity::States => return "state.states".to_owned(),
     };
+    format!("stage[{stage}].{name}")
+}
+
+/// The scene key of a stop condition.
+fn stop_key(stage: usize, stop: Stop) -> String {
+    let quantity = match stop {
+        Stop::Strain(_) => StageQuantity::StopStrain,
+        Stop::Sigma22Mpa(_) => StageQuantity::StopSigma22,
+        Stop::S22Zero => StageQuantity::StopS22Zero,
+        Stop::StartFraction(_) => StageQuantity::StopStartFraction,
+    };
+    let name = match quantity {
+        StageQuantity::StopStrain => "strain",
+        StageQuantity::StopSigma22 => "sigma22_mpa",
+        StageQuantity::StopS22Zero => "s22",
+        _ => "start_fraction",
+    };
+    format!("stage[{stage}].until.{name}")
+}
+
+/// The bad-input error (exit code 2 in the command line) a solver error stands for, if it
+/// stands for one; `None` for a solver failure, which gets a reproducer. The match is on the
+/// error's type: quantities map to keys, no message is parsed.
+fn as_input_error(scene: &Scene, e: &MixedError, seen: &[HistoryPoint]) -> Option<SceneError> {
     match e {
-        MixedError::Solver(SolverError::InvalidStage { stage, field, value, expected }) => {
-            Ok(SceneError::Invalid {
-                key: format!("stage[{stage}].{field}"),
+        MixedError::Solver(SolverError::InvalidStage { stage, quantity, value, expected }) => {
+            Some(SceneError::Invalid {
+                key: stage_key(scene, *stage, *quantity),
                 value: value.to_string(),
                 expected: (*expected).to_owned(),
             })
         }
         MixedError::Solver(SolverError::InvalidGeometry { name, value, expected }) => {
-            Ok(SceneError::Invalid {
+            Some(SceneError::Invalid {
                 key: format!("geometry.{name}"),
                 value: value.to_string(),
                 expected: (*expected).to_owned(),
             })
         }
-        MixedError::Solver(SolverError::StopNotReached { stage, condition, g }) => {
+        MixedError::Solver(SolverError::StopNotReached { stage, stop, g }) => {
             let reached = seen
                 .iter()
                 .filter(|p| p.stage == *stage)
                 .map(|p| p.sigma22_mpa)
                 .fold(f64::NEG_INFINITY, f64::max);
-            let value = match stop_of(*stage) {
-                Some(Stop::Sigma22Mpa(t)) => t.to_string(),
-                Some(Stop::PeakFraction(f)) => f.to_string(),
-                _ => condition.clone(),
+            let value = match stop {
+                Stop::Sigma22Mpa(t) | Stop::StartFraction(t) | Stop::Strain(t) => t.to_string(),
+                Stop::S22Zero => "0".to_owned(),
             };
-            Ok(SceneError::Invalid {
-                key: stop_key(*stage, stop_of(*stage)),
+            Some(SceneError::Invalid {
+                key: stop_key(*stage, *stop),
                 value,
                 expected: format!(
-                    "a stop that is reached before G = {g} ({condition} was not: the stage reached at most \
+                    "a stop that is reached before G = {g} ({stop} was not: the stage reached at most \
                      sigma22 = {reached:.6} MPa, and G = 0.5 is not a deformation)"
                 ),
             })
         }
-        other => Err(other.to_string()),
+        _ => None,
     }
 }
 

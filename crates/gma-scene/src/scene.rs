@@ -1,16 +1,16 @@
 //! The scene file: its types, how it is read from TOML, and the checks that a scene is
 //! physical and well-posed before anything runs (`docs/scenes.md` documents every key).
 
-use gma_homogenizer::{OrientationGrid, Reduction};
+use gma_homogenizer::{Material, MaterialSpec, OrientationGrid, Parallelism, Reduction, build};
 use gma_law::{EffectFlags, LawError, Param, Params, Specimen};
 use gma_solver::{
-    Control, Geometry, MixedStage, PAPER_RADIUS, PAPER_SIDE, PathStage, Stage, StageKind, Stop,
-    initial_void_ratio,
+    Control, Geometry, MAX_STAGE_STEPS, MIN_MAX_STEP, MixedStage, PAPER_RADIUS, PAPER_SIDE,
+    PathStage, Stage, StageKind, Stop, initial_void_ratio,
 };
 use serde::Serialize;
 
 use crate::SceneError;
-use crate::read::{Section, join};
+use crate::read::{Section, join, number};
 
 /// The default number of grain-pair directions `N_θ` (`MODEL.md` §4).
 pub const DEFAULT_N_THETA: usize = 360;
@@ -171,6 +171,33 @@ impl Scene {
             key: "grid.n_theta".into(),
             value: self.n_theta.to_string(),
             expected: e.to_string(),
+        })
+    }
+
+    /// The scene's material: its law with the effects it asks for, on its grid, built by the
+    /// one factory ([`gma_homogenizer::build`]).
+    ///
+    /// # Errors
+    /// [`SceneError::Invalid`] naming `grid.n_theta` or the `material.` parameter at fault.
+    pub fn material(&self) -> Result<Box<dyn Material>, SceneError> {
+        let spec = MaterialSpec {
+            params: self.params,
+            effects: self.effects,
+            grid: self.grid()?,
+            max_iterations: self.solver.max_iterations,
+            parallelism: Parallelism::Rayon,
+        };
+        build(&spec).map_err(|e| match e {
+            LawError::InvalidParameter { name, value, expected } => SceneError::Invalid {
+                key: format!("material.{name}"),
+                value: value.to_string(),
+                expected: expected.to_owned(),
+            },
+            other => SceneError::Invalid {
+                key: "material".into(),
+                value: String::new(),
+                expected: other.to_string(),
+            },
         })
     }
 
@@ -529,11 +556,14 @@ fn read_stage(
         })?;
     let max_step =
         s.f64("max_step", "the largest strain increment per step")?.unwrap_or(DEFAULT_MAX_STEP);
-    if !(max_step > 0.0 && max_step < 0.5) {
+    if !(MIN_MAX_STEP..0.5).contains(&max_step) {
         return Err(SceneError::Invalid {
             key: join(s.path, "max_step"),
-            value: max_step.to_string(),
-            expected: "a strain increment in (0, 0.5)".into(),
+            value: number(max_step),
+            expected: format!(
+                "a strain increment in [{MIN_MAX_STEP:e}, 0.5): a stage spans at most 1.5 in G, \
+                 and a smaller step would need more than {MAX_STAGE_STEPS:e} steps"
+            ),
         });
     }
     let own = s.f64_array("snapshots", "strains (load/unload) or stage fractions (mixed)")?;
@@ -547,12 +577,12 @@ fn read_stage(
     let until_t = s.table("until")?.ok_or_else(|| SceneError::Missing {
         key: join(s.path, "until"),
         expected:
-            "a stop: { strain = G } | { sigma22_mpa = σ } | { s22 = 0 } | { peak_fraction = f }"
+            "a stop: { strain = G } | { sigma22_mpa = σ } | { s22 = 0 } | { start_fraction = f }"
                 .into(),
     })?;
     let until_path = join(s.path, "until");
     let until = Section::new(&until_path, until_t);
-    until.only(&["strain", "sigma22_mpa", "s22", "peak_fraction"])?;
+    until.only(&["strain", "sigma22_mpa", "s22", "start_fraction"])?;
     let given: Vec<&String> = until_t.keys().collect();
     if given.len() != 1 {
         return Err(SceneError::Invalid {
@@ -562,7 +592,7 @@ fn read_stage(
             } else {
                 format!("{{ {} }}", given.iter().map(|k| k.as_str()).collect::<Vec<_>>().join(", "))
             },
-            expected: "exactly one stop condition: strain, sigma22_mpa, s22 or peak_fraction"
+            expected: "exactly one stop condition: strain, sigma22_mpa, s22 or start_fraction"
                 .into(),
         });
     }
@@ -611,7 +641,7 @@ fn read_stage(
     } else if let Some(v) = until.f64("s22", "0: unload until S22 = 0 exactly")? {
         *g_known = None;
         if v != 0.0 {
-            return Err(bad("s22", v, "0 (S22 = 0 exactly; use peak_fraction for another level)"));
+            return Err(bad("s22", v, "0 (S22 = 0 exactly; use start_fraction for another level)"));
         }
         if stage_kind == StageKind::Load {
             return Err(bad(
@@ -623,15 +653,15 @@ fn read_stage(
         Stop::S22Zero
     } else {
         let f = until
-            .required_f64("peak_fraction", "a fraction in (0, 1) of the stage's starting S22")?;
+            .required_f64("start_fraction", "a fraction in (0, 1) of the stage's starting S22")?;
         *g_known = None;
         if stage_kind == StageKind::Load {
-            return Err(bad("peak_fraction", f, "an unloading stage (kind = \"unload\")"));
+            return Err(bad("start_fraction", f, "an unloading stage (kind = \"unload\")"));
         }
         if !(f > 0.0 && f < 1.0) {
-            return Err(bad("peak_fraction", f, "a fraction in (0, 1)"));
+            return Err(bad("start_fraction", f, "a fraction in (0, 1)"));
         }
-        Stop::PeakFraction(f)
+        Stop::StartFraction(f)
     };
     let mut snapshots = own.unwrap_or_default();
     for (i, &g) in snapshots.iter().enumerate() {

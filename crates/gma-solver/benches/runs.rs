@@ -23,7 +23,8 @@ fn fig11() -> Program {
 /// Runs `program` from the virgin state and returns the number of steps taken.
 fn run<E: Effects>(law: &GmaLaw<E>, grid: &OrientationGrid, program: &Program) -> usize {
     let params = law.params();
-    let mut point = MaterialPoint::new(Homogenizer::new(law, grid), Geometry::paper(params))
+    let material = Homogenizer::new(law, grid);
+    let mut point = MaterialPoint::new(&material, Geometry::paper(params))
         .expect("the paper's geometry is valid");
     black_box(point.run(program).expect("the paper's protocol converges"));
     point.steps()

@@ -13,8 +13,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     for specimen in Specimen::ALL {
         let params = specimen.params();
         let law = GmaLaw::<Full>::new(params)?;
-        let mut point =
-            MaterialPoint::new(Homogenizer::new(&law, &grid), Geometry::paper(&params))?;
+        let material = Homogenizer::new(&law, &grid);
+        let mut point = MaterialPoint::new(&material, Geometry::paper(&params))?;
         let program = Program::new([
             Stage::load(Stop::Sigma22Mpa(22.5), 1e-4),
             Stage::unload(Stop::S22Zero, 1e-4),
@@ -37,7 +37,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     // S22/(k_c L²) at G = 0.05 and 0.1, and the largest damage and plasticity at G = 0.1.
     let params = Specimen::Toyoura.params();
     let law = GmaLaw::<Full>::new(params)?;
-    let mut point = MaterialPoint::new(Homogenizer::new(&law, &grid), Geometry::paper(&params))?;
+    let material = Homogenizer::new(&law, &grid);
+    let mut point = MaterialPoint::new(&material, Geometry::paper(&params))?;
     let h = point.run(&Program::new([
         Stage::load(Stop::Strain(0.05), 1e-4),
         Stage::load(Stop::Strain(0.1), 1e-4),
@@ -62,7 +63,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         for par in [Parallelism::Sequential, Parallelism::Rayon] {
             let grid = OrientationGrid::new(n, Reduction::Quadrant)?;
             let h = Homogenizer::new(&law, &grid).with_parallelism(par);
-            let mut point = MaterialPoint::new(h, Geometry::paper(&params))?;
+            let mut point = MaterialPoint::new(&h, Geometry::paper(&params))?;
             let t = Instant::now();
             point.run(&Program::new([Stage::load(Stop::Strain(0.1), 1e-4)]))?;
             println!(

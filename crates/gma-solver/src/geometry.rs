@@ -38,7 +38,7 @@ impl Geometry {
     ///
     /// # Errors
     /// [`SolverError::InvalidGeometry`] naming the field.
-    pub fn validate<E>(&self) -> Result<(), SolverError<E>> {
+    pub fn validate(&self) -> Result<(), SolverError> {
         for (name, value) in [("side", self.side), ("thickness", self.thickness)] {
             if !(value.is_finite() && value > 0.0) {
                 return Err(SolverError::InvalidGeometry { name, value, expected: "a length > 0" });

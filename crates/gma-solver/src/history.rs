@@ -2,6 +2,7 @@
 
 use gma_homogenizer::DirectionField;
 use gma_kinematics::Sym2;
+use gma_law::PairState;
 use serde::{Deserialize, Serialize};
 
 /// The material point after one converged step (`MODEL.md` §6 for the derived quantities).
@@ -34,6 +35,24 @@ pub struct HistoryPoint {
 }
 
 impl HistoryPoint {
+    /// The unstrained, unstressed point a virgin run starts from, at void ratio `e0`.
+    pub fn initial(initial_void_ratio: f64) -> Self {
+        Self {
+            stage: 0,
+            ubar: 0.0,
+            g: 0.0,
+            strain: Sym2::ZERO,
+            stress: Sym2::ZERO,
+            sigma11_mpa: 0.0,
+            sigma22_mpa: 0.0,
+            k0: None,
+            void_ratio: initial_void_ratio,
+            g_v: 0.0,
+            elastic_energy: 0.0,
+            work: 0.0,
+        }
+    }
+
     /// Energy dissipated so far: work minus stored elastic energy (J/m²).
     pub fn dissipated(&self) -> f64 {
         self.work - self.elastic_energy
@@ -42,27 +61,39 @@ impl HistoryPoint {
 
 /// Per-direction fields of one converged state.
 #[derive(Debug, Clone, PartialEq)]
-pub struct Snapshot<S> {
+pub struct Snapshot {
     /// The stage it was taken in.
     pub stage: usize,
     /// The vertical strain it was taken at.
     pub g: f64,
     /// One entry per computed node of the grid.
-    pub fields: Vec<DirectionField<S>>,
+    pub fields: Vec<DirectionField<PairState>>,
 }
 
 /// The record of a run.
 #[derive(Debug, Clone, PartialEq)]
-pub struct History<S> {
+pub struct History {
     /// The initial point followed by one point per converged step.
     pub points: Vec<HistoryPoint>,
     /// For each stage, the index into `points` of its last point.
     pub stage_ends: Vec<usize>,
     /// Snapshots in the order they were taken.
-    pub snapshots: Vec<Snapshot<S>>,
+    pub snapshots: Vec<Snapshot>,
+    /// For each stage, the converged state of every computed direction at its end.
+    pub stage_states: Vec<Vec<PairState>>,
 }
 
-impl<S> History<S> {
+impl History {
+    /// A history that starts at `point`, with no stage run yet.
+    pub fn starting_at(point: HistoryPoint) -> Self {
+        Self {
+            points: vec![point],
+            stage_ends: Vec::new(),
+            snapshots: Vec::new(),
+            stage_states: Vec::new(),
+        }
+    }
+
     /// The points of stage `k` (its first point is the end of the previous stage).
     ///
     /// # Panics

@@ -9,17 +9,18 @@
 //! records a [`History`] of [`HistoryPoint`]s with the derived quantities of `MODEL.md` §6,
 //! plus per-direction [`Snapshot`]s at requested strains.
 //!
-//! Generic over any [`gma_law::PairLaw`]; it does no I/O and knows nothing of files or plots.
+//! It holds the material as a `&dyn Material` (gma-homogenizer), so it is compiled once for
+//! every effect set; it does no I/O and knows nothing of files or plots.
 //!
 //! ```
-//! use gma_homogenizer::{Homogenizer, OrientationGrid, Reduction};
-//! use gma_law::{Full, GmaLaw, Specimen};
+//! use gma_homogenizer::{MaterialSpec, OrientationGrid, Reduction, build};
+//! use gma_law::Specimen;
 //! use gma_solver::{Geometry, MaterialPoint, Program, Stage, Stop};
 //!
 //! let params = Specimen::Toyoura.params();
-//! let law = GmaLaw::<Full>::new(params)?;
 //! let grid = OrientationGrid::new(36, Reduction::Quadrant)?;
-//! let mut point = MaterialPoint::new(Homogenizer::new(&law, &grid), Geometry::paper(&params))?;
+//! let material = build(&MaterialSpec::new(params, grid))?; // every effect on
+//! let mut point = MaterialPoint::new(material.as_ref(), Geometry::paper(&params))?;
 //! let history = point.run(&Program::new([
 //!     Stage::load(Stop::Sigma22Mpa(5.0), 1e-3),
 //!     Stage::unload(Stop::S22Zero, 1e-3),
@@ -39,24 +40,73 @@ mod point;
 mod program;
 
 pub use geometry::{Geometry, PAPER_RADIUS, PAPER_SIDE, VOID_RATIO_A, initial_void_ratio};
+pub use gma_homogenizer::Tangent3;
 pub use history::{History, HistoryPoint, Snapshot};
-pub use mixed::{Control, MixedError, MixedPoint, MixedStage, PathStage, Tangent3};
-pub use point::{DEFAULT_MAX_CUTS, MAX_VERTICAL_STRAIN, MIN_VERTICAL_STRAIN, MaterialPoint};
+pub use mixed::{Control, MixedError, MixedPoint, MixedStage, PathStage};
+pub use point::{
+    DEFAULT_MAX_CUTS, MAX_STAGE_STEPS, MAX_VERTICAL_STRAIN, MIN_MAX_STEP, MIN_VERTICAL_STRAIN,
+    MaterialPoint,
+};
 pub use program::{Program, Stage, StageKind, Stop};
 
-use gma_homogenizer::StepError;
+use gma_homogenizer::MaterialError;
 use gma_kinematics::KinematicsError;
+
+/// The quantity of a stage (or of a resumed state) that an [`SolverError::InvalidStage`] is
+/// about: typed, so that a front end names it in its own terms (a scene key, a Python
+/// argument) without parsing messages.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum StageQuantity {
+    /// The largest strain increment per step, `max_step`.
+    MaxStep,
+    /// The target `G` of a [`Stop::Strain`].
+    StopStrain,
+    /// The target `σ22` of a [`Stop::Sigma22Mpa`].
+    StopSigma22,
+    /// A [`Stop::S22Zero`].
+    StopS22Zero,
+    /// The fraction of a [`Stop::StartFraction`].
+    StopStartFraction,
+    /// The `i`-th snapshot of the stage (a strain, or a fraction of a path stage).
+    Snapshot(usize),
+    /// The strain at the start of a piston-driven stage, which needs `G11 = G12 = 0`.
+    StartStrain,
+    /// The strain control of component `i` (Voigt order 11, 22, 12) of a path stage.
+    StrainControl(usize),
+    /// The stress control of component `i` (Voigt order 11, 22, 12) of a path stage.
+    StressControl(usize),
+    /// The number of per-direction states a point resumes from.
+    States,
+}
+
+impl std::fmt::Display for StageQuantity {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        const COMPONENTS: [&str; 3] = ["11", "22", "12"];
+        match self {
+            StageQuantity::MaxStep => write!(f, "the step bound max_step"),
+            StageQuantity::StopStrain => write!(f, "the strain stop"),
+            StageQuantity::StopSigma22 => write!(f, "the sigma22 stop"),
+            StageQuantity::StopS22Zero => write!(f, "the S22 = 0 stop"),
+            StageQuantity::StopStartFraction => write!(f, "the start-fraction stop"),
+            StageQuantity::Snapshot(i) => write!(f, "snapshot {i}"),
+            StageQuantity::StartStrain => write!(f, "the strain at the stage's start"),
+            StageQuantity::StrainControl(i) => write!(f, "the strain control G{}", COMPONENTS[*i]),
+            StageQuantity::StressControl(i) => write!(f, "the stress control S{}", COMPONENTS[*i]),
+            StageQuantity::States => write!(f, "the number of states"),
+        }
+    }
+}
 
 /// Errors of a material-point run.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
-pub enum SolverError<E> {
+pub enum SolverError {
     /// A stage asks for something impossible or meaningless.
-    #[error("stage {stage}: {field} = {value}: expected {expected}")]
+    #[error("stage {stage}: {quantity} = {value}: expected {expected}")]
     InvalidStage {
         /// Index of the stage.
         stage: usize,
-        /// The offending field.
-        field: &'static str,
+        /// The offending quantity.
+        quantity: StageQuantity,
         /// Its value.
         value: f64,
         /// What was expected.
@@ -65,7 +115,7 @@ pub enum SolverError<E> {
     /// A bad specimen geometry.
     #[error("geometry {name} = {value}: expected {expected}")]
     InvalidGeometry {
-        /// The field.
+        /// The field of [`Geometry`].
         name: &'static str,
         /// Its value.
         value: f64,
@@ -73,12 +123,12 @@ pub enum SolverError<E> {
         expected: &'static str,
     },
     /// A stage's stress stop is not reached before the strain limit.
-    #[error("stage {stage}: the stop condition {condition} is not reached before G = {g}")]
+    #[error("stage {stage}: the stop condition {stop} is not reached before G = {g}")]
     StopNotReached {
         /// Index of the stage.
         stage: usize,
         /// The stop condition.
-        condition: String,
+        stop: Stop,
         /// The strain limit reached.
         g: f64,
     },
@@ -103,7 +153,20 @@ pub enum SolverError<E> {
         g_to: f64,
         /// Halvings tried.
         cuts: usize,
-        /// The failure of the last attempt.
-        source: StepError<E>,
+        /// The failure of the last attempt: the direction, and the law's residual.
+        source: MaterialError,
     },
+}
+
+impl SolverError {
+    /// The stage the error is about, if it is about one.
+    pub fn stage(&self) -> Option<usize> {
+        match self {
+            SolverError::InvalidStage { stage, .. }
+            | SolverError::StopNotReached { stage, .. }
+            | SolverError::Kinematics { stage, .. }
+            | SolverError::StepFailed { stage, .. } => Some(*stage),
+            SolverError::InvalidGeometry { .. } => None,
+        }
+    }
 }

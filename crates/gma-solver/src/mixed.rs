@@ -21,11 +21,12 @@
 //! The linear systems are at most 3×3 and solved on the stack; a test checks the solver
 //! against faer.
 
-use gma_homogenizer::{Homogenized, Homogenizer, Reduction, StepError};
+use gma_homogenizer::{Homogenized, Material, MaterialError, Reduction, Tangent3};
 use gma_kinematics::{KinematicsError, Sym2, solve_small};
-use gma_law::{ConsistentTangent, PairLaw};
+use gma_law::PairState;
 
-use crate::{Geometry, History, HistoryPoint, MaterialPoint, SolverError, Stage};
+use crate::point::MIN_MAX_STEP;
+use crate::{Geometry, History, HistoryPoint, MaterialPoint, SolverError, Stage, StageQuantity};
 
 /// Stress residuals of a mixed step are iterated down to this fraction of the stress scale.
 const NEWTON_TOL: f64 = 1e-10;
@@ -68,10 +69,10 @@ pub enum MixedStage {
 
 /// Errors of a mixed run that the oedometric driver does not have.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
-pub enum MixedError<E> {
+pub enum MixedError {
     /// The errors shared with [`crate::MaterialPoint`].
     #[error(transparent)]
-    Solver(#[from] SolverError<E>),
+    Solver(#[from] SolverError),
     /// The Newton iteration of a mixed step did not converge, even after cutting the step.
     #[error(
         "stage {stage}, step {step}: the stress-controlled components did not converge \
@@ -96,22 +97,19 @@ pub enum MixedError<E> {
 }
 
 /// A failed attempt of one mixed step.
-enum Attempt<E> {
-    Law(StepError<E>),
+enum Attempt {
+    Law(MaterialError),
     Kinematics(KinematicsError),
     Newton { reason: &'static str, residual: f64 },
 }
 
 /// A material point under general mixed strain/stress control.
 #[derive(Debug)]
-pub struct MixedPoint<'a, L: PairLaw> {
+pub struct MixedPoint<'a> {
     /// The converged state, the oedometric stages and the bookkeeping are the material
     /// point's; this type adds the stages under mixed control.
-    core: MaterialPoint<'a, L>,
+    core: MaterialPoint<'a>,
 }
-
-/// `d(S11, S22, S12)/d(G11, G22, G12)`: row = stress component, column = strain component.
-pub type Tangent3 = [[f64; 3]; 3];
 
 fn get(s: &Sym2, k: usize) -> f64 {
     match k {
@@ -135,16 +133,13 @@ fn admissible(g: &Sym2) -> bool {
     g.is_finite() && c11 > 0.0 && c11 * c22 - c12 * c12 > 0.0
 }
 
-impl<'a, L: ConsistentTangent> MixedPoint<'a, L> {
+impl<'a> MixedPoint<'a> {
     /// A virgin material point.
     ///
     /// # Errors
     /// [`SolverError::InvalidGeometry`] for a bad geometry.
-    pub fn new(
-        homogenizer: Homogenizer<'a, L>,
-        geometry: Geometry,
-    ) -> Result<Self, SolverError<L::Error>> {
-        Ok(Self { core: MaterialPoint::new(homogenizer, geometry)? })
+    pub fn new(material: &'a dyn Material, geometry: Geometry) -> Result<Self, SolverError> {
+        Ok(Self { core: MaterialPoint::new(material, geometry)? })
     }
 
     /// A point resuming from converged per-direction `states`; see
@@ -153,14 +148,13 @@ impl<'a, L: ConsistentTangent> MixedPoint<'a, L> {
     /// # Errors
     /// As [`MaterialPoint::from_states`].
     pub fn from_states(
-        homogenizer: Homogenizer<'a, L>,
+        material: &'a dyn Material,
         geometry: Geometry,
-        states: Vec<L::State>,
+        states: Vec<PairState>,
         point: HistoryPoint,
         peak_sigma22_mpa: f64,
-    ) -> Result<Self, SolverError<L::Error>> {
-        let core =
-            MaterialPoint::from_states(homogenizer, geometry, states, point, peak_sigma22_mpa)?;
+    ) -> Result<Self, SolverError> {
+        let core = MaterialPoint::from_states(material, geometry, states, point, peak_sigma22_mpa)?;
         Ok(Self { core })
     }
 
@@ -176,7 +170,7 @@ impl<'a, L: ConsistentTangent> MixedPoint<'a, L> {
     }
 
     /// The converged state of every computed direction.
-    pub fn states(&self) -> &[L::State] {
+    pub fn states(&self) -> &[PairState] {
         self.core.states()
     }
 
@@ -194,10 +188,7 @@ impl<'a, L: ConsistentTangent> MixedPoint<'a, L> {
     ///
     /// # Errors
     /// See [`MixedError`].
-    pub fn run(
-        &mut self,
-        stages: &[MixedStage],
-    ) -> Result<History<L::State>, MixedError<L::Error>> {
+    pub fn run(&mut self, stages: &[MixedStage]) -> Result<History, MixedError> {
         self.run_observed(stages, 0, None, &mut |_| {})
     }
 
@@ -213,12 +204,8 @@ impl<'a, L: ConsistentTangent> MixedPoint<'a, L> {
         first_stage: usize,
         stage_start: Option<HistoryPoint>,
         observer: &mut dyn FnMut(&HistoryPoint),
-    ) -> Result<History<L::State>, MixedError<L::Error>> {
-        let mut history = History {
-            points: vec![self.core.point],
-            stage_ends: Vec::new(),
-            snapshots: Vec::new(),
-        };
+    ) -> Result<History, MixedError> {
+        let mut history = History::starting_at(self.core.point);
         for (i, stage) in stages.iter().enumerate() {
             let k = first_stage + i;
             let start =
@@ -229,77 +216,17 @@ impl<'a, L: ConsistentTangent> MixedPoint<'a, L> {
                 }
                 MixedStage::Path(s) => self.run_path(k, s, &mut history, observer)?,
             }
-            history.stage_ends.push(history.points.len() - 1);
+            self.core.end_stage(&mut history);
         }
         Ok(history)
     }
 
-    /// The consistent tangent `dS/dG` of the homogenised law at strain `g`, for the update
-    /// from the converged `old` states that produced `new`, summed over the grid.
-    ///
-    /// On a quadrant-reduced grid the entries coupling to the shear (`S12` or `G12`) are
-    /// not represented by the reduced sum and are returned as zero; such grids are used
-    /// only while `G12 = 0` is prescribed, where those entries are not needed.
-    ///
-    /// # Panics
-    /// If `old` or `new` does not have one entry per computed node.
-    #[track_caller]
-    pub fn stress_tangent(&self, g: &Sym2, old: &[L::State], new: &[L::State]) -> Tangent3 {
-        let grid = self.core.homogenizer.grid();
-        let law = self.core.homogenizer.law();
-        assert!(old.len() == grid.len() && new.len() == grid.len(), "one state per node");
-        let l = law.pair_length();
-        let mut t = [[0.0; 3]; 3];
-        for ((node, o), n) in grid.nodes().iter().zip(old).zip(new) {
-            let (c1, c2) = (node.direction.c1, node.direction.c2);
-            let (u_eta, u_tau_sq) = node.direction.pair_displacements(g, l);
-            let r = law.response(n, u_eta, u_tau_sq);
-            let d = law.tangent(o, n, u_eta, u_tau_sq);
-            let gc = node.direction.apply(g);
-            let q = c1 * gc[0] + c2 * gc[1];
-            let orth = c1 * gc[1] - c2 * gc[0];
-            // dq/dG and d(u_τ²)/dG in the components (G11, G22, G12), G12 counted twice.
-            let dq = [c1 * c1, c2 * c2, 2.0 * c1 * c2];
-            let dorth = [-c1 * c2, c1 * c2, c1 * c1 - c2 * c2];
-            let p = [c1 * c1, c2 * c2, c1 * c2];
-            let m = [
-                2.0 * gc[0] * c1 - 2.0 * q * c1 * c1,
-                2.0 * gc[1] * c2 - 2.0 * q * c2 * c2,
-                gc[0] * c2 + gc[1] * c1 - 2.0 * q * c1 * c2,
-            ];
-            // dM_ij/dG_k, with d(Gc)/dG: (Gc)₁ = G11 c1 + G12 c2, (Gc)₂ = G12 c1 + G22 c2.
-            let dgc0 = [c1, 0.0, c2];
-            let dgc1 = [0.0, c2, c1];
-            let w = node.weight;
-            let tk = 2.0 * l * l;
-            for k in 0..3 {
-                let ds = 8.0 * l * l * orth * dorth[k];
-                let dn = d.dn_du_eta * l * dq[k] + d.dn_du_tau_sq * ds;
-                let dkt = d.dkt_du_eta * l * dq[k] + d.dkt_du_tau_sq * ds;
-                let dm = [
-                    2.0 * dgc0[k] * c1 - 2.0 * dq[k] * c1 * c1,
-                    2.0 * dgc1[k] * c2 - 2.0 * dq[k] * c2 * c2,
-                    dgc0[k] * c2 + dgc1[k] * c1 - 2.0 * dq[k] * c1 * c2,
-                ];
-                for i in 0..3 {
-                    t[i][k] +=
-                        w * (l * p[i] * dn + tk * (m[i] * dkt + r.tangential_stiffness * dm[i]));
-                }
-            }
-        }
-        if grid.reduction() == Reduction::Quadrant {
-            for (i, row) in t.iter_mut().enumerate() {
-                for (k, v) in row.iter_mut().enumerate() {
-                    if i == 2 || k == 2 {
-                        *v = 0.0;
-                    }
-                }
-            }
-        }
-        t
+    /// The consistent tangent `dS/dG` of the material at strain `g`, for the update from
+    /// the converged states that produced the current trial states.
+    fn tangent_at(&self, g: &Sym2) -> Tangent3 {
+        self.core.states.tangent(self.core.material, g)
     }
 
-    /// The history point of a converged state at strain `g`.
     /// The history point of a general strain: `det F = √det(I + 2G)` and the piston
     /// displacement `ū = S(√(1 + 2G22) − 1)` of the vertical stretch.
     fn general_point(&self, stage: usize, strain: &Sym2, h: &Homogenized) -> HistoryPoint {
@@ -311,49 +238,58 @@ impl<'a, L: ConsistentTangent> MixedPoint<'a, L> {
 
     // ----- Mixed path stages ---------------------------------------------------------------
 
-    fn validate_path(&self, k: usize, stage: &PathStage) -> Result<(), SolverError<L::Error>> {
-        let invalid = |field: &'static str, value: f64, expected: &'static str| {
-            Err(SolverError::InvalidStage { stage: k, field, value, expected })
+    fn validate_path(&self, k: usize, stage: &PathStage) -> Result<(), SolverError> {
+        let invalid = |quantity: StageQuantity, value: f64, expected: &'static str| {
+            Err(SolverError::InvalidStage { stage: k, quantity, value, expected })
         };
-        if !(stage.max_step.is_finite() && stage.max_step > 0.0) {
-            return invalid("max_step", stage.max_step, "a strain increment > 0");
+        if !(stage.max_step.is_finite() && stage.max_step >= MIN_MAX_STEP) {
+            return invalid(
+                StageQuantity::MaxStep,
+                stage.max_step,
+                "a strain increment >= 1.5e-8 (MIN_MAX_STEP: at most 1e8 steps per stage)",
+            );
         }
-        const NAMES: [(&str, &str); 3] = [("g11", "s11"), ("g22", "s22"), ("g12", "s12")];
-        for (c, (gname, sname)) in stage.controls.iter().zip(NAMES) {
+        for (i, c) in stage.controls.iter().enumerate() {
             match *c {
                 Control::Strain(v) if !v.is_finite() => {
-                    return invalid(gname, v, "a finite strain");
+                    return invalid(StageQuantity::StrainControl(i), v, "a finite strain");
                 }
                 Control::Stress(v) if !v.is_finite() => {
-                    return invalid(sname, v, "a finite stress in N/m");
+                    return invalid(StageQuantity::StressControl(i), v, "a finite stress in N/m");
                 }
                 _ => {}
             }
         }
         if let Control::Strain(g22) = stage.controls[1] {
             if g22 <= -0.5 {
-                return invalid("g22", g22, "G22 > -0.5 (a vertical strain G < 0.5)");
+                return invalid(
+                    StageQuantity::StrainControl(1),
+                    g22,
+                    "G22 > -0.5 (a vertical strain G < 0.5)",
+                );
             }
         }
         if let Control::Strain(g11) = stage.controls[0] {
             if g11 <= -0.5 {
-                return invalid("g11", g11, "G11 > -0.5 (det F > 0)");
+                return invalid(StageQuantity::StrainControl(0), g11, "G11 > -0.5 (det F > 0)");
             }
         }
-        if self.core.homogenizer.grid().reduction() == Reduction::Quadrant
+        if self.core.material.grid().reduction() == Reduction::Quadrant
             && stage.controls[2] != Control::Strain(0.0)
         {
+            let (quantity, value) = match stage.controls[2] {
+                Control::Strain(v) => (StageQuantity::StrainControl(2), v),
+                Control::Stress(v) => (StageQuantity::StressControl(2), v),
+            };
             return invalid(
-                "g12",
-                match stage.controls[2] {
-                    Control::Strain(v) | Control::Stress(v) => v,
-                },
+                quantity,
+                value,
                 "G12 = 0 on a quadrant-reduced grid (use an antipodal grid for shear)",
             );
         }
-        for &s in &stage.snapshots {
+        for (i, &s) in stage.snapshots.iter().enumerate() {
             if !(s > 0.0 && s <= 1.0) {
-                return invalid("snapshots", s, "fractions of the stage in (0, 1]");
+                return invalid(StageQuantity::Snapshot(i), s, "fractions of the stage in (0, 1]");
             }
         }
         Ok(())
@@ -363,9 +299,9 @@ impl<'a, L: ConsistentTangent> MixedPoint<'a, L> {
         &mut self,
         k: usize,
         stage: &PathStage,
-        history: &mut History<L::State>,
+        history: &mut History,
         observer: &mut dyn FnMut(&HistoryPoint),
-    ) -> Result<(), MixedError<L::Error>> {
+    ) -> Result<(), MixedError> {
         self.validate_path(k, stage)?;
         let g0 = self.core.point.strain;
         let s0 = self.core.point.stress;
@@ -387,7 +323,7 @@ impl<'a, L: ConsistentTangent> MixedPoint<'a, L> {
         let nominal = 1.0 / (largest / stage.max_step).ceil().max(1.0);
         let mut dt = nominal;
         let mut t = 0.0;
-        let mut tangent = self.stress_tangent(&g0, &self.core.states, &self.core.states);
+        let mut tangent = self.tangent_at(&g0);
         let modulus = (0..3).map(|i| tangent[i][i].abs()).fold(0.0, f64::max);
         let stress_scale = unknown
             .iter()
@@ -509,7 +445,7 @@ impl<'a, L: ConsistentTangent> MixedPoint<'a, L> {
         s_target: &[f64; 3],
         tol: f64,
         max_step: f64,
-    ) -> Result<(Sym2, Homogenized, Tangent3), Attempt<L::Error>> {
+    ) -> Result<(Sym2, Homogenized, Tangent3), Attempt> {
         if !admissible(&g) {
             return Err(Attempt::Kinematics(KinematicsError::NonPositiveJacobian {
                 det: (1.0 + 2.0 * g.xx) * (1.0 + 2.0 * g.yy) - 4.0 * g.xy * g.xy,
@@ -532,7 +468,7 @@ impl<'a, L: ConsistentTangent> MixedPoint<'a, L> {
                 return Err(Attempt::Newton { reason: "iteration limit", residual: norm });
             }
             iterations += 1;
-            let j = self.stress_tangent(&g, &self.core.states, &self.core.trial);
+            let j = self.tangent_at(&g);
             let mut block = [[0.0; 3]; 3];
             for (a, &i) in unknown.iter().enumerate() {
                 for (b, &c) in unknown.iter().enumerate() {
@@ -578,7 +514,7 @@ impl<'a, L: ConsistentTangent> MixedPoint<'a, L> {
                 });
             }
         }
-        let j = self.stress_tangent(&g, &self.core.states, &self.core.trial);
+        let j = self.tangent_at(&g);
         Ok((g, h, j))
     }
 }
@@ -589,7 +525,7 @@ impl<'a, L: ConsistentTangent> MixedPoint<'a, L> {
 mod tests {
     use super::*;
     use crate::{Program, Stop};
-    use gma_homogenizer::OrientationGrid;
+    use gma_homogenizer::{Homogenizer, LawMaterial, OrientationGrid};
     use gma_law::{EffectSet, Elastic, Full, GmaLaw, PairState, Specimen};
 
     type Linear = EffectSet<false, false, false, false, false>;
@@ -637,54 +573,11 @@ mod tests {
         }
     }
 
-    /// The homogenised tangent against central differences of the homogenised update, at a
-    /// state with shear and damage, in every entry.
-    fn check_tangent<E: gma_law::Effects>(what: &str) {
-        let params = Specimen::Toyoura.params();
-        let law = GmaLaw::<E>::new(params).unwrap();
-        let grid = OrientationGrid::new(36, Reduction::Antipodal).unwrap();
-        let hom = Homogenizer::new(&law, &grid);
-        let point = MixedPoint::new(hom.clone(), Geometry::paper(&params)).unwrap();
-        let mut old = hom.virgin_states();
-        let mut new = old.clone();
-        // A loaded state first, so that the tangent is taken on an yielded, damaged state.
-        hom.step(&Sym2::new(-0.004, -0.01, 0.002), &old, &mut new).unwrap();
-        old.copy_from_slice(&new);
-        let g = Sym2::new(-0.005, -0.012, 0.0025);
-        hom.step(&g, &old, &mut new).unwrap();
-        let t = point.stress_tangent(&g, &old, &new);
-        let mut scratch = new.clone();
-        let h = 1e-8;
-        let modulus = params.k_c * params.l * params.l;
-        for k in 0..3 {
-            let (mut gp, mut gm) = (g, g);
-            set(&mut gp, k, get(&g, k) + h);
-            set(&mut gm, k, get(&g, k) - h);
-            let sp = hom.step(&gp, &old, &mut scratch).unwrap().stress;
-            let sm = hom.step(&gm, &old, &mut scratch).unwrap().stress;
-            for i in 0..3 {
-                let fd = (get(&sp, i) - get(&sm, i)) / (2.0 * h);
-                let err = (t[i][k] - fd).abs() / modulus.max(fd.abs());
-                assert!(err < 1e-5, "{what}: dS{i}/dG{k} analytic {:e} vs FD {fd:e}", t[i][k]);
-            }
-        }
-    }
-
-    #[test]
-    fn homogenised_tangent_matches_finite_differences() {
-        check_tangent::<Full>("full");
-        check_tangent::<Elastic>("elastic");
-        check_tangent::<EffectSet<true, true, true, true, false>>("damage, no plasticity");
-    }
-
-    fn linear_point(
-        law: &GmaLaw<Linear>,
-        grid: &OrientationGrid,
-    ) -> MixedPoint<'static, GmaLaw<Linear>> {
-        // The law and grid are leaked so that the point can be returned; tests only.
-        let law: &'static GmaLaw<Linear> = Box::leak(Box::new(law.clone()));
-        let grid: &'static OrientationGrid = Box::leak(Box::new(grid.clone()));
-        MixedPoint::new(Homogenizer::new(law, grid), Geometry::paper(law.params())).unwrap()
+    fn linear_point(law: &GmaLaw<Linear>, grid: &OrientationGrid) -> MixedPoint<'static> {
+        // The material is leaked so that the point can be returned; tests only.
+        let material: &'static LawMaterial<GmaLaw<Linear>> =
+            Box::leak(Box::new(LawMaterial::new(law.clone(), grid.clone())));
+        MixedPoint::new(material, Geometry::paper(law.params())).unwrap()
     }
 
     #[test]
@@ -751,7 +644,10 @@ mod tests {
             snapshots: vec![],
         };
         match point.run(&[MixedStage::Path(stage)]) {
-            Err(MixedError::Solver(SolverError::InvalidStage { field: "g12", .. })) => {}
+            Err(MixedError::Solver(SolverError::InvalidStage {
+                quantity: StageQuantity::StressControl(2),
+                ..
+            })) => {}
             other => panic!("expected a refusal naming g12, got {other:?}"),
         }
     }
@@ -764,10 +660,10 @@ mod tests {
         let law = GmaLaw::<Elastic>::new(p).unwrap();
         let grid = OrientationGrid::new(72, Reduction::Quadrant).unwrap();
         let hom = Homogenizer::new(&law, &grid);
-        let mut oed = MaterialPoint::new(hom.clone(), Geometry::paper(&p)).unwrap();
+        let mut oed = MaterialPoint::new(&hom, Geometry::paper(&p)).unwrap();
         let h = oed.run(&Program::new([Stage::load(Stop::Strain(0.03), 1e-3)])).unwrap();
         let s11 = h.points.last().unwrap().stress.xx;
-        let mut point = MixedPoint::new(hom, Geometry::paper(&p)).unwrap();
+        let mut point = MixedPoint::new(&hom, Geometry::paper(&p)).unwrap();
         let stage = PathStage {
             controls: [Control::Stress(s11), Control::Strain(-0.03), Control::Strain(0.0)],
             max_step: 1e-3,
@@ -786,13 +682,13 @@ mod tests {
         let hom = Homogenizer::new(&law, &grid);
         let stages = [
             Stage::load(Stop::Sigma22Mpa(10.0), 2e-3),
-            Stage::unload(Stop::PeakFraction(0.05), 2e-3).with_snapshots([0.02]),
+            Stage::unload(Stop::StartFraction(0.05), 2e-3).with_snapshots([0.02]),
             Stage::load(Stop::Strain(0.06), 2e-3),
         ];
-        let mut reference = MaterialPoint::new(hom.clone(), Geometry::paper(&p)).unwrap();
+        let mut reference = MaterialPoint::new(&hom, Geometry::paper(&p)).unwrap();
         let expected = reference.run(&Program::new(stages.clone())).unwrap();
         let mixed: Vec<MixedStage> = stages.iter().cloned().map(MixedStage::Oedometric).collect();
-        let mut point = MixedPoint::new(hom.clone(), Geometry::paper(&p)).unwrap();
+        let mut point = MixedPoint::new(&hom, Geometry::paper(&p)).unwrap();
         let got = point.run(&mixed).unwrap();
         assert_eq!(got.points, expected.points, "the same steps, the same bits");
         assert_eq!(got.stage_ends, expected.stage_ends);
@@ -800,7 +696,7 @@ mod tests {
 
         // Resume in the middle of the unloading from the states saved there.
         let cut = expected.stage_ends[0] + 3;
-        let mut first = MaterialPoint::new(hom.clone(), Geometry::paper(&p)).unwrap();
+        let mut first = MaterialPoint::new(&hom, Geometry::paper(&p)).unwrap();
         let mut partial = Program::new(stages[..1].iter().cloned());
         let mut s = stages[1].clone();
         s.until = Stop::Strain(expected.points[cut].g);
@@ -810,7 +706,8 @@ mod tests {
         let saved: Vec<PairState> = first.states().to_vec();
         let peak = expected.points[..=cut].iter().map(|q| q.sigma22_mpa.abs()).fold(0.0, f64::max);
         let mut resumed =
-            MixedPoint::from_states(hom, Geometry::paper(&p), saved, *first.point(), peak).unwrap();
+            MixedPoint::from_states(&hom, Geometry::paper(&p), saved, *first.point(), peak)
+                .unwrap();
         let start = expected.points[expected.stage_ends[0]];
         let rest = resumed.run_observed(&mixed[1..], 1, Some(start), &mut |_| {}).unwrap();
         let last = rest.points.last().unwrap();

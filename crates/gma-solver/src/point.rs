@@ -1,13 +1,14 @@
 //! The history-driven material point: runs a loading program through the homogenizer,
 //! keeping the converged state of every direction between steps.
 
-use gma_homogenizer::{Homogenized, Homogenizer, StepError};
+use gma_homogenizer::{DirectionStates, Homogenized, Material, MaterialError};
 use gma_kinematics::{Oedometer, OedometricState, Sym2};
-use gma_law::PairLaw;
+use gma_law::PairState;
 
 use crate::brent::brent;
 use crate::{
-    Geometry, History, HistoryPoint, Program, Snapshot, SolverError, Stage, StageKind, Stop,
+    Geometry, History, HistoryPoint, Program, Snapshot, SolverError, Stage, StageKind,
+    StageQuantity, Stop,
 };
 
 /// Loading stages stop with an error if their condition is not met before this vertical
@@ -16,6 +17,13 @@ pub const MAX_VERTICAL_STRAIN: f64 = 0.5 - 1e-9;
 /// Unloading stages stop with an error if their condition is not met before this vertical
 /// strain (an extension with `ū/S = √3 − 1`).
 pub const MIN_VERTICAL_STRAIN: f64 = -1.0;
+/// The most steps one stage may need (its strain range over `max_step`): a bound that keeps a
+/// mistyped step (`max_step = 1e-300`) from a run that never ends.
+pub const MAX_STAGE_STEPS: f64 = 1e8;
+/// The smallest `max_step` any stage accepts: a stage spans at most `1.5` in `G` (from
+/// [`MIN_VERTICAL_STRAIN`] to [`MAX_VERTICAL_STRAIN`]), so this bounds every stage to
+/// 1.5·10⁸ steps. The accuracy study's finest step, 1e-7, is well above it.
+pub const MIN_MAX_STEP: f64 = 1.5 / MAX_STAGE_STEPS;
 /// How many times a failing step is halved before the run gives up.
 pub const DEFAULT_MAX_CUTS: usize = 12;
 /// Stress stops are iterated down to this fraction of their scale (the target, or the
@@ -27,14 +35,12 @@ const K0_FLOOR: f64 = 1e-9;
 
 /// A material point under oedometric compression.
 #[derive(Debug)]
-pub struct MaterialPoint<'a, L: PairLaw> {
-    pub(crate) homogenizer: Homogenizer<'a, L>,
+pub struct MaterialPoint<'a> {
+    pub(crate) material: &'a dyn Material,
     pub(crate) geometry: Geometry,
     oedometer: Oedometer,
-    /// The converged state of every computed direction.
-    pub(crate) states: Vec<L::State>,
-    /// The buffer a trial step writes into; swapped with `states` on commit.
-    pub(crate) trial: Vec<L::State>,
+    /// The committed and trial states of every computed direction.
+    pub(crate) states: DirectionStates,
     /// The last converged point.
     pub(crate) point: HistoryPoint,
     peak_sigma22: f64,
@@ -42,64 +48,47 @@ pub struct MaterialPoint<'a, L: PairLaw> {
     pub(crate) max_cuts: usize,
 }
 
-impl<'a, L: PairLaw> MaterialPoint<'a, L> {
+impl<'a> MaterialPoint<'a> {
     /// A virgin material point.
     ///
     /// # Errors
     /// [`SolverError::InvalidGeometry`] for a bad geometry.
-    pub fn new(
-        homogenizer: Homogenizer<'a, L>,
-        geometry: Geometry,
-    ) -> Result<Self, SolverError<L::Error>> {
-        let states = homogenizer.virgin_states();
-        let point = HistoryPoint {
-            stage: 0,
-            ubar: 0.0,
-            g: 0.0,
-            strain: Sym2::ZERO,
-            stress: Sym2::ZERO,
-            sigma11_mpa: 0.0,
-            sigma22_mpa: 0.0,
-            k0: None,
-            void_ratio: geometry.initial_void_ratio,
-            g_v: 0.0,
-            elastic_energy: 0.0,
-            work: 0.0,
-        };
-        Self::from_states(homogenizer, geometry, states, point, 0.0)
+    pub fn new(material: &'a dyn Material, geometry: Geometry) -> Result<Self, SolverError> {
+        let states = vec![PairState::VIRGIN; material.grid().len()];
+        let point = HistoryPoint::initial(geometry.initial_void_ratio);
+        Self::from_states(material, geometry, states, point, 0.0)
     }
 
     /// A point resuming from converged per-direction `states` (one per computed node of the
-    /// homogenizer's grid), the converged `point` they belong to, and the largest `|σ22|`
+    /// material's grid), the converged `point` they belong to, and the largest `|σ22|`
     /// (MPa) seen before (which decides where `K0` is reported).
     ///
     /// # Errors
     /// [`SolverError::InvalidGeometry`] for a bad geometry, and [`SolverError::InvalidStage`]
-    /// (field `states`) when the number of states does not match the grid.
+    /// ([`StageQuantity::States`]) when the number of states does not match the grid.
     pub fn from_states(
-        homogenizer: Homogenizer<'a, L>,
+        material: &'a dyn Material,
         geometry: Geometry,
-        states: Vec<L::State>,
+        states: Vec<PairState>,
         point: HistoryPoint,
         peak_sigma22_mpa: f64,
-    ) -> Result<Self, SolverError<L::Error>> {
+    ) -> Result<Self, SolverError> {
         geometry.validate()?;
         let oedometer = Oedometer::new(geometry.side)
             .map_err(|source| SolverError::Kinematics { stage: 0, source })?;
-        if states.len() != homogenizer.grid().len() {
+        if states.len() != material.grid().len() {
             return Err(SolverError::InvalidStage {
                 stage: point.stage,
-                field: "states",
+                quantity: StageQuantity::States,
                 value: states.len() as f64,
                 expected: "one state per computed node of the grid",
             });
         }
         Ok(Self {
-            homogenizer,
+            material,
             geometry,
             oedometer,
-            trial: states.clone(),
-            states,
+            states: DirectionStates::from_committed(states),
             point,
             peak_sigma22: peak_sigma22_mpa.abs(),
             steps: 0,
@@ -119,13 +108,13 @@ impl<'a, L: PairLaw> MaterialPoint<'a, L> {
     }
 
     /// The converged state of every computed direction.
-    pub fn states(&self) -> &[L::State] {
-        &self.states
+    pub fn states(&self) -> &[PairState] {
+        self.states.committed()
     }
 
-    /// The homogenizer.
-    pub fn homogenizer(&self) -> &Homogenizer<'a, L> {
-        &self.homogenizer
+    /// The material.
+    pub fn material(&self) -> &'a dyn Material {
+        self.material
     }
 
     /// Converged steps taken so far.
@@ -143,7 +132,7 @@ impl<'a, L: PairLaw> MaterialPoint<'a, L> {
     /// # Errors
     /// See [`SolverError`]: an invalid stage, a stop that cannot be reached, or a step that
     /// fails even after the allowed number of halvings.
-    pub fn run(&mut self, program: &Program) -> Result<History<L::State>, SolverError<L::Error>> {
+    pub fn run(&mut self, program: &Program) -> Result<History, SolverError> {
         self.run_observed(program, &mut |_| {})
     }
 
@@ -155,26 +144,28 @@ impl<'a, L: PairLaw> MaterialPoint<'a, L> {
         &mut self,
         program: &Program,
         observer: &mut dyn FnMut(&HistoryPoint),
-    ) -> Result<History<L::State>, SolverError<L::Error>> {
-        let mut history =
-            History { points: vec![self.point], stage_ends: Vec::new(), snapshots: Vec::new() };
+    ) -> Result<History, SolverError> {
+        let mut history = History::starting_at(self.point);
         for (k, stage) in program.stages.iter().enumerate() {
             let s22_start = self.point.stress.yy;
             self.run_stage(k, stage, s22_start, &mut history, observer)?;
-            history.stage_ends.push(history.points.len() - 1);
+            self.end_stage(&mut history);
         }
         Ok(history)
     }
 
     /// Steps every direction from the converged states to vertical strain `g`, into the
     /// trial buffer.
-    fn trial_at(&mut self, g: f64) -> Result<(OedometricState, Homogenized), TrialError<L::Error>> {
+    fn trial_at(&mut self, g: f64) -> Result<(OedometricState, Homogenized), TrialError> {
         let os = self.oedometer.at_vertical_strain(g).map_err(TrialError::Kinematics)?;
-        let h = self
-            .homogenizer
-            .step(&os.strain, &self.states, &mut self.trial)
-            .map_err(TrialError::Step)?;
+        let h = self.states.step(self.material, &os.strain).map_err(TrialError::Step)?;
         Ok((os, h))
+    }
+
+    /// Closes a stage in `history`: its last point and the states at its end.
+    pub(crate) fn end_stage(&self, history: &mut History) {
+        history.stage_ends.push(history.points.len() - 1);
+        history.stage_states.push(self.states.committed().to_vec());
     }
 
     /// The history point of a trial at `strain` with piston displacement `ubar` and
@@ -218,12 +209,12 @@ impl<'a, L: PairLaw> MaterialPoint<'a, L> {
 
     /// Steps every direction from the converged states to a general strain `g`, into the
     /// trial buffer.
-    pub(crate) fn trial_strain(&mut self, g: &Sym2) -> Result<Homogenized, StepError<L::Error>> {
-        self.homogenizer.step(g, &self.states, &mut self.trial)
+    pub(crate) fn trial_strain(&mut self, g: &Sym2) -> Result<Homogenized, MaterialError> {
+        self.states.step(self.material, g)
     }
 
-    pub(crate) fn commit(&mut self, point: HistoryPoint, history: &mut History<L::State>) {
-        std::mem::swap(&mut self.states, &mut self.trial);
+    pub(crate) fn commit(&mut self, point: HistoryPoint, history: &mut History) {
+        self.states.commit();
         self.peak_sigma22 = self.peak_sigma22.max(point.sigma22_mpa.abs());
         self.point = point;
         self.steps += 1;
@@ -236,40 +227,39 @@ impl<'a, L: PairLaw> MaterialPoint<'a, L> {
             Stop::Strain(_) => None,
             Stop::Sigma22Mpa(t) => Some(kind.sign() * (p.sigma22_mpa - t)),
             Stop::S22Zero => Some(p.stress.yy),
-            Stop::PeakFraction(f) => Some(p.stress.yy - f * s22_start),
+            Stop::StartFraction(f) => Some(p.stress.yy - f * s22_start),
         }
     }
 
-    fn validate_stage(
-        &self,
-        k: usize,
-        stage: &Stage,
-        s22_start: f64,
-    ) -> Result<(), SolverError<L::Error>> {
-        let invalid = |field: &'static str, value: f64, expected: &'static str| {
-            Err(SolverError::InvalidStage { stage: k, field, value, expected })
+    fn validate_stage(&self, k: usize, stage: &Stage, s22_start: f64) -> Result<(), SolverError> {
+        let invalid = |quantity: StageQuantity, value: f64, expected: &'static str| {
+            Err(SolverError::InvalidStage { stage: k, quantity, value, expected })
         };
         // A point resumed from a mixed-control state may not be on the oedometric path.
         if self.point.strain.xx != 0.0 || self.point.strain.xy != 0.0 {
             return invalid(
-                "kind",
+                StageQuantity::StartStrain,
                 self.point.strain.xx.abs().max(self.point.strain.xy.abs()),
                 "G11 = G12 = 0 at the start of a piston-driven stage (use a mixed stage)",
             );
         }
-        if !(stage.max_step.is_finite() && stage.max_step > 0.0) {
-            return invalid("max_step", stage.max_step, "a strain increment > 0");
+        if !(stage.max_step.is_finite() && stage.max_step >= MIN_MAX_STEP) {
+            return invalid(
+                StageQuantity::MaxStep,
+                stage.max_step,
+                "a strain increment >= 1.5e-8 (MIN_MAX_STEP: at most 1e8 steps per stage)",
+            );
         }
         let sign = stage.kind.sign();
         let g = self.point.g;
         match (stage.kind, stage.until) {
             (_, Stop::Strain(t)) => {
                 if !t.is_finite() || t >= 0.5 {
-                    return invalid("until.strain", t, "a vertical strain G < 0.5");
+                    return invalid(StageQuantity::StopStrain, t, "a vertical strain G < 0.5");
                 }
                 if sign * (t - g) <= 0.0 {
                     return invalid(
-                        "until.strain",
+                        StageQuantity::StopStrain,
                         t,
                         "a strain beyond the current G in the stage's direction",
                     );
@@ -277,47 +267,51 @@ impl<'a, L: PairLaw> MaterialPoint<'a, L> {
             }
             (_, Stop::Sigma22Mpa(t)) => {
                 if !t.is_finite() {
-                    return invalid("until.sigma22_mpa", t, "a finite stress in MPa");
+                    return invalid(StageQuantity::StopSigma22, t, "a finite stress in MPa");
                 }
                 if sign * (self.point.sigma22_mpa - t) >= 0.0 {
                     return invalid(
-                        "until.sigma22_mpa",
+                        StageQuantity::StopSigma22,
                         t,
                         "a stress beyond the current sigma22 in the stage's direction",
                     );
                 }
             }
             (StageKind::Load, Stop::S22Zero) => {
-                return invalid("until.s22", 0.0, "an unloading stage (S22 = 0 ends an unloading)");
+                return invalid(
+                    StageQuantity::StopS22Zero,
+                    0.0,
+                    "an unloading stage (S22 = 0 ends an unloading)",
+                );
             }
-            (StageKind::Load, Stop::PeakFraction(f)) => {
-                return invalid("until.peak_fraction", f, "an unloading stage");
+            (StageKind::Load, Stop::StartFraction(f)) => {
+                return invalid(StageQuantity::StopStartFraction, f, "an unloading stage");
             }
             (StageKind::Unload, Stop::S22Zero) => {
                 if s22_start >= 0.0 {
                     return invalid(
-                        "until.s22",
+                        StageQuantity::StopS22Zero,
                         self.point.stress.yy,
                         "a compressed state (S22 < 0) to unload",
                     );
                 }
             }
-            (StageKind::Unload, Stop::PeakFraction(f)) => {
+            (StageKind::Unload, Stop::StartFraction(f)) => {
                 if !(f > 0.0 && f < 1.0) {
-                    return invalid("until.peak_fraction", f, "a fraction in (0, 1)");
+                    return invalid(StageQuantity::StopStartFraction, f, "a fraction in (0, 1)");
                 }
                 if self.point.stress.yy >= 0.0 {
                     return invalid(
-                        "until.peak_fraction",
+                        StageQuantity::StopStartFraction,
                         f,
                         "a compressed state (S22 < 0) to unload",
                     );
                 }
             }
         }
-        for &s in &stage.snapshots {
+        for (i, &s) in stage.snapshots.iter().enumerate() {
             if !s.is_finite() || s >= 0.5 {
-                return invalid("snapshots", s, "vertical strains G < 0.5");
+                return invalid(StageQuantity::Snapshot(i), s, "vertical strains G < 0.5");
             }
         }
         Ok(())
@@ -330,9 +324,9 @@ impl<'a, L: PairLaw> MaterialPoint<'a, L> {
         k: usize,
         stage: &Stage,
         s22_start: f64,
-        history: &mut History<L::State>,
+        history: &mut History,
         observer: &mut dyn FnMut(&HistoryPoint),
-    ) -> Result<(), SolverError<L::Error>> {
+    ) -> Result<(), SolverError> {
         self.validate_stage(k, stage, s22_start)?;
         let sign = stage.kind.sign();
         let strain_target = match stage.until {
@@ -366,11 +360,9 @@ impl<'a, L: PairLaw> MaterialPoint<'a, L> {
             if self.point.g == end {
                 return match strain_target {
                     Some(_) => Ok(()),
-                    None => Err(SolverError::StopNotReached {
-                        stage: k,
-                        condition: stage.until.to_string(),
-                        g: end,
-                    }),
+                    None => {
+                        Err(SolverError::StopNotReached { stage: k, stop: stage.until, g: end })
+                    }
                 };
             }
             let mut g_to = self.point.g + sign * stage.max_step;
@@ -399,7 +391,7 @@ impl<'a, L: PairLaw> MaterialPoint<'a, L> {
         &mut self,
         k: usize,
         mut g_to: f64,
-    ) -> Result<(f64, OedometricState, Homogenized), SolverError<L::Error>> {
+    ) -> Result<(f64, OedometricState, Homogenized), SolverError> {
         let g_from = self.point.g;
         let mut cuts = 0;
         loop {
@@ -426,12 +418,12 @@ impl<'a, L: PairLaw> MaterialPoint<'a, L> {
         g_to: f64,
         v_to: f64,
         scale: f64,
-    ) -> Result<HistoryPoint, SolverError<L::Error>> {
+    ) -> Result<HistoryPoint, SolverError> {
         let g_from = self.point.g;
         let v_from = Self::stop_value(stage.until, stage.kind, s22_start, &self.point)
             .expect("a stress stop");
         let step = self.steps + 1;
-        let mut eval = |g: f64| -> Result<f64, SolverError<L::Error>> {
+        let mut eval = |g: f64| -> Result<f64, SolverError> {
             let (os, h) = self.trial_at(g).map_err(|e| e.into_solver(k, step, g_from, g, 0))?;
             let p = self.point_of(k, &os, &h);
             Ok(Self::stop_value(stage.until, stage.kind, s22_start, &p).expect("a stress stop"))
@@ -442,19 +434,19 @@ impl<'a, L: PairLaw> MaterialPoint<'a, L> {
         Ok(self.point_of(k, &os, &h))
     }
 
-    pub(crate) fn snapshot(&self, k: usize, history: &mut History<L::State>) {
-        let fields = self.homogenizer.fields(&self.point.strain, &self.states);
+    pub(crate) fn snapshot(&self, k: usize, history: &mut History) {
+        let fields = self.material.fields(&self.point.strain, self.states.committed());
         history.snapshots.push(Snapshot { stage: k, g: self.point.g, fields });
     }
 }
 
 /// A failed trial step, before the solver knows which stage and step it belongs to.
-enum TrialError<E> {
+enum TrialError {
     Kinematics(gma_kinematics::KinematicsError),
-    Step(StepError<E>),
+    Step(MaterialError),
 }
 
-impl<E> TrialError<E> {
+impl TrialError {
     fn into_solver(
         self,
         stage: usize,
@@ -462,7 +454,7 @@ impl<E> TrialError<E> {
         g_from: f64,
         g_to: f64,
         cuts: usize,
-    ) -> SolverError<E> {
+    ) -> SolverError {
         match self {
             TrialError::Kinematics(source) => SolverError::Kinematics { stage, source },
             TrialError::Step(source) => {

@@ -35,7 +35,7 @@ pub enum Stop {
     /// Unloading until `S22 = 0` exactly.
     S22Zero,
     /// Unloading until `S22` is this fraction of its value at the start of the stage.
-    PeakFraction(f64),
+    StartFraction(f64),
 }
 
 impl std::fmt::Display for Stop {
@@ -44,7 +44,7 @@ impl std::fmt::Display for Stop {
             Stop::Strain(g) => write!(f, "G = {g}"),
             Stop::Sigma22Mpa(s) => write!(f, "sigma22 = {s} MPa"),
             Stop::S22Zero => write!(f, "S22 = 0"),
-            Stop::PeakFraction(x) => write!(f, "S22 = {x} x (S22 at stage start)"),
+            Stop::StartFraction(x) => write!(f, "S22 = {x} x (S22 at stage start)"),
         }
     }
 }

@@ -4,23 +4,20 @@
 use gma_homogenizer::{Homogenizer, OrientationGrid, Reduction, StepError};
 use gma_law::{Full, GmaLaw, LawError, PairState, Specimen};
 use gma_solver::{
-    Geometry, History, MaterialPoint, Program, SolverError, Stage, Stop, initial_void_ratio,
+    Geometry, History, MaterialPoint, Program, SolverError, Stage, StageQuantity, Stop,
+    initial_void_ratio,
 };
 
 fn rel(a: f64, b: f64) -> f64 {
     (a - b).abs() / a.abs().max(b.abs()).max(f64::MIN_POSITIVE)
 }
 
-fn run(
-    specimen: Specimen,
-    n_theta: usize,
-    program: &Program,
-) -> (History<PairState>, Vec<PairState>) {
+fn run(specimen: Specimen, n_theta: usize, program: &Program) -> (History, Vec<PairState>) {
     let params = specimen.params();
     let law = GmaLaw::<Full>::new(params).unwrap();
     let grid = OrientationGrid::new(n_theta, Reduction::Quadrant).unwrap();
-    let mut point =
-        MaterialPoint::new(Homogenizer::new(&law, &grid), Geometry::paper(&params)).unwrap();
+    let material = Homogenizer::new(&law, &grid);
+    let mut point = MaterialPoint::new(&material, Geometry::paper(&params)).unwrap();
     let history = point.run(program).unwrap();
     (history, point.states().to_vec())
 }
@@ -31,7 +28,7 @@ fn stress_stops_are_met_exactly() {
         Stage::load(Stop::Sigma22Mpa(22.5), 2e-3),
         Stage::unload(Stop::S22Zero, 2e-3),
         Stage::load(Stop::Sigma22Mpa(10.0), 2e-3),
-        Stage::unload(Stop::PeakFraction(0.01), 2e-3),
+        Stage::unload(Stop::StartFraction(0.01), 2e-3),
     ]);
     let (h, _) = run(Specimen::Toyoura, 72, &program);
     let peak = h.stage_end(0);
@@ -138,9 +135,9 @@ fn a_failing_step_is_cut_then_reported_with_its_direction() {
     let params = Specimen::Toyoura.params();
     let law = GmaLaw::<Full>::new(params).unwrap().with_max_iterations(1);
     let grid = OrientationGrid::new(16, Reduction::Quadrant).unwrap();
-    let mut point = MaterialPoint::new(Homogenizer::new(&law, &grid), Geometry::paper(&params))
-        .unwrap()
-        .with_max_cuts(3);
+    let material = Homogenizer::new(&law, &grid);
+    let mut point =
+        MaterialPoint::new(&material, Geometry::paper(&params)).unwrap().with_max_cuts(3);
     let failed_from = match point.run(&Program::new([Stage::load(Stop::Strain(0.1), 1e-2)])) {
         Err(SolverError::StepFailed { stage, cuts, source, g_from, g_to, .. }) => {
             // Small early steps may converge in one iteration; the first that does not is
@@ -150,7 +147,7 @@ fn a_failing_step_is_cut_then_reported_with_its_direction() {
             match source {
                 StepError::Direction { theta_deg, source, .. } => {
                     assert!((0.0..=90.0).contains(&theta_deg));
-                    assert!(matches!(source, LawError::KktNotConverged { iterations: 1, .. }));
+                    assert!(matches!(*source, LawError::KktNotConverged { iterations: 1, .. }));
                 }
                 other => panic!("expected a direction failure, got {other:?}"),
             }
@@ -165,22 +162,23 @@ fn a_failing_step_is_cut_then_reported_with_its_direction() {
 #[test]
 fn impossible_stages_are_refused_with_the_field_named() {
     let cases = [
-        (Stage::load(Stop::Strain(0.6), 1e-3), "until.strain"),
-        (Stage::load(Stop::Strain(0.1), 0.0), "max_step"),
-        (Stage::load(Stop::S22Zero, 1e-3), "until.s22"),
-        (Stage::unload(Stop::S22Zero, 1e-3), "until.s22"),
-        (Stage::load(Stop::PeakFraction(0.5), 1e-3), "until.peak_fraction"),
-        (Stage::unload(Stop::Strain(0.1), 1e-3), "until.strain"),
+        (Stage::load(Stop::Strain(0.6), 1e-3), StageQuantity::StopStrain),
+        (Stage::load(Stop::Strain(0.1), 0.0), StageQuantity::MaxStep),
+        (Stage::load(Stop::Strain(0.1), 1e-300), StageQuantity::MaxStep),
+        (Stage::load(Stop::S22Zero, 1e-3), StageQuantity::StopS22Zero),
+        (Stage::unload(Stop::S22Zero, 1e-3), StageQuantity::StopS22Zero),
+        (Stage::load(Stop::StartFraction(0.5), 1e-3), StageQuantity::StopStartFraction),
+        (Stage::unload(Stop::Strain(0.1), 1e-3), StageQuantity::StopStrain),
     ];
     for (stage, field) in cases {
         let program = Program::new([stage]);
         let params = Specimen::Toyoura.params();
         let law = GmaLaw::<Full>::new(params).unwrap();
         let grid = OrientationGrid::new(8, Reduction::Quadrant).unwrap();
-        let mut point =
-            MaterialPoint::new(Homogenizer::new(&law, &grid), Geometry::paper(&params)).unwrap();
+        let material = Homogenizer::new(&law, &grid);
+        let mut point = MaterialPoint::new(&material, Geometry::paper(&params)).unwrap();
         match point.run(&program) {
-            Err(SolverError::InvalidStage { field: f, .. }) => assert_eq!(f, field),
+            Err(SolverError::InvalidStage { quantity, .. }) => assert_eq!(quantity, field),
             other => panic!("{field}: expected InvalidStage, got {other:?}"),
         }
     }
@@ -193,8 +191,8 @@ fn an_unreachable_stress_is_reported_not_looped_on() {
     let params = specimen.params();
     let law = GmaLaw::<Full>::new(params).unwrap();
     let grid = OrientationGrid::new(8, Reduction::Quadrant).unwrap();
-    let mut point =
-        MaterialPoint::new(Homogenizer::new(&law, &grid), Geometry::paper(&params)).unwrap();
+    let material = Homogenizer::new(&law, &grid);
+    let mut point = MaterialPoint::new(&material, Geometry::paper(&params)).unwrap();
     assert!(matches!(point.run(&program), Err(SolverError::StopNotReached { stage: 0, .. })));
 }
 

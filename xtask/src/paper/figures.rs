@@ -3,11 +3,12 @@
 
 use std::path::{Path, PathBuf};
 
-use gma_law::{PairState, Specimen};
+use gma_law::Specimen;
 use gma_report::{
     Axis, Column, LineFigure, LinePanel, PolarGrid, PolarPanel, RadialScale, Series, Table, Value,
 };
-use gma_solver::{HistoryPoint, Snapshot, Stop};
+use gma_scene::{PolarRow, PolarSnapshot};
+use gma_solver::{HistoryPoint, Stop};
 
 use super::runs::{LEVELS_PER_WINDOW, PEAKS_MPA, Purpose, Run, WINDOWS, find};
 
@@ -89,7 +90,7 @@ pub fn write_all(out: &Path, runs: &[Run]) -> anyhow::Result<Vec<Figure>> {
     fig9_10(&mut w, runs)?;
     for (suffix, stop, note) in [
         ("", Stop::S22Zero, "unloaded to S22 = 0 exactly"),
-        ("_1pct", Stop::PeakFraction(0.01), "unloaded to 1 % of each peak"),
+        ("_1pct", Stop::StartFraction(0.01), "unloaded to 1 % of each peak"),
     ] {
         let run = find(runs, Purpose::TwoCycles(stop), Specimen::Toyoura);
         fig11(&mut w, run, suffix, note)?;
@@ -336,19 +337,14 @@ fn fig11(w: &mut Writer<'_>, run: &Run, suffix: &str, note: &str) -> anyhow::Res
 }
 
 /// The per-direction fields of Figs. 12–16: name, unit, file id and value.
-pub type Field = (
-    &'static str,
-    &'static str,
-    &'static str,
-    fn(&gma_homogenizer::DirectionField<PairState>) -> f64,
-);
+pub type Field = (&'static str, &'static str, &'static str, fn(&PolarRow) -> f64);
 
 pub const FIELDS: [Field; 5] = [
-    ("elastic energy U", "U (J/m²)", "fig12", |f| f.response.energy),
-    ("normal damage D_η", "D_η (–)", "fig13", |f| f.state.d_eta()),
-    ("tangential damage D_τ", "D_τ (–)", "fig14", |f| f.state.d_tau()),
-    ("compression plastic variable λ_c", "λ_c (m)", "fig15", |f| f.state.lambda_c),
-    ("tension plastic variable λ_t", "λ_t (m)", "fig16", |f| f.state.lambda_t),
+    ("elastic energy U", "U (J/m²)", "fig12", |r| r.u),
+    ("normal damage D_η", "D_η (–)", "fig13", |r| r.d_eta),
+    ("tangential damage D_τ", "D_τ (–)", "fig14", |r| r.d_tau),
+    ("compression plastic variable λ_c", "λ_c (m)", "fig15", |r| r.lambda_c),
+    ("tension plastic variable λ_t", "λ_t (m)", "fig16", |r| r.lambda_t),
 ];
 
 fn in_window(g: f64, (lo, hi): (f64, f64)) -> bool {
@@ -370,8 +366,7 @@ fn polar_figures(w: &mut Writer<'_>, run: &Run, suffix: &str, note: &str) -> any
             .radial_scale(RadialScale::PerPanel);
         let mut rows = Vec::new();
         for (k, stage) in CYCLE_STAGES.iter().enumerate() {
-            let snaps: Vec<&Snapshot<PairState>> =
-                run.history.snapshots.iter().filter(|s| s.stage == k).collect();
+            let snaps: Vec<&PolarSnapshot> = run.polar.iter().filter(|s| s.stage == k).collect();
             for &(lo, hi) in &WINDOWS {
                 let mut panel = PolarPanel::new(format!("{stage}, G ∈ [{lo}, {hi}]"));
                 let in_panel: Vec<_> = snaps.iter().filter(|s| in_window(s.g, (lo, hi))).collect();
@@ -383,7 +378,7 @@ fn polar_figures(w: &mut Writer<'_>, run: &Run, suffix: &str, note: &str) -> any
                 // A field that is zero in every direction at every level of the window (λ_t
                 // before any unloading) is said so, rather than drawn as dots at the centre.
                 let all_zero = !in_panel.is_empty()
-                    && in_panel.iter().all(|s| s.fields.iter().all(|f| value(f) == 0.0));
+                    && in_panel.iter().all(|s| s.rows.iter().all(|r| value(r) == 0.0));
                 if all_zero {
                     panel = panel.note(format!(
                         "{} = 0 in every direction",
@@ -391,8 +386,8 @@ fn polar_figures(w: &mut Writer<'_>, run: &Run, suffix: &str, note: &str) -> any
                     ));
                 }
                 for snap in in_panel.iter().take(LEVELS_PER_WINDOW) {
-                    let values: Vec<f64> = snap.fields.iter().map(value).collect();
-                    let curve = run.grid.expand(&values);
+                    let curve: Vec<(f64, f64)> =
+                        snap.rows.iter().map(|r| (r.theta, value(r))).collect();
                     for &(theta, v) in &curve {
                         rows.push(vec![
                             Value::from(*stage),

@@ -31,11 +31,11 @@ fn k0_at(points: &[HistoryPoint], sigma: f64) -> f64 {
 /// The largest value of a field over the directions of the last snapshot of `stage`, and the
 /// angle (degrees, in [0°, 90°] on the quadrant grid) where it is reached.
 fn field_max(run: &Run, stage: usize, field: &Field) -> Option<(f64, f64, f64)> {
-    let snap = run.history.snapshots.iter().rev().find(|s| s.stage == stage)?;
+    let snap = run.polar.iter().rev().find(|s| s.stage == stage)?;
     let (theta, v) = snap
-        .fields
+        .rows
         .iter()
-        .map(|f| (f.node.direction.theta.to_degrees(), (field.3)(f)))
+        .map(|r| (r.theta.to_degrees(), (field.3)(r)))
         .fold((0.0, f64::MIN), |best, x| if x.1 > best.1 { x } else { best });
     Some((snap.g, v, theta))
 }
@@ -85,7 +85,8 @@ pub fn write(
         let f9 = find(runs, Purpose::Strain, s);
         let p = s.params();
         let peak = r.history.stage_end(0);
-        let max = |f: fn(&PairState) -> f64| r.stage_states[0].iter().map(f).fold(0.0, f64::max);
+        let max =
+            |f: fn(&PairState) -> f64| r.history.stage_states[0].iter().map(f).fold(0.0, f64::max);
         t.push_row([
             Cell::from(display_name(s)),
             Cell::from(gma_solver::initial_void_ratio(&p)),
@@ -192,7 +193,7 @@ pub fn write(
                         changes sign before S22 does at the end of the unloading."
                 .to_owned(),
             "fig11" | "fig11_1pct" => {
-                let stop = if id == "fig11" { Stop::S22Zero } else { Stop::PeakFraction(0.01) };
+                let stop = if id == "fig11" { Stop::S22Zero } else { Stop::StartFraction(0.01) };
                 let h = &find(runs, Purpose::TwoCycles(stop), Specimen::Toyoura).history;
                 let first = h.stage_end(0).sigma22_mpa;
                 let second = h.stage_end(2).sigma22_mpa;
@@ -225,7 +226,7 @@ pub fn write(
         let mut words = text(&f.id);
         if polar {
             let stop =
-                if f.id.ends_with("_1pct") { Stop::PeakFraction(0.01) } else { Stop::S22Zero };
+                if f.id.ends_with("_1pct") { Stop::StartFraction(0.01) } else { Stop::S22Zero };
             let r = find(runs, Purpose::TwoCycles(stop), Specimen::Toyoura);
             let field = FIELDS
                 .iter()

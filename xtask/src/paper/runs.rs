@@ -6,10 +6,10 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
 
 use anyhow::{Context, bail};
-use gma_homogenizer::{Homogenizer, OrientationGrid};
-use gma_law::{EffectFlags, Full, GmaLaw, PairState, Specimen};
-use gma_scene::Scene;
-use gma_solver::{History, MaterialPoint, MixedStage, Program, Stop};
+use gma_homogenizer::OrientationGrid;
+use gma_law::{EffectFlags, Specimen};
+use gma_scene::{PolarSnapshot, Scene};
+use gma_solver::{History, MixedStage, StageKind, Stop};
 use rayon::prelude::*;
 
 /// The peaks of Figs. 7–8 (MPa).
@@ -19,41 +19,41 @@ pub const WINDOWS: [(f64, f64); 4] = [(0.0, 0.025), (0.025, 0.05), (0.05, 0.075)
 /// Strain levels per window.
 pub const LEVELS_PER_WINDOW: usize = 10;
 
-/// What a run is for, read from its scene file's name in `fixtures/scenes/`.
+/// What a run is for, read from its scene's stages (a protocol is what the scene says).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Purpose {
     /// Figs. 3–8: load to a peak σ22 (MPa), unload to S22 = 0. The 22.5 MPa run of each
-    /// specimen is `fig3-<specimen>.toml` (Figs. 3–6, the peak numbers and Fig. 7's top
-    /// curve); the lower peaks are `fig7-<specimen>-peak<P>.toml`.
+    /// specimen serves Figs. 3–6, the peak numbers and Fig. 7's top curve.
     Peak(f64),
-    /// `fig9-<specimen>.toml` (Figs. 9–10): load to G = 0.05, on to G = 0.1, unload.
+    /// Figs. 9–10: load to G = 0.05, on to G = 0.1, unload to S22 = 0.
     Strain,
-    /// `fig11-two-cycles-<variant>.toml` (Figs. 11–16): two cycles to G = 0.1; the unloading
-    /// stop is the variant.
+    /// Figs. 11–16: two cycles to G = 0.1; the unloading stop is the variant.
     TwoCycles(Stop),
 }
 
 impl Purpose {
-    /// The purpose and specimen of a scene file name, if it is one of the paper's.
-    fn of_file(stem: &str) -> Option<(Purpose, Specimen)> {
-        let specimen_of = |name: &str| Specimen::from_name(name);
-        if let Some(rest) = stem.strip_prefix("fig3-") {
-            return specimen_of(rest).map(|s| (Purpose::Peak(22.5), s));
-        }
-        if let Some(rest) = stem.strip_prefix("fig9-") {
-            return specimen_of(rest).map(|s| (Purpose::Strain, s));
-        }
-        if let Some(rest) = stem.strip_prefix("fig7-") {
-            let (name, peak) = rest.rsplit_once("-peak")?;
-            let peak: f64 = peak.replace('p', ".").parse().ok()?;
-            return specimen_of(name).map(|s| (Purpose::Peak(peak), s));
-        }
-        match stem {
-            "fig11-two-cycles-s22-zero" => {
-                Some((Purpose::TwoCycles(Stop::S22Zero), Specimen::Toyoura))
+    /// The purpose of a scene, if its stages are one of the paper's protocols.
+    fn of_scene(scene: &Scene) -> Option<Purpose> {
+        let stops: Vec<(StageKind, Stop)> = scene
+            .stages
+            .iter()
+            .map(|s| match s {
+                MixedStage::Oedometric(stage) => Some((stage.kind, stage.until)),
+                MixedStage::Path(_) => None,
+            })
+            .collect::<Option<_>>()?;
+        use StageKind::{Load, Unload};
+        match stops.as_slice() {
+            [(Load, Stop::Sigma22Mpa(p)), (Unload, Stop::S22Zero)] => Some(Purpose::Peak(*p)),
+            [(Load, Stop::Strain(a)), (Load, Stop::Strain(b)), (Unload, Stop::S22Zero)]
+                if *a == 0.05 && *b == 0.1 =>
+            {
+                Some(Purpose::Strain)
             }
-            "fig11-two-cycles-peak-fraction" => {
-                Some((Purpose::TwoCycles(Stop::PeakFraction(0.01)), Specimen::Toyoura))
+            [(Load, Stop::Strain(a)), (Unload, u1), (Load, Stop::Strain(b)), (Unload, u2)]
+                if *a == 0.1 && *b == 0.1 && u1 == u2 =>
+            {
+                Some(Purpose::TwoCycles(*u1))
             }
             _ => None,
         }
@@ -69,10 +69,10 @@ pub struct Run {
     pub specimen: Specimen,
     /// The grid it ran on.
     pub grid: OrientationGrid,
-    /// The history of all stages, stage indices global.
-    pub history: History<PairState>,
-    /// The converged states at the end of each stage.
-    pub stage_states: Vec<Vec<PairState>>,
+    /// The history of all stages, with the converged states at each stage's end.
+    pub history: History,
+    /// The per-direction fields at the scene's polar strains, over the full circle.
+    pub polar: Vec<PolarSnapshot>,
     /// Steps taken.
     pub steps: usize,
     /// Wall time of the run (s).
@@ -87,7 +87,8 @@ struct PaperScene {
     scene: Scene,
 }
 
-/// Reads the paper's scenes from `dir`: the protocols live there and nowhere else.
+/// Reads the paper's scenes from `dir`: every full-model oedometric scene of a preset whose
+/// stages are one of the paper's protocols. The protocols live there and nowhere else.
 fn read_scenes(dir: &Path) -> anyhow::Result<Vec<PaperScene>> {
     let mut scenes = Vec::new();
     let mut paths: Vec<PathBuf> = std::fs::read_dir(dir)
@@ -95,69 +96,37 @@ fn read_scenes(dir: &Path) -> anyhow::Result<Vec<PaperScene>> {
         .map(|e| e.map(|e| e.path()))
         .collect::<Result<_, _>>()?;
     paths.sort();
-    for path in paths {
-        let Some(stem) = path.file_stem().and_then(|s| s.to_str()) else { continue };
-        let Some((purpose, specimen)) = Purpose::of_file(stem) else { continue };
+    for path in paths.into_iter().filter(|p| p.extension().is_some_and(|e| e == "toml")) {
         let scene =
             Scene::from_path(&path).with_context(|| format!("reading {}", path.display()))?;
-        if scene.effects != EffectFlags::default() || !scene.oedometric_only() {
-            bail!("{}: the paper's scenes run the full model in the oedometer", path.display());
+        if scene.effects != EffectFlags::default() {
+            continue;
         }
-        if scene.preset != Some(specimen) {
-            bail!("{}: expected the {} preset", path.display(), specimen.name());
-        }
+        let (Some(purpose), Some(specimen)) = (Purpose::of_scene(&scene), scene.preset) else {
+            continue;
+        };
         scenes.push(PaperScene { path, purpose, specimen, scene });
     }
     Ok(scenes)
 }
 
-/// Runs the stages of a scene one at a time, so that the states at each stage end are kept,
-/// and joins their histories.
+/// Runs a scene through the scene runner, the one run path of `gma run`.
 fn run_one(ps: &PaperScene) -> anyhow::Result<Run> {
     let start = Instant::now();
-    let (purpose, specimen, scene) = (ps.purpose, ps.specimen, &ps.scene);
-    let grid = scene.grid()?;
-    let law = GmaLaw::<Full>::new(scene.params)?.with_max_iterations(scene.solver.max_iterations);
-    let mut point = MaterialPoint::new(Homogenizer::new(&law, &grid), scene.geometry)?
-        .with_max_cuts(scene.solver.max_cuts);
-    let mut history: Option<History<PairState>> = None;
-    let mut stage_states = Vec::new();
-    let stages = scene.stages.iter().map(|s| match s {
-        MixedStage::Oedometric(stage) => stage.clone(),
-        MixedStage::Path(_) => unreachable!("checked by read_scenes"),
-    });
-    for (k, stage) in stages.enumerate() {
-        let mut part = point
-            .run(&Program::new([stage]))
-            .with_context(|| format!("{}, stage {k}", ps.path.display()))?;
-        stage_states.push(point.states().to_vec());
-        for p in &mut part.points {
-            p.stage = k;
-        }
-        for s in &mut part.snapshots {
-            s.stage = k;
-        }
-        history = Some(match history {
-            None => part,
-            Some(mut h) => {
-                // The first point of a part is the last point of the previous one.
-                let offset = h.points.len() - 1;
-                h.points.extend(part.points.into_iter().skip(1));
-                h.stage_ends.extend(part.stage_ends.iter().map(|e| e + offset));
-                h.snapshots.extend(part.snapshots);
-                h
-            }
-        });
-    }
-    let steps = point.steps();
-    drop(point);
+    let out = gma_scene::run(&ps.scene, &mut |_| {})
+        .map_err(|e| anyhow::anyhow!("{}: {e}", ps.path.display()))?;
     Ok(Run {
-        purpose,
-        specimen,
-        grid,
-        history: history.expect("every purpose has stages"),
-        stage_states,
-        steps,
+        purpose: ps.purpose,
+        specimen: ps.specimen,
+        grid: ps.scene.grid()?,
+        history: History {
+            points: out.points,
+            stage_ends: out.stage_ends,
+            snapshots: Vec::new(),
+            stage_states: out.stage_states,
+        },
+        polar: out.snapshots,
+        steps: out.steps,
         seconds: start.elapsed().as_secs_f64(),
     })
 }
@@ -192,7 +161,7 @@ pub fn run_all(dir: &Path) -> anyhow::Result<Vec<Run>> {
             }
         }
     }
-    for stop in [Stop::S22Zero, Stop::PeakFraction(0.01)] {
+    for stop in [Stop::S22Zero, Stop::StartFraction(0.01)] {
         if !runs.iter().any(|r| r.purpose == Purpose::TwoCycles(stop)) {
             bail!("{}: no two-cycle scene stopping at {stop}", dir.display());
         }

@@ -23,7 +23,7 @@ pub fn summary(runs: &[Run], n_theta: usize, wall_time_s: f64) -> Value {
         let fig3 = find(runs, Purpose::Peak(22.5), s);
         let fig9 = find(runs, Purpose::Strain, s);
         let peak = fig3.history.stage_end(0);
-        let at_peak = &fig3.stage_states[0];
+        let at_peak = &fig3.history.stage_states[0];
         specimens.insert(
             s.name().into(),
             json!({
@@ -55,7 +55,7 @@ pub fn summary(runs: &[Run], n_theta: usize, wall_time_s: f64) -> Value {
         "n_theta": n_theta,
         "specimens": specimens,
         "two_cycles": cycles(Stop::S22Zero),
-        "two_cycles_stop_at_1_percent": cycles(Stop::PeakFraction(0.01)),
+        "two_cycles_stop_at_1_percent": cycles(Stop::StartFraction(0.01)),
         "wall_time_s": wall_time_s,
     })
 }

@@ -88,6 +88,7 @@ fn the_full_law_is_stable_at_both_extremes_and_tends_to_rigid_plastic() {
                 points: h.stage(0).to_vec(),
                 stage_ends: vec![h.stage_ends[0]],
                 snapshots: Vec::new(),
+                stage_states: Vec::new(),
             })
             .unwrap();
         let peak = h.stage_end(0);

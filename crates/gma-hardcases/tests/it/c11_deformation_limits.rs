@@ -10,7 +10,9 @@
 use gma_hardcases::{PointAudit, log_case};
 use gma_homogenizer::{Homogenizer, StepError};
 use gma_kinematics::{KinematicsError, Oedometer, Sym2};
-use gma_solver::{Geometry, MAX_VERTICAL_STRAIN, MaterialPoint, Program, SolverError, Stage, Stop};
+use gma_solver::{
+    Geometry, MAX_VERTICAL_STRAIN, MaterialPoint, Program, SolverError, Stage, StageQuantity, Stop,
+};
 
 use crate::common::{full, quadrant, run_checked, toyoura};
 
@@ -49,10 +51,10 @@ fn g_one_half_is_refused_with_a_clear_error() {
     let law = full(params);
     let grid = quadrant(8);
     for g in [0.5, 0.75] {
-        let mut point =
-            MaterialPoint::new(Homogenizer::new(&law, &grid), Geometry::paper(&params)).unwrap();
+        let material = Homogenizer::new(&law, &grid);
+        let mut point = MaterialPoint::new(&material, Geometry::paper(&params)).unwrap();
         match point.run(&Program::new([Stage::load(Stop::Strain(g), 1e-2)])) {
-            Err(e @ SolverError::InvalidStage { field: "until.strain", .. }) => {
+            Err(e @ SolverError::InvalidStage { quantity: StageQuantity::StopStrain, .. }) => {
                 assert!(e.to_string().contains("G < 0.5"), "{e}");
             }
             other => panic!("G = {g}: expected an invalid stage, got {other:?}"),
@@ -73,8 +75,8 @@ fn an_unreachable_stress_is_reported_after_a_bounded_number_of_steps() {
     let params = toyoura();
     let law = full(params);
     let grid = quadrant(72);
-    let mut point =
-        MaterialPoint::new(Homogenizer::new(&law, &grid), Geometry::paper(&params)).unwrap();
+    let material = Homogenizer::new(&law, &grid);
+    let mut point = MaterialPoint::new(&material, Geometry::paper(&params)).unwrap();
     let max_step = 0.02;
     match point.run(&Program::new([Stage::load(Stop::Sigma22Mpa(1e6), max_step)])) {
         Err(e @ SolverError::StopNotReached { stage: 0, .. }) => {

@@ -26,10 +26,10 @@ pub fn run_checked<E: Effects>(
     law: &GmaLaw<E>,
     grid: &OrientationGrid,
     program: &Program,
-) -> (History<PairState>, Vec<PairState>, Stats) {
+) -> (History, Vec<PairState>, Stats) {
     let params = *law.params();
-    let mut point =
-        MaterialPoint::new(Homogenizer::new(law, grid), Geometry::paper(&params)).unwrap();
+    let material = Homogenizer::new(law, grid);
+    let mut point = MaterialPoint::new(&material, Geometry::paper(&params)).unwrap();
     let history = point.run(program).unwrap_or_else(|e| panic!("the run failed: {e}"));
     let mut audit = PointAudit::new(Homogenizer::new(law, grid));
     audit.replay(&history).unwrap_or_else(|v| panic!("{v}"));

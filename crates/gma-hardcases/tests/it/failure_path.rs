@@ -22,9 +22,9 @@ fn a_forced_failure_carries_everything_needed_to_replay_it() {
     let capped = full(params).with_max_iterations(1);
     let law = full(params);
     let grid = quadrant(72);
-    let mut point = MaterialPoint::new(Homogenizer::new(&capped, &grid), Geometry::paper(&params))
-        .unwrap()
-        .with_max_cuts(4);
+    let material = Homogenizer::new(&capped, &grid);
+    let mut point =
+        MaterialPoint::new(&material, Geometry::paper(&params)).unwrap().with_max_cuts(4);
     let err = point.run(&Program::new([Stage::load(Stop::Strain(0.1), 1e-2)])).unwrap_err();
     let message = err.to_string();
     eprintln!("forced failure: {message}");
@@ -41,7 +41,7 @@ fn a_forced_failure_carries_everything_needed_to_replay_it() {
     let node = grid.nodes()[index];
     assert!((theta_deg - node.direction.theta.to_degrees()).abs() < 1e-12);
     let LawError::KktNotConverged { variable, iterations, residual, u_eta, u_tau, state, .. } =
-        source
+        *source
     else {
         panic!("expected a KKT failure");
     };
@@ -73,15 +73,16 @@ fn halving_rescues_a_step_a_moderate_cap_cannot_take() {
     let law = full(params);
     let grid = quadrant(72);
     let program = Program::new([Stage::load(Stop::Strain(0.1), 0.1)]);
-    let mut reference =
-        MaterialPoint::new(Homogenizer::new(&law, &grid), Geometry::paper(&params)).unwrap();
+    let material = Homogenizer::new(&law, &grid);
+    let mut reference = MaterialPoint::new(&material, Geometry::paper(&params)).unwrap();
     let expected = *reference.run(&program).unwrap().stage_end(0);
     // The smallest cap under which the one-step run fails without halving but succeeds with.
     let mut rescued = None;
     for cap in 1..=gma_law::DEFAULT_MAX_ITERATIONS {
         let capped = full(params).with_max_iterations(cap);
+        let material = Homogenizer::new(&capped, &grid);
         let run = |cuts| {
-            MaterialPoint::new(Homogenizer::new(&capped, &grid), Geometry::paper(&params))
+            MaterialPoint::new(&material, Geometry::paper(&params))
                 .unwrap()
                 .with_max_cuts(cuts)
                 .run(&program)

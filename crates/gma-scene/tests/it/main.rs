@@ -31,8 +31,8 @@ fn every_effect_on_gives_the_core_bit_for_bit() {
     let params = Specimen::Toyoura.params();
     let law = GmaLaw::<Full>::new(params).unwrap();
     let grid = OrientationGrid::new(360, Reduction::Quadrant).unwrap();
-    let mut point =
-        MaterialPoint::new(Homogenizer::new(&law, &grid), Geometry::paper(&params)).unwrap();
+    let material = Homogenizer::new(&law, &grid);
+    let mut point = MaterialPoint::new(&material, Geometry::paper(&params)).unwrap();
     let program = Program::new([
         Stage::load(Stop::Strain(0.05), 1e-4),
         Stage::load(Stop::Strain(0.1), 1e-4),
@@ -77,7 +77,7 @@ fn bad_scenes_are_refused_with_the_expected_message() {
 fn the_quadrant_reduction_equals_the_full_circle() {
     let base = "name = \"sym\"\n[material]\npreset = \"masado\"\n[grid]\nn_theta = 72\n";
     let stages = "[[stage]]\nkind = \"load\"\nuntil = { sigma22_mpa = 8.0 }\nmax_step = 1e-3\n\
-                  [[stage]]\nkind = \"unload\"\nuntil = { peak_fraction = 0.1 }\nmax_step = 1e-3\n";
+                  [[stage]]\nkind = \"unload\"\nuntil = { start_fraction = 0.1 }\nmax_step = 1e-3\n";
     let auto = run_text(&format!("{base}symmetry = \"auto\"\n{stages}")).unwrap();
     let none = run_text(&format!("{base}symmetry = \"none\"\n{stages}")).unwrap();
     assert_eq!((auto.reduction, none.reduction), (Reduction::Quadrant, Reduction::Full));

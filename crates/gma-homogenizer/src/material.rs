@@ -1,0 +1,379 @@
+//! The material as every driver sees it: one object-safe [`Material`] (a homogenised step of
+//! every direction from committed to trial states, the stress, the consistent tangent, the
+//! energy), the committed/trial state buffers with commit and revert ([`DirectionStates`]),
+//! and the one factory ([`build`]) that turns runtime effect flags into a monomorphised
+//! per-direction kernel.
+//!
+//! Everything above this module — the material-point drivers, the scene runner, the command
+//! line, the batch, the Python module — holds a `&dyn Material` or `Arc<dyn Material>` and is
+//! compiled once; only the orientation loop and the grain-pair law below it are compiled per
+//! effect set (32 instantiations of [`LawMaterial`]), so an effect that is off costs nothing
+//! per direction.
+use std::fmt::Debug;
+
+use gma_kinematics::Sym2;
+use gma_law::{
+    ConsistentTangent, EffectFlags, EffectSet, GmaLaw, LawError, PairLaw, PairState, Params,
+};
+
+use crate::{
+    DEFAULT_PARALLEL_THRESHOLD, DirectionField, Homogenized, Homogenizer, OrientationGrid,
+    Parallelism, StepError, Tangent3,
+};
+
+/// The error of a material step: the failing direction and the law's reason.
+pub type MaterialError = StepError<LawError>;
+
+/// A homogenised material: a grain-pair law on an orientation grid, behind one object-safe
+/// interface. Implementations must be deterministic (same inputs, same bits), which is what
+/// makes every driver's parallel and sequential results identical.
+pub trait Material: Send + Sync + Debug {
+    /// The orientation grid (one state per computed node).
+    fn grid(&self) -> &OrientationGrid;
+
+    /// The grain-pair distance `L` (m).
+    fn pair_length(&self) -> f64;
+
+    /// Whether a step runs its directions on rayon's pool.
+    fn runs_parallel(&self) -> bool;
+
+    /// One step of every direction from the `committed` states to the strain `g`, writing
+    /// the trial states into `trial`; returns the stress and the energy density.
+    ///
+    /// # Errors
+    /// The first direction (in grid order) whose update failed, a non-finite strain, or a
+    /// shear strain on a quadrant-reduced grid.
+    ///
+    /// # Panics
+    /// If a slice does not have one entry per computed node.
+    fn step(
+        &self,
+        g: &Sym2,
+        committed: &[PairState],
+        trial: &mut [PairState],
+    ) -> Result<Homogenized, MaterialError>;
+
+    /// The consistent tangent `dS/dG` of the update `committed → trial` at strain `g`.
+    ///
+    /// # Panics
+    /// If a slice does not have one entry per computed node.
+    fn tangent(&self, g: &Sym2, committed: &[PairState], trial: &[PairState]) -> Tangent3;
+
+    /// The stress and energy of converged `states` at strain `g`, without any update.
+    ///
+    /// # Panics
+    /// If `states` does not have one entry per computed node.
+    fn evaluate(&self, g: &Sym2, states: &[PairState]) -> Homogenized;
+
+    /// Per-direction displacements, states and responses of converged `states` at `g`.
+    ///
+    /// # Panics
+    /// If `states` does not have one entry per computed node.
+    fn fields(&self, g: &Sym2, states: &[PairState]) -> Vec<DirectionField<PairState>>;
+}
+
+impl<L> Material for Homogenizer<'_, L>
+where
+    L: ConsistentTangent<State = PairState, Error = LawError> + Debug,
+{
+    fn grid(&self) -> &OrientationGrid {
+        Homogenizer::grid(self)
+    }
+
+    fn pair_length(&self) -> f64 {
+        self.law().pair_length()
+    }
+
+    fn runs_parallel(&self) -> bool {
+        Homogenizer::runs_parallel(self)
+    }
+
+    fn step(
+        &self,
+        g: &Sym2,
+        committed: &[PairState],
+        trial: &mut [PairState],
+    ) -> Result<Homogenized, MaterialError> {
+        Homogenizer::step(self, g, committed, trial)
+    }
+
+    fn tangent(&self, g: &Sym2, committed: &[PairState], trial: &[PairState]) -> Tangent3 {
+        Homogenizer::tangent(self, g, committed, trial)
+    }
+
+    fn evaluate(&self, g: &Sym2, states: &[PairState]) -> Homogenized {
+        Homogenizer::evaluate(self, g, states)
+    }
+
+    fn fields(&self, g: &Sym2, states: &[PairState]) -> Vec<DirectionField<PairState>> {
+        Homogenizer::fields(self, g, states)
+    }
+}
+
+/// A law and a grid owned together: the [`Material`] the factory builds (a [`Homogenizer`]
+/// borrows them instead, for code that keeps both itself).
+#[derive(Debug, Clone)]
+pub struct LawMaterial<L> {
+    law: L,
+    grid: OrientationGrid,
+    parallelism: Parallelism,
+    parallel_threshold: usize,
+}
+
+impl<L: PairLaw> LawMaterial<L> {
+    /// The material of `law` on `grid`, parallel above [`DEFAULT_PARALLEL_THRESHOLD`] nodes.
+    pub fn new(law: L, grid: OrientationGrid) -> Self {
+        Self {
+            law,
+            grid,
+            parallelism: Parallelism::Rayon,
+            parallel_threshold: DEFAULT_PARALLEL_THRESHOLD,
+        }
+    }
+
+    /// The same material with another parallelism.
+    pub fn with_parallelism(mut self, parallelism: Parallelism) -> Self {
+        self.parallelism = parallelism;
+        self
+    }
+
+    /// The same material with another parallel threshold (in computed nodes).
+    pub fn with_parallel_threshold(mut self, nodes: usize) -> Self {
+        self.parallel_threshold = nodes;
+        self
+    }
+
+    /// The law.
+    pub fn law(&self) -> &L {
+        &self.law
+    }
+
+    /// The homogenizer over the owned law and grid.
+    pub fn homogenizer(&self) -> Homogenizer<'_, L> {
+        Homogenizer::new(&self.law, &self.grid)
+            .with_parallelism(self.parallelism)
+            .with_parallel_threshold(self.parallel_threshold)
+    }
+}
+
+impl<L> Material for LawMaterial<L>
+where
+    L: ConsistentTangent<State = PairState, Error = LawError> + Send + Debug,
+{
+    fn grid(&self) -> &OrientationGrid {
+        &self.grid
+    }
+
+    fn pair_length(&self) -> f64 {
+        self.law.pair_length()
+    }
+
+    fn runs_parallel(&self) -> bool {
+        self.homogenizer().runs_parallel()
+    }
+
+    fn step(
+        &self,
+        g: &Sym2,
+        committed: &[PairState],
+        trial: &mut [PairState],
+    ) -> Result<Homogenized, MaterialError> {
+        self.homogenizer().step(g, committed, trial)
+    }
+
+    fn tangent(&self, g: &Sym2, committed: &[PairState], trial: &[PairState]) -> Tangent3 {
+        self.homogenizer().tangent(g, committed, trial)
+    }
+
+    fn evaluate(&self, g: &Sym2, states: &[PairState]) -> Homogenized {
+        self.homogenizer().evaluate(g, states)
+    }
+
+    fn fields(&self, g: &Sym2, states: &[PairState]) -> Vec<DirectionField<PairState>> {
+        self.homogenizer().fields(g, states)
+    }
+}
+
+/// What a material is made of: everything [`build`] needs.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MaterialSpec {
+    /// The law's parameters (validated by [`build`]).
+    pub params: Params,
+    /// The effects that are on.
+    pub effects: EffectFlags,
+    /// The orientation grid.
+    pub grid: OrientationGrid,
+    /// The iteration cap of every KKT solve ([`gma_law::DEFAULT_MAX_ITERATIONS`] by default).
+    pub max_iterations: usize,
+    /// How the orientation loop runs.
+    pub parallelism: Parallelism,
+}
+
+impl MaterialSpec {
+    /// The paper's law (every effect on) with `params` on `grid`, default settings.
+    pub fn new(params: Params, grid: OrientationGrid) -> Self {
+        Self {
+            params,
+            effects: EffectFlags::default(),
+            grid,
+            max_iterations: gma_law::DEFAULT_MAX_ITERATIONS,
+            parallelism: Parallelism::Rayon,
+        }
+    }
+}
+
+/// Builds the material of `spec`: the one place where runtime effect flags become a
+/// compiled kernel. Each of the 32 flag combinations is its own instantiation of
+/// [`LawMaterial`] over `GmaLaw<EffectSet<..>>`, in which the effects that are off do not
+/// exist.
+///
+/// # Errors
+/// [`LawError::InvalidParameter`] for invalid parameters.
+pub fn build(spec: &MaterialSpec) -> Result<Box<dyn Material>, LawError> {
+    let f = spec.effects;
+    let index = usize::from(f.duffing)
+        | usize::from(f.tension_compression) << 1
+        | usize::from(f.normal_damage) << 2
+        | usize::from(f.tangential_damage) << 3
+        | usize::from(f.plasticity) << 4;
+    BUILDERS[index](spec)
+}
+
+type Builder = fn(&MaterialSpec) -> Result<Box<dyn Material>, LawError>;
+
+/// `BUILDERS[bits]`, with bit 0 Duffing, 1 the tension/compression switch, 2 normal damage,
+/// 3 tangential damage, 4 plasticity (the order of [`EffectSet`]'s parameters).
+const BUILDERS: [Builder; 32] = [
+    build_one::<false, false, false, false, false>, // 00000
+    build_one::<true, false, false, false, false>,  // 00001
+    build_one::<false, true, false, false, false>,  // 00010
+    build_one::<true, true, false, false, false>,   // 00011
+    build_one::<false, false, true, false, false>,  // 00100
+    build_one::<true, false, true, false, false>,   // 00101
+    build_one::<false, true, true, false, false>,   // 00110
+    build_one::<true, true, true, false, false>,    // 00111
+    build_one::<false, false, false, true, false>,  // 01000
+    build_one::<true, false, false, true, false>,   // 01001
+    build_one::<false, true, false, true, false>,   // 01010
+    build_one::<true, true, false, true, false>,    // 01011
+    build_one::<false, false, true, true, false>,   // 01100
+    build_one::<true, false, true, true, false>,    // 01101
+    build_one::<false, true, true, true, false>,    // 01110
+    build_one::<true, true, true, true, false>,     // 01111
+    build_one::<false, false, false, false, true>,  // 10000
+    build_one::<true, false, false, false, true>,   // 10001
+    build_one::<false, true, false, false, true>,   // 10010
+    build_one::<true, true, false, false, true>,    // 10011
+    build_one::<false, false, true, false, true>,   // 10100
+    build_one::<true, false, true, false, true>,    // 10101
+    build_one::<false, true, true, false, true>,    // 10110
+    build_one::<true, true, true, false, true>,     // 10111
+    build_one::<false, false, false, true, true>,   // 11000
+    build_one::<true, false, false, true, true>,    // 11001
+    build_one::<false, true, false, true, true>,    // 11010
+    build_one::<true, true, false, true, true>,     // 11011
+    build_one::<false, false, true, true, true>,    // 11100
+    build_one::<true, false, true, true, true>,     // 11101
+    build_one::<false, true, true, true, true>,     // 11110
+    build_one::<true, true, true, true, true>,      // 11111
+];
+
+fn build_one<const A: bool, const B: bool, const C: bool, const D: bool, const E: bool>(
+    spec: &MaterialSpec,
+) -> Result<Box<dyn Material>, LawError> {
+    let law = GmaLaw::<EffectSet<A, B, C, D, E>>::new(spec.params)?
+        .with_max_iterations(spec.max_iterations);
+    Ok(Box::new(LawMaterial::new(law, spec.grid.clone()).with_parallelism(spec.parallelism)))
+}
+
+/// The committed and trial states of every direction of one material point: a step writes
+/// the trial states from the committed ones, [`DirectionStates::commit`] makes them the new
+/// committed states, [`DirectionStates::revert`] discards them. Both are O(1) (a swap, a
+/// flag). A failed step never changes the committed states.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DirectionStates {
+    committed: Vec<PairState>,
+    trial: Vec<PairState>,
+    /// Whether `trial` holds the result of a successful step not yet committed or reverted.
+    pending: bool,
+}
+
+impl DirectionStates {
+    /// The virgin state of every computed direction of `material`.
+    pub fn virgin(material: &dyn Material) -> Self {
+        Self::from_committed(vec![PairState::VIRGIN; material.grid().len()])
+    }
+
+    /// Resumes from converged states.
+    pub fn from_committed(committed: Vec<PairState>) -> Self {
+        Self { trial: committed.clone(), committed, pending: false }
+    }
+
+    /// The committed states.
+    pub fn committed(&self) -> &[PairState] {
+        &self.committed
+    }
+
+    /// The trial states of the last successful step, or the committed states when there is
+    /// none pending (after a commit, a revert or a failed step).
+    pub fn trial(&self) -> &[PairState] {
+        if self.pending { &self.trial } else { &self.committed }
+    }
+
+    /// Whether a successful step waits to be committed or reverted.
+    pub fn pending(&self) -> bool {
+        self.pending
+    }
+
+    /// One step of `material` from the committed states to `g`, into the trial states.
+    ///
+    /// # Errors
+    /// As [`Material::step`]; the committed states are untouched either way, and after a
+    /// failure no trial is pending.
+    ///
+    /// # Panics
+    /// If the states do not belong to `material`'s grid.
+    #[track_caller]
+    pub fn step(
+        &mut self,
+        material: &dyn Material,
+        g: &Sym2,
+    ) -> Result<Homogenized, MaterialError> {
+        self.pending = false;
+        let h = material.step(g, &self.committed, &mut self.trial)?;
+        self.pending = true;
+        Ok(h)
+    }
+
+    /// The consistent tangent at `g` of the pending step (committed → trial).
+    ///
+    /// # Panics
+    /// If the states do not belong to `material`'s grid.
+    #[track_caller]
+    pub fn tangent(&self, material: &dyn Material, g: &Sym2) -> Tangent3 {
+        material.tangent(g, &self.committed, self.trial())
+    }
+
+    /// Makes the pending trial states the committed ones (nothing if none is pending).
+    pub fn commit(&mut self) {
+        if self.pending {
+            std::mem::swap(&mut self.committed, &mut self.trial);
+            self.pending = false;
+        }
+    }
+
+    /// Discards the pending trial states.
+    pub fn revert(&mut self) {
+        self.pending = false;
+    }
+
+    /// The number of directions.
+    pub fn len(&self) -> usize {
+        self.committed.len()
+    }
+
+    /// Whether there are no directions.
+    pub fn is_empty(&self) -> bool {
+        self.committed.is_empty()
+    }
+}
