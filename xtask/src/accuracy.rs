@@ -431,7 +431,7 @@ pub fn run_study(args: &Args) -> anyhow::Result<()> {
          geometrically with N_θ ({}). After yield, λ_c(θ) and with it D_η(θ) and the force \
          have a kink at the yield angle, which moves with G and is not a node: the integrand \
          has a jump in its first derivative, and the trapezoid rule is then algebraic, of \
-         order 2 at best (MODEL.md §4), with an error that oscillates with the position of the \
+         order 2 at best (docs/model.md §4), with an error that oscillates with the position of the \
          kink between two nodes — hence the scatter of the curves. The largest damage at the \
          first peak does not depend on N_θ at all: under strain control each direction's \
          history is its own, and the maximum sits at θ = π/2, a node of every grid. At the \
@@ -542,7 +542,7 @@ pub fn run_study(args: &Args) -> anyhow::Result<()> {
          grows monotonically, so S22 and the damage at the first peak agree with the finest \
          step to the solver tolerance whatever the step. The cycles do depend on it, weakly: \
          along an unloading and reloading the active sets change inside a step (λ_t starts, \
-         damage restarts in tension near the end of an unloading, MODEL.md §7), and a step \
+         damage restarts in tension near the end of an unloading, docs/model.md §7), and a step \
          that crosses such a change returns only the state at its end. Quantities whose error \
          stays below 1e-9 at every step are listed as step-independent: there the tolerances \
          of the KKT solve and of the stress stops (about 1e-10 on the residual strains, whose \
@@ -676,7 +676,7 @@ pub fn run_study(args: &Args) -> anyhow::Result<()> {
     });
     if let Some(o) = at_spec {
         page.paragraph(format!(
-            "MODEL.md §4 fixes N_θ = {DEFAULT_N_THETA}; at that N_θ the same rule picks step {} \
+            "docs/model.md §4 fixes N_θ = {DEFAULT_N_THETA}; at that N_θ the same rule picks step {} \
              ({} s, largest error {}), against {} s and {} for the current step \
              {DEFAULT_STEP:e}.",
             step_label(o.setting.step),

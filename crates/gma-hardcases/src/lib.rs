@@ -1,7 +1,7 @@
 //! The invariant checker of gma's hard-case suite: runs a history through the grain-pair law
 //! or the homogenizer and checks, at every step and every direction, what must always hold.
 //!
-//! The invariants (`MODEL.md` §2–3) are: every state and response is finite; every KKT
+//! The invariants (`docs/model.md` §2–3) are: every state and response is finite; every KKT
 //! residual ([`GmaLaw::kkt`]) is at most [`KKT_LIMIT`] in non-dimensional form; damage and
 //! plastic variables never decrease; `0 ≤ D < 1` for both damages, with the stored `1 − D`
 //! positive and equal to its cancellation-free definition (`(2/π) atan2(1, y)` for normal
@@ -29,7 +29,7 @@ use gma_law::{
 };
 use gma_solver::History;
 
-/// The largest non-dimensional KKT residual accepted (`MODEL.md` §3).
+/// The largest non-dimensional KKT residual accepted (`docs/model.md` §3).
 pub const KKT_LIMIT: f64 = 1e-10;
 
 /// Where a check was made: the step (1-based) and, for a grid, the direction.

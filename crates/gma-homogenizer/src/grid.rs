@@ -1,5 +1,5 @@
 //! The orientation grid: the periodic trapezoid rule over θ ∈ [0, 2π) and its exact symmetry
-//! reductions (`MODEL.md` §4).
+//! reductions (`docs/model.md` §4).
 
 use gma_kinematics::UnitDirection;
 use serde::{Deserialize, Serialize};

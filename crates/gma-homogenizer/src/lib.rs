@@ -1,4 +1,4 @@
-//! Directional homogenisation of gma (paper Eqns. 24–30 and 47; `MODEL.md` §4).
+//! Directional homogenisation of gma (paper Eqns. 24–30 and 47; `docs/model.md` §4).
 //!
 //! An [`OrientationGrid`] is the periodic trapezoid rule over grain-pair directions, reduced
 //! by the exact symmetries the loading allows ([`Reduction`]). A [`Homogenizer`] runs one step

@@ -1,5 +1,5 @@
 //! Finite-strain kinematics of a plane granular continuum (paper Eqns. 1–15 and 58,
-//! `MODEL.md` §1).
+//! `docs/model.md` §1).
 //!
 //! This crate turns a deformation into the numbers a grain-pair law consumes: the
 //! Green–St-Venant strain `G = ½(FᵀF − I)`, and for a grain-pair direction `c = (cos θ, sin θ)`

@@ -12,7 +12,7 @@ use serde::Serialize;
 use crate::SceneError;
 use crate::read::{Section, join, number};
 
-/// The default number of grain-pair directions `N_θ` (`MODEL.md` §4).
+/// The default number of grain-pair directions `N_θ` (`docs/model.md` §4).
 pub const DEFAULT_N_THETA: usize = 360;
 /// The default largest strain increment per step, set by the accuracy study
 /// (`docs/accuracy.md`): on the paper's two-cycle protocol at N_θ = 360 a step of 1e-3 keeps

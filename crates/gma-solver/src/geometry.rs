@@ -1,4 +1,4 @@
-//! The specimen around the material point and the derived quantities of `MODEL.md` §6.
+//! The specimen around the material point and the derived quantities of `docs/model.md` §6.
 
 use gma_law::Params;
 use serde::{Deserialize, Serialize};

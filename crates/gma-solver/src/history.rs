@@ -5,7 +5,7 @@ use gma_kinematics::Sym2;
 use gma_law::PairState;
 use serde::{Deserialize, Serialize};
 
-/// The material point after one converged step (`MODEL.md` §6 for the derived quantities).
+/// The material point after one converged step (`docs/model.md` §6 for the derived quantities).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct HistoryPoint {
     /// Index of the stage this step belongs to (the initial point has stage 0).

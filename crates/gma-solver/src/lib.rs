@@ -1,4 +1,4 @@
-//! The history-driven material point of gma (`MODEL.md` §6–7).
+//! The history-driven material point of gma (`docs/model.md` §6–7).
 //!
 //! A [`MaterialPoint`] drives the piston of an oedometer through a [`Program`] of
 //! [`Stage`]s: each stage moves the vertical strain `G` monotonically in steps of at most
@@ -6,7 +6,7 @@
 //! stress stops (`σ22 = value`, `S22 = 0`, a fraction of the stage's starting stress) by
 //! Brent's method on the strain inside the step that crosses. It keeps the converged state of
 //! every direction between steps, halves a step that fails (a bounded number of times), and
-//! records a [`History`] of [`HistoryPoint`]s with the derived quantities of `MODEL.md` §6,
+//! records a [`History`] of [`HistoryPoint`]s with the derived quantities of `docs/model.md` §6,
 //! plus per-direction [`Snapshot`]s at requested strains.
 //!
 //! It holds the material as a `&dyn Material` (gma-homogenizer), so it is compiled once for

@@ -1,5 +1,5 @@
 //! Loading programs: stages that drive the piston monotonically until a stop condition
-//! (`MODEL.md` §7).
+//! (`docs/model.md` §7).
 
 use serde::{Deserialize, Serialize};
 

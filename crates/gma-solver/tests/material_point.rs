@@ -95,7 +95,7 @@ fn the_three_specimens_scale_exactly() {
 
 #[test]
 fn derived_quantities_follow_their_definitions() {
-    // e₀ from Eqns. 60–61 (MODEL.md §6): 0.5080, 0.5999, 0.7311.
+    // e₀ from Eqns. 60–61 (docs/model.md §6): 0.5080, 0.5999, 0.7311.
     let e0: Vec<f64> = Specimen::ALL.iter().map(|s| initial_void_ratio(&s.params())).collect();
     for (e, expected) in e0.iter().zip([0.5080, 0.5999, 0.7311]) {
         assert!((e - expected).abs() < 5e-5, "{e} vs {expected}");
@@ -110,7 +110,7 @@ fn derived_quantities_follow_their_definitions() {
         assert_eq!(p.g_v, p.strain.xx + p.strain.yy);
     }
     // Work is the trapezoid rule of S : dG (only S22 dG22 in the oedometer). With frozen
-    // coefficients S is not exactly ∂U/∂G (MODEL.md §9.5), so work − energy is not a
+    // coefficients S is not exactly ∂U/∂G (docs/model.md §9.5), so work − energy is not a
     // dissipation bound at small strain; the identity is what is tested.
     for w in h.points.windows(2) {
         let dw = 0.5 * (w[0].stress.yy + w[1].stress.yy) * (w[1].strain.yy - w[0].strain.yy);

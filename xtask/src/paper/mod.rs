@@ -1,4 +1,4 @@
-//! `cargo xtask reproduce-paper`: runs every protocol of `MODEL.md` §8 and writes the figure
+//! `cargo xtask reproduce-paper`: runs every protocol of `docs/model.md` §8 and writes the figure
 //! datasets (CSV), drawings (SVG, PNG), `summary.json` and `REPORT.md`; `--check` compares the
 //! numbers with the committed `fixtures/paper/summary.json`.
 

@@ -261,7 +261,7 @@ pub fn write(
     page.heading(2, "Departures from the paper and their effect");
     for item in [
         "Eqn. 49's last terms are garbled in print; the damage threshold is ∂(U+W)/∂D_η. Taken literally, the printed form changes the largest D_η at G = 0.1 by about 40 %.",
-        "Eqn. 9 (u_i = 2L G_ij c_j), Eqn. 22 (L for I), Table 1 (k_nn for k_mn) and Eqns. 51–52 (undamaged regularised k_η) are read as corrected in MODEL.md; these are typographical and change nothing computed.",
+        "Eqn. 9 (u_i = 2L G_ij c_j), Eqn. 22 (L for I), Table 1 (k_nn for k_mn) and Eqns. 51–52 (undamaged regularised k_η) are read as corrected in docs/model.md §9; these are typographical and change nothing computed.",
         "The stress uses frozen coefficients as the paper's Eqn. 47 does; the true ∂U/∂G would differ by about 0.3 % at G = 0.1.",
         "The initial void ratio of Toyoura sand is 0.600 by the paper's own Eqns. 60–61, not the 0.62 the text quotes; Fig. 4 starts there.",
         "Fig. 11 is shown twice. Unloaded to exactly S22 = 0, the second loading of the literal model does not rejoin the virgin curve (tension damage of near-vertical pairs in the stress-free tail); unloaded to 1 % of each peak it behaves as the paper describes. The model is not tuned to hide this.",

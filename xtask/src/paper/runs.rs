@@ -1,4 +1,4 @@
-//! The simulations behind the paper's figures (`MODEL.md` §8): the scene files of
+//! The simulations behind the paper's figures (`docs/model.md` §8): the scene files of
 //! `fixtures/scenes/`, run in parallel over the independent runs.
 
 use std::path::{Path, PathBuf};

@@ -1,4 +1,4 @@
-//! `summary.json`: the key numbers of the paper's figures (the contract of issue 3), and the
+//! `summary.json`: the key numbers of the paper's figures (the numbers `--check` compares), and the
 //! `--check` comparison against the committed copy.
 
 use std::path::Path;

@@ -1,7 +1,7 @@
 //! Case 3, one giant step: from the virgin state to `G = 0.1` in one step, against a thousand
 //! steps. This is the step where the paper's Newton iteration in `D_η` from the previous value
 //! fails: at the virgin state `∂φ/∂D = 0`, and a nudged start lands on a spurious root of the
-//! periodic `tan²` (`MODEL.md` §3).
+//! periodic `tan²` (`docs/model.md` §3).
 //!
 //! Asserts: the invariants at every step and direction of both runs; per direction `D_η`,
 //! `D_τ`, `λ_c`, `λ_t` and the stress of the giant step equal the thousand-step ones (rate

@@ -1,5 +1,5 @@
 //! Case 4, the unloading tail: load to `σ22 = 22.5 MPa`, unload to exactly `S22 = 0`, where
-//! the curve is flat and `S11` changes sign before `S22` does (`MODEL.md` §7).
+//! the curve is flat and `S11` changes sign before `S22` does (`docs/model.md` §7).
 //!
 //! Asserts: the invariants at every step and direction (the history is replayed step by step,
 //! the Brent stop point included, and reproduces the recorded stresses bit for bit); the stop

@@ -1,6 +1,6 @@
 //! Case 5, tension: extension paths (`G22 > 0`), where `k_t = 0.1 k_c` and `B_t = 0.1 B_c`
 //! make damage run away quickly; and the unloading from compression in which `λ_t` grows
-//! while the contact is still compressed (`MODEL.md` §3).
+//! while the contact is still compressed (`docs/model.md` §3).
 //!
 //! Asserts: the invariants at every step and direction; at equal `|G22|` (with `u ≫ α`) the
 //! vertical direction's `tan(πD/2)` is more than 5 times larger in extension than in

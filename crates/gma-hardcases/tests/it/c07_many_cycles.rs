@@ -1,5 +1,5 @@
 //! Case 7, many cycles: 200 load–unload cycles between `G = 0.015` and `G = 0.1`, low enough that
-//! near-vertical contacts enter tension at the bottom of each cycle (`MODEL.md` §7).
+//! near-vertical contacts enter tension at the bottom of each cycle (`docs/model.md` §7).
 //!
 //! Asserts: the invariants at every step and direction of every cycle; no drift — the peak
 //! stress of the cycles shakes down (its change per cycle falls steadily, to below 1e-5 of the

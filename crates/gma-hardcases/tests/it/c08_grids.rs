@@ -5,7 +5,7 @@
 //! the vertical pair carries load, so `S22 = π L N(−L G)` from the single-direction law and
 //! `S11 = 0` to round-off; `N_θ = 362` (antipodal) and `N_θ = 361` (no reduction at all) give
 //! the result of their full-circle sums and sit on the algebraic convergence towards the
-//! `N_θ = 65536` reference (error about `C/N_θ²`, `MODEL.md` §4).
+//! `N_θ = 65536` reference (error about `C/N_θ²`, `docs/model.md` §4).
 
 use std::f64::consts::PI;
 

@@ -1,4 +1,4 @@
-//! The hard-case suite of gma (issue 6): one module per case, each checking the shared
+//! The hard-case suite of gma (docs/hard-cases.md): one module per case, each checking the shared
 //! invariants of `gma_hardcases` at every step and direction and asserting its own outcome.
 //! Run with `cargo test --release -p gma-hardcases -- --nocapture` to see each case's numbers.
 

@@ -156,7 +156,7 @@ fn a_failed_run_saves_a_state_that_replays_the_failure_and_resumes_the_run() {
     }
 
     // With the iteration cap lifted, the replay completes and meets the uninterrupted run:
-    // monotonic loading does not depend on the step size (MODEL.md §3), so the end of the
+    // monotonic loading does not depend on the step size (docs/model.md §3), so the end of the
     // loading agrees to the solver tolerance despite the halved steps before the failure.
     let fixed =
         Scene::from_toml(&text.replace("max_iterations = 1", "max_iterations = 100")).unwrap();
