@@ -26,7 +26,8 @@ mod scene;
 
 pub use run::{PolarRow, PolarSnapshot, RunError, RunOutput, SavedState, replay, run};
 pub use scene::{
-    DEFAULT_MAX_STEP, DEFAULT_N_THETA, Field, Output, PolarOutput, Scene, SolverSettings, Symmetry,
+    DEFAULT_MAX_STEP, DEFAULT_N_THETA, Field, MAX_ITERATIONS, MAX_N_THETA, Output, PolarOutput,
+    Scene, SolverSettings, Symmetry,
 };
 
 fn hint(suggestion: &Option<String>) -> String {

@@ -19,6 +19,10 @@ pub const DEFAULT_N_THETA: usize = 360;
 /// every quantity within 1e-5 of the reference (the step is a matter of output resolution,
 /// 100 points per 0.1 of strain; N_θ is what buys accuracy) at a tenth of the cost of 1e-4.
 pub const DEFAULT_MAX_STEP: f64 = 1e-3;
+/// The largest `N_θ` a scene accepts (2²⁰ directions on the full circle).
+pub const MAX_N_THETA: usize = 1 << 20;
+/// The largest iteration cap of a KKT solve a scene accepts.
+pub const MAX_ITERATIONS: usize = 10_000;
 
 /// Which symmetry reduction of the orientation grid a scene asks for.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -270,11 +274,14 @@ impl Scene {
         grid.only(&["n_theta", "symmetry"])?;
         let n_theta =
             grid.usize("n_theta", "the number of directions N_θ ≥ 4")?.unwrap_or(DEFAULT_N_THETA);
-        if n_theta < 4 {
+        if !(4..=MAX_N_THETA).contains(&n_theta) {
             return Err(SceneError::Invalid {
                 key: "grid.n_theta".into(),
                 value: n_theta.to_string(),
-                expected: "at least 4 directions".into(),
+                expected: format!(
+                    "between 4 and {MAX_N_THETA} directions (the accuracy study's finest \
+                     reference is 131072)"
+                ),
             });
         }
         let symmetry = match grid.choice("symmetry", &["auto", "none", "antipodal", "quadrant"])? {
@@ -292,11 +299,14 @@ impl Scene {
         let max_iterations = solver_t
             .usize("max_iterations", "iterations per scalar KKT solve, ≥ 1")?
             .unwrap_or(gma_law::DEFAULT_MAX_ITERATIONS);
-        if max_iterations == 0 {
+        if !(1..=MAX_ITERATIONS).contains(&max_iterations) {
             return Err(SceneError::Invalid {
                 key: "solver.max_iterations".into(),
-                value: "0".into(),
-                expected: "at least 1 iteration".into(),
+                value: max_iterations.to_string(),
+                expected: format!(
+                    "between 1 and {MAX_ITERATIONS} iterations (a bracketed solve reaches \
+                     round-off in about 100)"
+                ),
             });
         }
         let max_cuts = solver_t
