@@ -675,15 +675,24 @@ pub fn run_study(args: &Args) -> anyhow::Result<()> {
             && worst(o) <= DEFAULT_RULE_ERROR
     });
     if let Some(o) = at_spec {
+        let verdict = if o.setting.step == DEFAULT_STEP {
+            format!(
+                "the scenes' default step (`gma_scene::DEFAULT_MAX_STEP` = {DEFAULT_STEP:e}) is \
+                 that step"
+            )
+        } else {
+            format!(
+                "the scenes' default step {DEFAULT_STEP:e} takes {} s with largest error {}",
+                format_significant(default.seconds, 2),
+                format_significant(worst(default), 2),
+            )
+        };
         page.paragraph(format!(
-            "docs/model.md §4 fixes N_θ = {DEFAULT_N_THETA}; at that N_θ the same rule picks step {} \
-             ({} s, largest error {}), against {} s and {} for the current step \
-             {DEFAULT_STEP:e}.",
+            "docs/model.md §4 fixes N_θ = {DEFAULT_N_THETA}; at that N_θ the same rule picks \
+             step {} ({} s, largest error {}), and {verdict}.",
             step_label(o.setting.step),
             format_significant(o.seconds, 2),
             format_significant(worst(o), 2),
-            format_significant(default.seconds, 2),
-            format_significant(worst(default), 2),
         ));
     }
     let path = args.out.join("accuracy.md");

@@ -63,13 +63,22 @@ pub struct DirectionField<S> {
 }
 
 /// The directional homogenizer: a law, a grid and a parallelism.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug)]
 pub struct Homogenizer<'a, L> {
     law: &'a L,
     grid: &'a OrientationGrid,
     parallelism: Parallelism,
     parallel_threshold: usize,
 }
+
+// By hand, not derived: a homogenizer only borrows its law, so it is `Copy` whatever the law.
+impl<L> Clone for Homogenizer<'_, L> {
+    fn clone(&self) -> Self {
+        *self
+    }
+}
+
+impl<L> Copy for Homogenizer<'_, L> {}
 
 /// The stress contribution of one direction with weight `w`:
 /// `w [L N c⊗c + 2L²(1 − D_τ)k_τ((Gc)⊗c + c⊗(Gc) − 2(cᵀGc) c⊗c)]`.

@@ -16,9 +16,10 @@ use gma_law::{
     ConsistentTangent, EffectFlags, EffectSet, GmaLaw, LawError, PairLaw, PairState, Params,
 };
 
+#[cfg(doc)]
+use crate::DEFAULT_PARALLEL_THRESHOLD;
 use crate::{
-    DEFAULT_PARALLEL_THRESHOLD, DirectionField, Homogenized, Homogenizer, OrientationGrid,
-    Parallelism, StepError, Tangent3,
+    DirectionField, Homogenized, Homogenizer, OrientationGrid, Parallelism, StepError, Tangent3,
 };
 
 /// The error of a material step: the failing direction and the law's reason.
@@ -72,100 +73,35 @@ pub trait Material: Send + Sync + Debug {
     fn fields(&self, g: &Sym2, states: &[PairState]) -> Vec<DirectionField<PairState>>;
 }
 
-impl<L> Material for Homogenizer<'_, L>
+/// Anything that lends a [`Homogenizer`] over a law of [`PairState`]s: a borrowed
+/// `Homogenizer` itself, or a [`LawMaterial`] that owns its law and grid. Every such type is a
+/// [`Material`], by one blanket implementation.
+pub trait HomogenizerSource: Send + Sync + Debug {
+    /// The grain-pair law.
+    type Law: ConsistentTangent<State = PairState, Error = LawError> + Debug;
+
+    /// The homogenizer to step with.
+    fn homogenizer(&self) -> Homogenizer<'_, Self::Law>;
+}
+
+impl<L> HomogenizerSource for Homogenizer<'_, L>
 where
     L: ConsistentTangent<State = PairState, Error = LawError> + Debug,
 {
+    type Law = L;
+
+    fn homogenizer(&self) -> Homogenizer<'_, L> {
+        *self
+    }
+}
+
+impl<S: HomogenizerSource> Material for S {
     fn grid(&self) -> &OrientationGrid {
-        Homogenizer::grid(self)
+        self.homogenizer().grid()
     }
 
     fn pair_length(&self) -> f64 {
-        self.law().pair_length()
-    }
-
-    fn runs_parallel(&self) -> bool {
-        Homogenizer::runs_parallel(self)
-    }
-
-    fn step(
-        &self,
-        g: &Sym2,
-        committed: &[PairState],
-        trial: &mut [PairState],
-    ) -> Result<Homogenized, MaterialError> {
-        Homogenizer::step(self, g, committed, trial)
-    }
-
-    fn tangent(&self, g: &Sym2, committed: &[PairState], trial: &[PairState]) -> Tangent3 {
-        Homogenizer::tangent(self, g, committed, trial)
-    }
-
-    fn evaluate(&self, g: &Sym2, states: &[PairState]) -> Homogenized {
-        Homogenizer::evaluate(self, g, states)
-    }
-
-    fn fields(&self, g: &Sym2, states: &[PairState]) -> Vec<DirectionField<PairState>> {
-        Homogenizer::fields(self, g, states)
-    }
-}
-
-/// A law and a grid owned together: the [`Material`] the factory builds (a [`Homogenizer`]
-/// borrows them instead, for code that keeps both itself).
-#[derive(Debug, Clone)]
-pub struct LawMaterial<L> {
-    law: L,
-    grid: OrientationGrid,
-    parallelism: Parallelism,
-    parallel_threshold: usize,
-}
-
-impl<L: PairLaw> LawMaterial<L> {
-    /// The material of `law` on `grid`, parallel above [`DEFAULT_PARALLEL_THRESHOLD`] nodes.
-    pub fn new(law: L, grid: OrientationGrid) -> Self {
-        Self {
-            law,
-            grid,
-            parallelism: Parallelism::Rayon,
-            parallel_threshold: DEFAULT_PARALLEL_THRESHOLD,
-        }
-    }
-
-    /// The same material with another parallelism.
-    pub fn with_parallelism(mut self, parallelism: Parallelism) -> Self {
-        self.parallelism = parallelism;
-        self
-    }
-
-    /// The same material with another parallel threshold (in computed nodes).
-    pub fn with_parallel_threshold(mut self, nodes: usize) -> Self {
-        self.parallel_threshold = nodes;
-        self
-    }
-
-    /// The law.
-    pub fn law(&self) -> &L {
-        &self.law
-    }
-
-    /// The homogenizer over the owned law and grid.
-    pub fn homogenizer(&self) -> Homogenizer<'_, L> {
-        Homogenizer::new(&self.law, &self.grid)
-            .with_parallelism(self.parallelism)
-            .with_parallel_threshold(self.parallel_threshold)
-    }
-}
-
-impl<L> Material for LawMaterial<L>
-where
-    L: ConsistentTangent<State = PairState, Error = LawError> + Send + Debug,
-{
-    fn grid(&self) -> &OrientationGrid {
-        &self.grid
-    }
-
-    fn pair_length(&self) -> f64 {
-        self.law.pair_length()
+        self.homogenizer().law().pair_length()
     }
 
     fn runs_parallel(&self) -> bool {
@@ -191,6 +127,44 @@ where
 
     fn fields(&self, g: &Sym2, states: &[PairState]) -> Vec<DirectionField<PairState>> {
         self.homogenizer().fields(g, states)
+    }
+}
+
+/// A law and a grid owned together: the [`Material`] the factory builds (a [`Homogenizer`]
+/// borrows them instead, for code that keeps both itself).
+#[derive(Debug, Clone)]
+pub struct LawMaterial<L> {
+    law: L,
+    grid: OrientationGrid,
+    parallelism: Parallelism,
+}
+
+impl<L: PairLaw> LawMaterial<L> {
+    /// The material of `law` on `grid`, parallel above [`DEFAULT_PARALLEL_THRESHOLD`] nodes.
+    pub fn new(law: L, grid: OrientationGrid) -> Self {
+        Self { law, grid, parallelism: Parallelism::Rayon }
+    }
+
+    /// The same material with another parallelism.
+    pub fn with_parallelism(mut self, parallelism: Parallelism) -> Self {
+        self.parallelism = parallelism;
+        self
+    }
+
+    /// The law.
+    pub fn law(&self) -> &L {
+        &self.law
+    }
+}
+
+impl<L> HomogenizerSource for LawMaterial<L>
+where
+    L: ConsistentTangent<State = PairState, Error = LawError> + Send + Debug,
+{
+    type Law = L;
+
+    fn homogenizer(&self) -> Homogenizer<'_, L> {
+        Homogenizer::new(&self.law, &self.grid).with_parallelism(self.parallelism)
     }
 }
 

@@ -3,6 +3,8 @@
 
 use std::path::{Path, PathBuf};
 
+use rayon::prelude::*;
+
 use gma_law::Specimen;
 use gma_report::{
     Axis, Column, LineFigure, LinePanel, PolarGrid, PolarPanel, RadialScale, Series, Table, Value,
@@ -83,20 +85,36 @@ impl Writer<'_> {
 }
 
 /// Writes every figure into `out` and returns them in the paper's order.
+/// A group of figures drawn by one task.
+type Group<'r> = Box<dyn Fn(&mut Writer<'_>) -> anyhow::Result<()> + Send + Sync + 'r>;
+
+/// Draws every figure, the independent groups in parallel on rayon's pool; the list comes
+/// back in the paper's order whatever the schedule.
 pub fn write_all(out: &Path, runs: &[Run]) -> anyhow::Result<Vec<Figure>> {
-    let mut w = Writer { out, figures: Vec::new() };
-    fig3_to_6(&mut w, runs)?;
-    fig7_8(&mut w, runs)?;
-    fig9_10(&mut w, runs)?;
+    let mut groups: Vec<Group<'_>> = vec![
+        Box::new(|w| fig3_to_6(w, runs)),
+        Box::new(|w| fig7_8(w, runs)),
+        Box::new(|w| fig9_10(w, runs)),
+    ];
     for (suffix, stop, note) in [
         ("", Stop::S22Zero, "unloaded to S22 = 0 exactly"),
         ("_1pct", Stop::StartFraction(0.01), "unloaded to 1 % of each peak"),
     ] {
         let run = find(runs, Purpose::TwoCycles(stop), Specimen::Toyoura);
-        fig11(&mut w, run, suffix, note)?;
-        polar_figures(&mut w, run, suffix, note)?;
+        groups.push(Box::new(move |w| fig11(w, run, suffix, note)));
+        for field in FIELDS {
+            groups.push(Box::new(move |w| polar_figure(w, run, suffix, note, field)));
+        }
     }
-    Ok(w.figures)
+    let parts = groups
+        .par_iter()
+        .map(|group| {
+            let mut w = Writer { out, figures: Vec::new() };
+            group(&mut w)?;
+            Ok(w.figures)
+        })
+        .collect::<anyhow::Result<Vec<_>>>()?;
+    Ok(parts.concat())
 }
 
 fn fig3_to_6(w: &mut Writer<'_>, runs: &[Run]) -> anyhow::Result<()> {
@@ -351,8 +369,14 @@ fn in_window(g: f64, (lo, hi): (f64, f64)) -> bool {
     g >= lo - 1e-12 && g <= hi + 1e-12
 }
 
-fn polar_figures(w: &mut Writer<'_>, run: &Run, suffix: &str, note: &str) -> anyhow::Result<()> {
-    for (name, unit, fig, value) in FIELDS {
+fn polar_figure(
+    w: &mut Writer<'_>,
+    run: &Run,
+    suffix: &str,
+    note: &str,
+    (name, unit, fig, value): Field,
+) -> anyhow::Result<()> {
+    {
         let id = format!("{fig}{suffix}");
         let title = format!(
             "{} — {name} per direction, Toyoura sand, {note}",
