@@ -4,8 +4,8 @@
 use gma_homogenizer::{Material, MaterialSpec, OrientationGrid, Parallelism, Reduction, build};
 use gma_law::{EffectFlags, LawError, Param, Params, Specimen};
 use gma_solver::{
-    Control, Geometry, MAX_STAGE_STEPS, MIN_MAX_STEP, MixedStage, PAPER_RADIUS, PAPER_SIDE,
-    PathStage, Stage, StageKind, Stop, initial_void_ratio,
+    Control, Geometry, MAX_STAGE_STEPS, MAX_STRAIN_COMPONENT, MIN_MAX_STEP, MixedStage,
+    PAPER_RADIUS, PAPER_SIDE, PathStage, Stage, StageKind, Stop, initial_void_ratio,
 };
 use serde::Serialize;
 
@@ -738,9 +738,20 @@ fn read_mixed(
             if v <= -0.5 && i < 2 {
                 return Err(SceneError::Invalid {
                     key: join(s.path, key),
-                    value: v.to_string(),
+                    value: number(v),
                     expected: format!(
                         "{} > -0.5 (a normal strain ≤ −½ is not a deformation)",
+                        key.to_uppercase()
+                    ),
+                });
+            }
+            if v.abs() > MAX_STRAIN_COMPONENT {
+                return Err(SceneError::Invalid {
+                    key: join(s.path, key),
+                    value: number(v),
+                    expected: format!(
+                        "|{}| ≤ {MAX_STRAIN_COMPONENT} (the extension at which an unloading \
+                         stops too; beyond, a stage could need an unbounded number of steps)",
                         key.to_uppercase()
                     ),
                 });

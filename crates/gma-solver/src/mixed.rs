@@ -127,10 +127,18 @@ fn set(s: &mut Sym2, k: usize, v: f64) {
     }
 }
 
-/// Whether `G` is the Green strain of a deformation: `C = I + 2G` positive definite.
+/// The largest `|G_ij|` a mixed stage may reach: the extension at which a piston-driven
+/// unloading stops too ([`crate::MIN_VERTICAL_STRAIN`] is `G22 = 1`). With it every component
+/// spans at most 1.5, so a stage needs at most `1.5 / max_step` steps, and a stress that is
+/// never reached ends the stage instead of stretching the strain for ever.
+pub const MAX_STRAIN_COMPONENT: f64 = 1.0;
+
+/// Whether `G` is the Green strain of a deformation (`C = I + 2G` positive definite) within
+/// the range a stage may reach (every `|G_ij| ≤` [`MAX_STRAIN_COMPONENT`]).
 fn admissible(g: &Sym2) -> bool {
     let (c11, c22, c12) = (1.0 + 2.0 * g.xx, 1.0 + 2.0 * g.yy, 2.0 * g.xy);
-    g.is_finite() && c11 > 0.0 && c11 * c22 - c12 * c12 > 0.0
+    let in_range = [g.xx, g.yy, g.xy].iter().all(|v| v.abs() <= MAX_STRAIN_COMPONENT);
+    g.is_finite() && in_range && c11 > 0.0 && c11 * c22 - c12 * c12 > 0.0
 }
 
 impl<'a> MixedPoint<'a> {
@@ -251,8 +259,12 @@ impl<'a> MixedPoint<'a> {
         }
         for (i, c) in stage.controls.iter().enumerate() {
             match *c {
-                Control::Strain(v) if !v.is_finite() => {
-                    return invalid(StageQuantity::StrainControl(i), v, "a finite strain");
+                Control::Strain(v) if !(v.is_finite() && v.abs() <= MAX_STRAIN_COMPONENT) => {
+                    return invalid(
+                        StageQuantity::StrainControl(i),
+                        v,
+                        "a strain with |G| <= 1 (MAX_STRAIN_COMPONENT)",
+                    );
                 }
                 Control::Stress(v) if !v.is_finite() => {
                     return invalid(StageQuantity::StressControl(i), v, "a finite stress in N/m");
@@ -330,10 +342,26 @@ impl<'a> MixedPoint<'a> {
             .map(|&i| target(i).abs().max(get(&s0, i).abs()))
             .fold(modulus * stage.max_step, f64::max);
         let tol = NEWTON_TOL * stress_scale;
+        // No step is shorter than the nominal one cut max_cuts times: a stage whose steps keep
+        // shrinking (a target beyond what the material or the kinematics allow) ends with an
+        // error after at most 2^max_cuts / nominal steps instead of creeping towards it.
+        let shortest = nominal * 0.5f64.powi(self.core.max_cuts.min(60) as i32);
 
         while t < 1.0 {
             let mut cuts = 0;
             loop {
+                if dt < shortest && t + dt < 1.0 {
+                    return Err(MixedError::NotConverged {
+                        stage: k,
+                        step: self.core.steps + 1,
+                        t_from: t,
+                        t_to: t + dt,
+                        cuts,
+                        reason: "the step fell below the nominal step cut max_cuts times \
+                                 (a target beyond what the material can reach?)",
+                        residual: 0.0,
+                    });
+                }
                 let mut t_to = (t + dt).min(1.0);
                 if let Some(&s) = snapshots.get(next_snapshot) {
                     t_to = t_to.min(s);

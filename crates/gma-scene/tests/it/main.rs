@@ -189,3 +189,67 @@ fn every_fixture_scene_is_valid() {
         }
     }
 }
+
+/// Every number of every fixture scene replaced, one at a time, by values a typo produces:
+/// reading never panics, an accepted scene builds its material, and an accepted scene that is
+/// cheap to run either runs to finite numbers or fails with an error — never a panic, never a
+/// NaN in the history. (A mutant of this kind, `max_step = 1e-300`, once made `gma run` loop
+/// for ever; the bound on `max_step` now refuses it.)
+#[test]
+fn mutated_fixture_scenes_are_refused_or_run_to_finite_numbers() {
+    const VALUES: [&str; 8] = ["0", "-1", "1e-300", "1e300", "0.5", "7", "-0.49", "1e9"];
+    let number = |s: &str| {
+        let s = s.trim();
+        !s.is_empty() && s.parse::<f64>().is_ok()
+    };
+    let (mut mutants, mut accepted, mut ran) = (0, 0, 0);
+    let mut paths: Vec<_> = std::fs::read_dir(root().join("fixtures/scenes"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .collect();
+    paths.sort();
+    for path in paths {
+        let text = std::fs::read_to_string(&path).unwrap();
+        let lines: Vec<&str> = text.lines().collect();
+        for (i, line) in lines.iter().enumerate() {
+            let Some((key, value)) = line.split_once('=') else { continue };
+            if line.trim_start().starts_with('#') || !number(value) {
+                continue;
+            }
+            for v in VALUES {
+                mutants += 1;
+                let mut mutated = lines.clone();
+                let replaced = format!("{key}= {v}");
+                mutated[i] = &replaced;
+                let text = mutated.join("\n");
+                let Ok(mut scene) = Scene::from_toml(&text) else { continue };
+                accepted += 1;
+                let Ok(material) = scene.material() else { continue };
+                // Runs are kept cheap: coarse steps, unless the step itself is the mutant.
+                if material.grid().len() > 200 || key.trim() == "max_step" {
+                    continue;
+                }
+                for stage in &mut scene.stages {
+                    match stage {
+                        gma_solver::MixedStage::Oedometric(s) => s.max_step = s.max_step.max(1e-2),
+                        gma_solver::MixedStage::Path(s) => s.max_step = s.max_step.max(1e-2),
+                    }
+                }
+                ran += 1;
+                if std::env::var_os("GMA_MUTANT_TRACE").is_some() {
+                    eprintln!("{}: line {i}: {replaced}", path.display());
+                }
+                if let Ok(out) = run(&scene, &mut |_| {}) {
+                    for p in &out.points {
+                        let finite = [p.g, p.sigma11_mpa, p.sigma22_mpa, p.void_ratio, p.work]
+                            .iter()
+                            .all(|x| x.is_finite());
+                        assert!(finite, "{}: line {i} = {v}: {p:?}", path.display());
+                    }
+                }
+            }
+        }
+    }
+    eprintln!("{mutants} mutants, {accepted} accepted, {ran} run");
+    assert!(mutants > 300 && ran > 20, "the test mutates and runs: {mutants} / {ran}");
+}
