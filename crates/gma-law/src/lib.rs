@@ -12,20 +12,33 @@
 //! The [`PairLaw`] trait is the interface the homogenizer is generic over. This crate knows
 //! nothing of orientation grids, threads, loading programs or files.
 //!
+//! The law is split by what it computes: the frozen coefficients and the tension/compression
+//! switch (`coefficients`), one residual per row of the KKT table (`residuals`), the plastic
+//! solves at fixed damage (`plastic`), the damage solves (`damage`, and the coupled Newton
+//! iteration of damage and plasticity in `coupled`), the update that drives them (`law`), the
+//! KKT audit (`kkt`) and the consistent tangent (`tangent`).
+//!
 //! Naming: mathematical symbols are spelled as in `MODEL.md` — `u_eta`, `u_tau`, `u_el`,
 //! `d_eta`, `d_tau`, `lambda_t`, `lambda_c`, `k_c`, `k_t`, `k_tau`, `b_c`, `sigma_cc`, … —
 //! and `one_minus_d_*` is `1 − D` computed without cancellation.
 #![deny(missing_docs)]
 
+mod coefficients;
+mod coupled;
+mod damage;
 mod effects;
+mod kkt;
 mod law;
 mod params;
+mod plastic;
+mod residuals;
 mod roots;
 mod state;
 mod tangent;
 
 pub use effects::{EffectFlags, EffectSet, Effects, Elastic, Full};
-pub use law::{DEFAULT_MAX_ITERATIONS, GmaLaw, KktReport, KktTriple};
+pub use kkt::{KktReport, KktTriple};
+pub use law::{DEFAULT_MAX_ITERATIONS, GmaLaw};
 pub use params::{Param, Params, Specimen, TOYOURA_K_C};
 pub use state::PairState;
 pub use tangent::{ConsistentTangent, PairTangent};

@@ -9,7 +9,7 @@
 //! form and is differentiated directly.
 //!
 //! The frozen coefficients and their derivatives come from the law's own evaluation
-//! (`GmaLaw::coef`), so the tangent and the update cannot disagree on Eqns. 21, 22, 35 and 36.
+//! (`GmaLaw::frozen`), so the tangent and the update cannot disagree on Eqns. 21, 22, 35 and 36.
 //! They are frozen in the force, but the discrete update is a function of `u_el` through them,
 //! so their derivatives appear in the tangent exactly as in the law's Newton derivatives.
 
@@ -48,12 +48,12 @@ impl<E: Effects> ConsistentTangent for GmaLaw<E> {
     fn tangent(&self, old: &PairState, new: &PairState, u_eta: f64, u_tau_sq: f64) -> PairTangent {
         let p = self.params();
         let u = u_eta - new.lambda_t + new.lambda_c;
-        let c = self.coef(u);
+        let c = self.frozen(u);
         let a = new.one_minus_d_eta;
         let y = new.tan_d_eta;
         let u2 = u * u;
-        let f = u * (c.k + c.kk * u2);
-        let fp = c.k + 3.0 * c.kk * u2 + u * (c.dk + c.dkk * u2);
+        let f = u * (c.k_eta + c.k_eta_eta * u2);
+        let fp = c.k_eta + 3.0 * c.k_eta_eta * u2 + u * (c.dk_eta + c.dk_eta_eta * u2);
 
         let active_c = E::PLASTICITY && new.lambda_c > old.lambda_c;
         let active_t = E::PLASTICITY && new.lambda_t > old.lambda_t;
@@ -66,8 +66,9 @@ impl<E: Effects> ConsistentTangent for GmaLaw<E> {
         let phi = lt * (p.sigma_t + p.sigma_tt * lt + p.sigma_tc * lc)
             + lc * (p.sigma_c + p.sigma_cc * lc);
         let a_y = -FRAC_2_PI / (1.0 + y * y);
-        let dpsi = f + u2 * (0.5 * c.dk + 0.25 * c.dkk * u2);
-        let g = dpsi - 0.5 * y * y * (c.dk * c.b_eta * c.b_eta + 2.0 * c.k * c.b_eta * c.db_eta);
+        let dpsi = f + u2 * (0.5 * c.dk_eta + 0.25 * c.dk_eta_eta * u2);
+        let g = dpsi
+            - 0.5 * y * y * (c.dk_eta * c.b_eta * c.b_eta + 2.0 * c.k_eta * c.b_eta * c.db_eta);
         // Rows: residual r_c, r_t, r_D; columns: ∂/∂u_η, ∂/∂λ_c, ∂/∂λ_t, ∂/∂y.
         let rows = [
             [-fp, -fp - 2.0 * a * p.sigma_cc, fp - a * p.sigma_tc, -a_y * phi_c],
@@ -76,7 +77,7 @@ impl<E: Effects> ConsistentTangent for GmaLaw<E> {
                 g,
                 g + 2.0 * a * phi_c,
                 -g + 2.0 * a * phi_t,
-                2.0 * a_y * phi - c.k * c.b_eta * c.b_eta * y,
+                2.0 * a_y * phi - c.k_eta * c.b_eta * c.b_eta * y,
             ],
         ];
         let active: Vec<usize> = [active_c, active_t, active_d]

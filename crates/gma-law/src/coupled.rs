@@ -1,0 +1,280 @@
+//! The coupled Newton iteration: normal damage (Eqn. 49) and the plastic variable active with
+//! it (Eqn. 51 or 52) solved at once, on both residuals of the KKT table of docs/model.md §3.
+//!
+//! This is the fast path of the damage solve. It starts from the trial state (or from the
+//! plastic solution at the old damage) and keeps its result only if it satisfies every KKT
+//! condition; otherwise the bracketed nested solve of [`crate::damage`] takes over. Where the
+//! solution is unique both give the same state to the solver tolerance (the test below
+//! compares them on 8000 seeded steps per effect set). Within an update the frozen
+//! coefficients and `1 − D` of the iterates follow from the trial state's by the addition
+//! theorem of `atan`, so an update costs one library `atan` and one `atan2`
+//! (`docs/performance.md`).
+
+use std::f64::consts::FRAC_2_PI;
+
+use crate::coefficients::Frozen;
+use crate::damage::one_minus_d_eta;
+use crate::law::TOL;
+use crate::plastic::PlasticBranch;
+use crate::residuals::{NormalPoint, PlasticThresholds};
+use crate::{Effects, GmaLaw, PairState};
+
+/// The most iterations of the coupled damage–plasticity Newton before the nested bracketed
+/// solve takes over.
+const COUPLED_MAX_ITERATIONS: usize = 12;
+
+/// The residuals and Jacobian of the coupled damage–plasticity problem at one iterate.
+#[derive(Debug, Clone, Copy)]
+struct Coupled {
+    /// The normal solution at the iterate.
+    n: NormalPoint,
+    /// Both plastic thresholds.
+    thresholds: PlasticThresholds,
+    /// The threshold of the moving plastic variable (zero without one).
+    plastic: f64,
+    /// Its derivative in the plastic increment (one without a plastic variable).
+    plastic_x: f64,
+    /// Its derivative in `y`.
+    plastic_y: f64,
+    /// The damage residual `cos²(πD/2) φ_D`.
+    damage: f64,
+    /// Its derivative in the plastic increment.
+    damage_x: f64,
+    /// Its derivative in `y`.
+    damage_y: f64,
+}
+
+impl<E: Effects> GmaLaw<E> {
+    /// The damage residual, the moving plastic residual and their Jacobian at `(x, y)`, with
+    /// `x` the increment from `old` of the plastic variable of `branch` (none: damage alone,
+    /// at fixed `u_el`) and `y = tan(πD/2)`. The coefficients come from those of `near` and
+    /// `1 − D` from the converged value by addition theorems ([`Self::frozen_near`],
+    /// [`Self::one_minus_d_near`]), so an iterate close to both costs no library call.
+    fn coupled_at(
+        &self,
+        old: &PairState,
+        near: &Frozen,
+        u_eta: f64,
+        branch: Option<PlasticBranch>,
+        x: f64,
+        y: f64,
+    ) -> Coupled {
+        let (lambda_t, lambda_c) = match branch {
+            None => (old.lambda_t, old.lambda_c),
+            Some(b) => b.moved(old.lambda_t, old.lambda_c, x),
+        };
+        let n = self.normal_near(u_eta, lambda_t, lambda_c, near);
+        let (u, c) = (n.u_el, &n.coef);
+        let a = self.one_minus_d_near(old, y);
+        let row = self.damage_row(y, a, &n);
+        let (w, r) = (row.weight, row.resistance);
+        let da = -FRAC_2_PI * w;
+        let damage = row.weighted();
+        let damage_y = (2.0 * da * row.potential - 2.0 * r * y) * w - 2.0 * y * w * damage;
+        let slopes = self.potential_slopes(lambda_t, lambda_c);
+        let thresholds = PlasticThresholds::at(c.force(u), a, slopes);
+        let (plastic, plastic_x, plastic_y, damage_x) = match branch {
+            None => (0.0, 1.0, 0.0, 0.0),
+            Some(b) => {
+                let (phi, dphi) = (b.threshold(thresholds), b.potential_slope(slopes));
+                let s = b.u_el_slope();
+                let dr = c.damage_resistance_slope();
+                let damage_x = (c.psi_slope(u) * s + 2.0 * a * dphi - dr * s * y * y) * w;
+                let plastic_x = -c.force_slope(u) - 2.0 * a * b.hardening(&self.p);
+                (phi, plastic_x, -da * dphi, damage_x)
+            }
+        };
+        Coupled { n, thresholds, plastic, plastic_x, plastic_y, damage, damage_x, damage_y }
+    }
+
+    /// Normal damage and the plastic variable of `branch` (`x` its starting increment), by
+    /// Newton's method on both residuals at once, from `start` and the damage
+    /// [`Self::damage_guess`] calls for there. Returns `None` (and the bracketed nested solve
+    /// of [`Self::damage`] takes over) unless the iteration converges to a point that
+    /// satisfies every KKT condition: damage above the converged value, a non-negative
+    /// plastic increment, and the other plastic threshold not exceeded. The KKT solution is
+    /// unique, so both paths agree to the solver tolerance; this one needs no plastic solve
+    /// per damage iterate, and no library call per iterate while the iterates stay close to
+    /// `start` and the converged damage.
+    pub(crate) fn damage_coupled(
+        &self,
+        old: &PairState,
+        u_eta: f64,
+        start: &NormalPoint,
+        mut branch: Option<PlasticBranch>,
+        mut x: f64,
+        residual0: f64,
+    ) -> Option<(f64, f64, NormalPoint)> {
+        let tol_f = TOL * self.force_scale;
+        let tol_e = TOL * self.energy_scale;
+        let y0 = old.tan_d_eta;
+        let c = &start.coef;
+        let guess = self.damage_guess(old, start);
+        // Without a usable guess (e.g. at y0 by rounding), one Newton-like step from y0
+        // with the curvature of −r y² alone.
+        let mut y = if guess > y0 {
+            guess
+        } else {
+            y0 + residual0 / (c.damage_resistance() * (2.0 * y0).max(1e-3))
+        };
+        if !(y > y0 && y.is_finite()) {
+            return None;
+        }
+        let (mut switches, mut clamps) = (0, 0);
+        for _ in 0..self.max_iterations.min(COUPLED_MAX_ITERATIONS) {
+            let k = self.coupled_at(old, c, u_eta, branch, x, y);
+            if !(k.damage.is_finite() && k.plastic.is_finite()) {
+                return None;
+            }
+            if k.damage.abs() <= tol_e && k.plastic.abs() <= tol_f {
+                let mut n = k.n;
+                match branch {
+                    None if E::PLASTICITY && k.thresholds.c > tol_f => {
+                        branch = Some(PlasticBranch::Compression);
+                    }
+                    None if E::PLASTICITY && k.thresholds.t > tol_f => {
+                        branch = Some(PlasticBranch::Tension);
+                    }
+                    Some(b) if b.other().threshold(k.thresholds) > tol_f => return None,
+                    _ if x < 0.0 => (branch, x) = (None, 0.0),
+                    _ => {
+                        if let Some(b) = branch {
+                            b.mark_active(&mut n);
+                        }
+                        // The stored 1 − D is the library's, as everywhere else.
+                        return (y > y0).then(|| (y, one_minus_d_eta(y), n));
+                    }
+                }
+                switches += 1;
+                if switches > 2 {
+                    return None;
+                }
+                continue;
+            }
+            // Newton on (x, y): J [dx, dy] = −[plastic, damage].
+            let det = k.plastic_x * k.damage_y - k.plastic_y * k.damage_x;
+            if !(det.is_finite() && det != 0.0) {
+                return None;
+            }
+            let dx = (-k.plastic * k.damage_y + k.damage * k.plastic_y) / det;
+            let dy = (-k.damage * k.plastic_x + k.plastic * k.damage_x) / det;
+            x += dx;
+            // Damage stays above its converged value: halve the distance to y0 instead of
+            // crossing it, a few times at most (a root at y0 means damage is not active,
+            // which the nested solve decides).
+            y = if y + dy > y0 {
+                y + dy
+            } else {
+                clamps += 1;
+                if clamps > 2 {
+                    return None;
+                }
+                y0 + 0.5 * (y - y0)
+            };
+        }
+        None
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::law::Step;
+    use crate::{EffectSet, Elastic, Full, PairLaw, Specimen};
+
+    /// The update as it was before the coupled Newton iteration: plasticity at the old
+    /// damage, then the nested bracketed damage solve. An independent path to the same KKT
+    /// solution.
+    fn nested<E: Effects>(
+        law: &GmaLaw<E>,
+        old: &PairState,
+        u_eta: f64,
+        u_tau_sq: f64,
+    ) -> (PairState, f64) {
+        let step = Step { old, u_eta, u_tau_sq };
+        let trial = law.normal_at(u_eta, old.lambda_t, old.lambda_c);
+        let mut n = law.plastic_from(old.one_minus_d_eta, &trial, &step).unwrap();
+        let mut new = *old;
+        if E::NORMAL_DAMAGE {
+            let (residual, _) = law.damage_residual(old.tan_d_eta, old.one_minus_d_eta, &n);
+            if residual > TOL * law.energy_scale {
+                let (y, a, solved) = law.damage_nested(&step, &trial, n, residual).unwrap();
+                (new.tan_d_eta, new.one_minus_d_eta, n) = (y, a, solved);
+            }
+        }
+        new.lambda_t = n.lambda_t;
+        new.lambda_c = n.lambda_c;
+        (new, new.one_minus_d_eta * n.coef.force(n.u_el))
+    }
+
+    /// A xorshift64* generator, so the histories are the same on every run.
+    struct Rng(u64);
+
+    impl Rng {
+        fn uniform(&mut self) -> f64 {
+            self.0 ^= self.0 >> 12;
+            self.0 ^= self.0 << 25;
+            self.0 ^= self.0 >> 27;
+            (self.0.wrapping_mul(0x2545_f491_4f6c_dd1d) >> 11) as f64 / (1u64 << 53) as f64
+        }
+    }
+
+    /// Random loading, unloading and tension histories: each step of the fast update must
+    /// give the state of the nested solve from the same converged state, to the solver
+    /// tolerance, and must leave switched-off effects untouched.
+    fn agrees_with_the_nested_solve<E: Effects>(what: &str) {
+        let law = GmaLaw::<E>::new(Specimen::Toyoura.params()).unwrap();
+        let l = law.p.l;
+        let mut rng = Rng(0x2545_f491_4f6c_dd1d);
+        let mut compared = 0;
+        for _ in 0..200 {
+            let mut st = PairState::VIRGIN;
+            let mut u = 0.0f64;
+            for _ in 0..40 {
+                u = (u + l * (0.05 * rng.uniform() - 0.03)).clamp(-0.045 * l, 0.02 * l);
+                let u_tau_sq = (0.02 * l * rng.uniform()).powi(2);
+                let (fast, r) = law.update(&st, u, u_tau_sq).unwrap();
+                let (slow, force) = nested(&law, &st, u, u_tau_sq);
+                let close = |a: f64, b: f64, scale: f64| (a - b).abs() <= 1e-9 * scale;
+                // The damage residual is converged to TOL of its scale, so y is known to
+                // about TOL E / |∂R/∂y| (large where the residual is flat, as in tension).
+                let n = law.normal_at(u, slow.lambda_t, slow.lambda_c);
+                let (_, slope) = law.damage_residual(slow.tan_d_eta, slow.one_minus_d_eta, &n);
+                let dy = 10.0 * TOL * law.energy_scale / slope.abs() + 1e-12 * slow.tan_d_eta;
+                assert!(
+                    !E::NORMAL_DAMAGE || (fast.tan_d_eta - slow.tan_d_eta).abs() <= dy,
+                    "{what}: {st:?} u {u:e} {u_tau_sq:e}: {fast:?} vs {slow:?}"
+                );
+                assert!(close(fast.one_minus_d_eta, slow.one_minus_d_eta, 1.0), "{what}");
+                assert_eq!(fast.one_minus_d_eta, FRAC_2_PI * 1f64.atan2(fast.tan_d_eta));
+                assert!(close(fast.lambda_c, slow.lambda_c, l * 1e-3), "{what}: {fast:?} {slow:?}");
+                assert!(close(fast.lambda_t, slow.lambda_t, l * 1e-3), "{what}: {fast:?} {slow:?}");
+                assert!(close(r.normal_force, force, law.force_scale * 1e-2), "{what}");
+                if !E::NORMAL_DAMAGE {
+                    assert_eq!(fast.tan_d_eta, 0.0, "{what}");
+                }
+                if !E::PLASTICITY {
+                    assert_eq!((fast.lambda_t, fast.lambda_c), (0.0, 0.0), "{what}");
+                }
+                if !E::TANGENTIAL_DAMAGE {
+                    assert_eq!(fast.kappa_tau, 0.0, "{what}");
+                }
+                assert!(law.kkt(&st, &fast, u, u_tau_sq).worst() <= 1e-10, "{what}");
+                st = fast;
+                compared += 1;
+            }
+        }
+        assert_eq!(compared, 8000);
+    }
+
+    #[test]
+    fn the_coupled_iteration_agrees_with_the_nested_solve() {
+        agrees_with_the_nested_solve::<Full>("full");
+        agrees_with_the_nested_solve::<Elastic>("elastic");
+        agrees_with_the_nested_solve::<EffectSet<true, true, true, false, false>>("damage only");
+        agrees_with_the_nested_solve::<EffectSet<true, true, false, false, true>>("plastic only");
+        agrees_with_the_nested_solve::<EffectSet<true, true, true, true, true>>("all");
+        agrees_with_the_nested_solve::<EffectSet<false, false, true, true, true>>("no switch");
+        agrees_with_the_nested_solve::<EffectSet<false, true, true, false, true>>("no Duffing");
+    }
+}
