@@ -1,6 +1,6 @@
 //! The consistent tangent of one converged grain-pair update: how the normal force and the
 //! damaged tangential stiffness of the *discrete* update change with the pair displacements
-//! (`MODEL.md` §2–3), for Newton iterations on the homogenised stress.
+//! (docs/model.md §2–3), for Newton iterations on the homogenised stress.
 //!
 //! The update solves the active KKT conditions `r(x; u_η) = 0` for the active variables
 //! `x ⊂ (λ_c, λ_t, y = tan(πD_η/2))`; the implicit function theorem gives
@@ -8,10 +8,12 @@
 //! converged states: a variable is active when it grew over the step. `D_τ` has a closed
 //! form and is differentiated directly.
 //!
-//! The frozen coefficients and their derivatives come from the law's own evaluation
-//! (`GmaLaw::frozen`), so the tangent and the update cannot disagree on Eqns. 21, 22, 35 and 36.
-//! They are frozen in the force, but the discrete update is a function of `u_el` through them,
-//! so their derivatives appear in the tangent exactly as in the law's Newton derivatives.
+//! The frozen coefficients, `f′`, the plastic potential and its slopes and the plastic
+//! Jacobian come from the law's own definitions ([`crate::coefficients`],
+//! [`crate::residuals`]), so the tangent and the update cannot disagree on them. The rows are
+//! the unweighted thresholds of the KKT table (the damage row without the `cos²(πD/2)` the
+//! damage solve uses: at a root both give the same derivatives). The active system is at most
+//! 3×3 and lives on the stack.
 
 use gma_kinematics::solve_small;
 use std::f64::consts::FRAC_2_PI;
@@ -44,67 +46,85 @@ pub trait ConsistentTangent: PairLaw {
     ) -> PairTangent;
 }
 
+/// The active variables of an update, as indices into `(λ_c, λ_t, y)`, in that order.
+#[derive(Debug, Clone, Copy)]
+struct ActiveSet {
+    index: [usize; 3],
+    len: usize,
+}
+
+impl ActiveSet {
+    fn new(active: [bool; 3]) -> Self {
+        let mut set = Self { index: [0; 3], len: 0 };
+        for (i, on) in active.into_iter().enumerate() {
+            if on {
+                set.index[set.len] = i;
+                set.len += 1;
+            }
+        }
+        set
+    }
+
+    fn as_slice(&self) -> &[usize] {
+        &self.index[..self.len]
+    }
+}
+
 impl<E: Effects> ConsistentTangent for GmaLaw<E> {
     fn tangent(&self, old: &PairState, new: &PairState, u_eta: f64, u_tau_sq: f64) -> PairTangent {
         let p = self.params();
-        let u = u_eta - new.lambda_t + new.lambda_c;
-        let c = self.frozen(u);
+        let n = self.normal_at(u_eta, new.lambda_t, new.lambda_c);
+        let (u, c) = (n.u_el, &n.coef);
         let a = new.one_minus_d_eta;
         let y = new.tan_d_eta;
         let u2 = u * u;
+        // f(u_el) and ψ′(u_el) with u² rounded once, as the committed tangent has always had
+        // them (`Frozen::force` rounds k_ηη u·u instead; they differ in the last bit).
         let f = u * (c.k_eta + c.k_eta_eta * u2);
-        let fp = c.k_eta + 3.0 * c.k_eta_eta * u2 + u * (c.dk_eta + c.dk_eta_eta * u2);
-
-        let active_c = E::PLASTICITY && new.lambda_c > old.lambda_c;
-        let active_t = E::PLASTICITY && new.lambda_t > old.lambda_t;
-        let active_d = E::NORMAL_DAMAGE && new.tan_d_eta > old.tan_d_eta;
-
-        // Residual partials in the order (u_η; λ_c, λ_t, y), MODEL.md §3 table.
-        let (lt, lc) = (new.lambda_t, new.lambda_c);
-        let phi_c = p.sigma_c + 2.0 * p.sigma_cc * lc + p.sigma_tc * lt;
-        let phi_t = p.sigma_t + 2.0 * p.sigma_tt * lt + p.sigma_tc * lc;
-        let phi = lt * (p.sigma_t + p.sigma_tt * lt + p.sigma_tc * lc)
-            + lc * (p.sigma_c + p.sigma_cc * lc);
-        let a_y = -FRAC_2_PI / (1.0 + y * y);
         let dpsi = f + u2 * (0.5 * c.dk_eta + 0.25 * c.dk_eta_eta * u2);
-        let g = dpsi
-            - 0.5 * y * y * (c.dk_eta * c.b_eta * c.b_eta + 2.0 * c.k_eta * c.b_eta * c.db_eta);
+        let fp = c.force_slope(u);
+
+        let active = ActiveSet::new([
+            E::PLASTICITY && new.lambda_c > old.lambda_c,
+            E::PLASTICITY && new.lambda_t > old.lambda_t,
+            E::NORMAL_DAMAGE && new.tan_d_eta > old.tan_d_eta,
+        ]);
+
+        // Residual partials in the order (u_η; λ_c, λ_t, y), the rows of docs/model.md §3.
+        let slopes = self.potential_slopes(new.lambda_t, new.lambda_c);
+        let potential = self.plastic_potential(new.lambda_t, new.lambda_c);
+        let j = self.plastic_jacobian(a, fp);
+        // d(1 − D)/dy.
+        let a_y = -FRAC_2_PI / (1.0 + y * y);
+        // ∂φ_D/∂u_el at fixed D: ψ′ − ½ y² d(k_η B_η²)/du_el.
+        let g = dpsi - y * y * c.damage_resistance_slope();
         // Rows: residual r_c, r_t, r_D; columns: ∂/∂u_η, ∂/∂λ_c, ∂/∂λ_t, ∂/∂y.
         let rows = [
-            [-fp, -fp - 2.0 * a * p.sigma_cc, fp - a * p.sigma_tc, -a_y * phi_c],
-            [fp, fp - a * p.sigma_tc, -fp - 2.0 * a * p.sigma_tt, -a_y * phi_t],
+            [-fp, j.cc, j.ct, -a_y * slopes.c],
+            [fp, j.ct, j.tt, -a_y * slopes.t],
             [
                 g,
-                g + 2.0 * a * phi_c,
-                -g + 2.0 * a * phi_t,
-                2.0 * a_y * phi - c.k_eta * c.b_eta * c.b_eta * y,
+                g + 2.0 * a * slopes.c,
+                -g + 2.0 * a * slopes.t,
+                2.0 * a_y * potential - 2.0 * c.damage_resistance() * y,
             ],
         ];
-        let active: Vec<usize> = [active_c, active_t, active_d]
-            .iter()
-            .enumerate()
-            .filter_map(|(i, &on)| on.then_some(i))
-            .collect();
-        let n = active.len();
         let mut jac = [[0.0; 3]; 3];
         let mut rhs = [0.0; 3];
-        for (i, &ri) in active.iter().enumerate() {
+        for (i, &ri) in active.as_slice().iter().enumerate() {
             rhs[i] = -rows[ri][0];
-            for (j, &cj) in active.iter().enumerate() {
+            for (j, &cj) in active.as_slice().iter().enumerate() {
                 jac[i][j] = rows[ri][cj + 1];
             }
         }
         // The strictly monotone KKT residuals make the active Jacobian regular; should round-off
         // make it singular, no variable is taken to move rather than a NaN.
-        let x = solve_small(n, jac, rhs).unwrap_or([0.0; 3]);
-        let (mut dlc, mut dlt, mut dy) = (0.0, 0.0, 0.0);
-        for (i, &v) in active.iter().enumerate() {
-            match v {
-                0 => dlc = x[i],
-                1 => dlt = x[i],
-                _ => dy = x[i],
-            }
+        let x = solve_small(active.len, jac, rhs).unwrap_or([0.0; 3]);
+        let mut dx = [0.0; 3];
+        for (i, &v) in active.as_slice().iter().enumerate() {
+            dx[v] = x[i];
         }
+        let [dlc, dlt, dy] = dx;
         let du_el = 1.0 + dlc - dlt;
         let dn_du_eta = a_y * dy * f + a * fp * du_el;
 
