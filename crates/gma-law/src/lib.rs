@@ -1,5 +1,5 @@
 //! The grain-pair law of gma: a damage-elasto-plastic spring per grain-pair direction
-//! (paper §2–3; `MODEL.md` §2–3).
+//! (paper §2–3; docs/model.md §2–3).
 //!
 //! A direction carries a normal spring with Duffing (quartic) stiffening, a regularised
 //! switch between tension and compression values, normal and tangential damage, and coupled
@@ -18,7 +18,7 @@
 //! iteration of damage and plasticity in `coupled`), the update that drives them (`law`), the
 //! KKT audit (`kkt`) and the consistent tangent (`tangent`).
 //!
-//! Naming: mathematical symbols are spelled as in `MODEL.md` — `u_eta`, `u_tau`, `u_el`,
+//! Naming: mathematical symbols are spelled as in docs/model.md — `u_eta`, `u_tau`, `u_el`,
 //! `d_eta`, `d_tau`, `lambda_t`, `lambda_c`, `k_c`, `k_t`, `k_tau`, `b_c`, `sigma_cc`, … —
 //! and `one_minus_d_*` is `1 − D` computed without cancellation.
 #![deny(missing_docs)]
@@ -43,7 +43,7 @@ pub use params::{Param, Params, Specimen, TOYOURA_K_C};
 pub use state::PairState;
 pub use tangent::{ConsistentTangent, PairTangent};
 
-/// What one direction contributes to the homogenised response (`MODEL.md` §4).
+/// What one direction contributes to the homogenised response (docs/model.md §4).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct PairResponse {
     /// The normal force `N = (1 − D_η)(k_η u_el + k_ηη u_el³)` (frozen coefficients).

@@ -1,4 +1,4 @@
-//! Parameters of the grain-pair law (paper Table 1, `MODEL.md` §5), their validation and the
+//! Parameters of the grain-pair law (paper Table 1, docs/model.md §5), their validation and the
 //! three specimen presets.
 
 use serde::{Deserialize, Serialize};
@@ -7,7 +7,7 @@ use crate::LawError;
 
 /// The parameters of one grain-pair law, in SI units.
 ///
-/// Names follow `MODEL.md`: `k_c`, `k_t` (normal stiffness in compression and tension, J/m⁴),
+/// Names follow docs/model.md: `k_c`, `k_t` (normal stiffness in compression and tension, J/m⁴),
 /// `k_tau` (tangential stiffness, J/m⁴), `b_c`, `b_t`, `b_tau0` (characteristic damage
 /// displacements, m), `alpha` (width of the tension/compression switch, m), `alpha1`
 /// (compression factor of `B_τ`), `k_nn` (Duffing factor, dimensionless), `sigma_t`,
@@ -48,7 +48,7 @@ pub struct Params {
     pub l: f64,
 }
 
-/// The three specimens of the paper; they differ only in `k_c` (`MODEL.md` §5).
+/// The three specimens of the paper; they differ only in `k_c` (docs/model.md §5).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Specimen {

@@ -1,5 +1,5 @@
 //! A safeguarded Newton iteration for the strictly decreasing scalar residuals of the KKT
-//! problem (MODEL.md §3).
+//! problem (docs/model.md §3).
 //!
 //! Every residual the law solves is positive at the left end of its admissible interval (the
 //! variable is active) and tends to −∞ to the right. The iteration keeps a bracket
