@@ -2,7 +2,8 @@
 //! the new state, with its increment from the converged one, in non-dimensional form.
 //!
 //! The audit evaluates the law's own residuals ([`crate::residuals`]), so it shows that the
-//! solves converged, not that the residuals are the document's.
+//! solves converged, not that the residuals are the document's: `tests/kkt.rs` checks that
+//! against an independent transcription of the table.
 
 use crate::residuals::tangential_damage_history;
 use crate::{Effects, GmaLaw, PairState};

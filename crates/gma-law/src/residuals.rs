@@ -3,7 +3,9 @@
 //! share: the plastic potential `Φ` and its slopes, the plastic Jacobian, and the point of the
 //! normal problem they are evaluated at.
 //!
-//! Every solve and the KKT audit use these definitions; none writes a threshold out again.
+//! Every solve, the KKT audit and the consistent tangent use these definitions; none writes a
+//! threshold out again. The tests audit updates against their own transcription of the table
+//! (`tests/kkt.rs`), so a sign error here cannot pass unseen.
 
 use crate::coefficients::Frozen;
 use crate::{Effects, GmaLaw};
