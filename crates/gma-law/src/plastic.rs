@@ -115,9 +115,14 @@ impl<E: Effects> GmaLaw<E> {
         if at_trial.c <= tol && at_trial.t <= tol {
             return Ok(trial);
         }
-        let branch =
-            if at_trial.c > tol { PlasticBranch::Compression } else { PlasticBranch::Tension };
-        let n = self.solve_one(branch, a, &trial, branch.threshold(at_trial), step)?;
+        // One call per branch, so that each inlined copy of the solve knows its branch.
+        let (branch, n) = if at_trial.c > tol {
+            let branch = PlasticBranch::Compression;
+            (branch, self.solve_one(branch, a, &trial, at_trial.c, step)?)
+        } else {
+            let branch = PlasticBranch::Tension;
+            (branch, self.solve_one(branch, a, &trial, at_trial.t, step)?)
+        };
         if branch.other().threshold(self.plastic_thresholds(a, &n)) <= tol {
             Ok(n)
         } else {
@@ -128,7 +133,9 @@ impl<E: Effects> GmaLaw<E> {
     /// Solves the threshold of `branch` for its variable from `start`, the other held fixed,
     /// where that threshold is `phi0 > 0`. Newton's method starts at `start` (where the
     /// derivative is already known) inside the bracket `[0, phi0 / (2aσ)]`: `∓f` decreases in
-    /// the variable, so `φ(x) ≤ φ(0) − 2aσ x`.
+    /// the variable, so `φ(x) ≤ φ(0) − 2aσ x`. Inlined into each caller, whose branch is a
+    /// constant there, so that no iteration asks which variable it solves for.
+    #[inline(always)]
     fn solve_one(
         &self,
         branch: PlasticBranch,
