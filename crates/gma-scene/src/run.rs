@@ -286,21 +286,14 @@ fn stage_key(scene: &Scene, stage: usize, quantity: StageQuantity) -> String {
     format!("stage[{stage}].{name}")
 }
 
-/// The scene key of a stop condition.
-fn stop_key(stage: usize, stop: Stop) -> String {
-    let quantity = match stop {
+/// The quantity a stop condition is.
+fn stop_quantity(stop: Stop) -> StageQuantity {
+    match stop {
         Stop::Strain(_) => StageQuantity::StopStrain,
         Stop::Sigma22Mpa(_) => StageQuantity::StopSigma22,
         Stop::S22Zero => StageQuantity::StopS22Zero,
         Stop::StartFraction(_) => StageQuantity::StopStartFraction,
-    };
-    let name = match quantity {
-        StageQuantity::StopStrain => "strain",
-        StageQuantity::StopSigma22 => "sigma22_mpa",
-        StageQuantity::StopS22Zero => "s22",
-        _ => "start_fraction",
-    };
-    format!("stage[{stage}].until.{name}")
+    }
 }
 
 /// The bad-input error (exit code 2 in the command line) a solver error stands for, if it
@@ -333,7 +326,7 @@ fn as_input_error(scene: &Scene, e: &MixedError, seen: &[HistoryPoint]) -> Optio
                 Stop::S22Zero => "0".to_owned(),
             };
             Some(SceneError::Invalid {
-                key: stop_key(*stage, *stop),
+                key: stage_key(scene, *stage, stop_quantity(*stop)),
                 value,
                 expected: format!(
                     "a stop that is reached before G = {g} ({stop} was not: the stage reached at most \
