@@ -1,19 +1,41 @@
 //! Integration tests of gma-report: the files it writes, read back as a user would.
 
 use std::f64::consts::PI;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use gma_report::{
     Axis, Cell, Column, KeyTable, LineFigure, LinePanel, MarkdownReport, Marker, PolarGrid,
     PolarPanel, RadialScale, ReportError, Series, Table, Value, write_json,
 };
 
-/// A fresh directory for one test, so that tests running in parallel never share files.
-fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("gma-report-it-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
+/// A fresh directory for one test, so that tests running in parallel never share files;
+/// removed with everything in it when the guard is dropped at the end of the test.
+struct Scratch(PathBuf);
+
+impl Scratch {
+    fn new(name: &str) -> Self {
+        let dir = std::env::temp_dir().join(format!("gma-report-it-{}-{name}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        Self(dir)
+    }
+}
+
+impl std::ops::Deref for Scratch {
+    type Target = Path;
+    fn deref(&self) -> &Path {
+        &self.0
+    }
+}
+
+impl Drop for Scratch {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
+fn scratch(name: &str) -> Scratch {
+    Scratch::new(name)
 }
 
 /// Checks the PNG signature and reads the width and height from the IHDR chunk.
