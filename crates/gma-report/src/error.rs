@@ -72,6 +72,11 @@ impl ReportError {
         Self::InvalidData { what: what.into(), reason: reason.into() }
     }
 
+    /// Builds an [`ReportError::EmptyFigure`] from anything printable.
+    pub(crate) fn empty(figure: impl Into<String>, reason: impl Into<String>) -> Self {
+        Self::EmptyFigure { figure: figure.into(), reason: reason.into() }
+    }
+
     /// Builds an [`ReportError::Io`] for `path`.
     pub(crate) fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
         Self::Io { path: path.into(), source }

@@ -35,11 +35,11 @@ mod report;
 mod style;
 mod table;
 
-pub use axis::{AUTO_MARGIN, Axis, Scale, Ticks, auto_range, nice_step, ticks};
+pub use axis::{Axis, Scale};
 pub use error::{ReportError, Result};
 pub use files::{FigureFiles, write_json};
 pub use line::{LegendPosition, LineFigure, LinePanel, Series};
-pub use polar::{PolarGrid, PolarPanel, RadialScale, polar_to_cartesian};
+pub use polar::{PolarGrid, PolarPanel, RadialScale};
 pub use report::{Cell, KeyTable, MarkdownReport, format_significant};
-pub use style::{LineKind, Marker, PALETTE, Rgb, SeriesStyle, palette, ramp, ramp_colors};
+pub use style::{LineKind, Marker, PALETTE, Rgb, SeriesStyle, palette};
 pub use table::{Column, ColumnData, Table, Value, format_number};

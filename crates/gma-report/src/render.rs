@@ -1,4 +1,5 @@
-//! Backend plumbing shared by all figures: one drawing routine, rendered to SVG and to PNG.
+//! Backend plumbing shared by all figures: grid checks, and one drawing routine rendered to SVG
+//! and to PNG.
 //!
 //! A figure is first validated and reduced to what will be drawn (a `prepared` figure, whose
 //! errors are proper [`ReportError`] values); only then is it drawn, generically over plotters'
@@ -10,7 +11,7 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 
 use crate::error::{ReportError, Result};
-use crate::files::{FigureFiles, create_parent};
+use crate::files::create_parent;
 use crate::style::{FONT_FAMILY, ensure_font};
 
 /// A validated figure, ready to be drawn on any plotters backend.
@@ -23,6 +24,58 @@ pub(crate) trait Drawing {
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String>;
 }
 
+/// The writers of a figure type that has a `prepare(&self) -> Result<impl Drawing>` method.
+macro_rules! figure_writers {
+    () => {
+        /// Writes `stem.svg` and `stem.png` (see [`FigureFiles::from_stem`]).
+        ///
+        /// # Errors
+        /// [`ReportError::InvalidData`] or [`ReportError::EmptyFigure`] for unusable data
+        /// (nothing is written then), [`ReportError::Io`] or [`ReportError::Plot`] naming the
+        /// file.
+        pub fn write(&self, stem: impl AsRef<Path>) -> Result<FigureFiles> {
+            let drawing = self.prepare()?;
+            let files = FigureFiles::from_stem(stem);
+            crate::render::write_svg(&drawing, &files.svg)?;
+            crate::render::write_png(&drawing, &files.png)?;
+            Ok(files)
+        }
+
+        /// The SVG document as a string.
+        ///
+        /// # Errors
+        /// As [`Self::write`].
+        pub fn to_svg_string(&self) -> Result<String> {
+            crate::render::svg_string(&self.prepare()?, Path::new("<memory>"))
+        }
+    };
+}
+pub(crate) use figure_writers;
+
+/// Checks that `n` panels fit the `rows` × `cols` grid of the figure `name`.
+pub(crate) fn check_grid(name: &str, rows: usize, cols: usize, n: usize) -> Result<()> {
+    let bad = |reason| Err(ReportError::invalid(format!("figure \"{name}\""), reason));
+    if rows == 0 || cols == 0 {
+        return bad(format!("a {rows}×{cols} grid has no cell"));
+    }
+    if n == 0 {
+        return Err(ReportError::empty(name, "it has no panel"));
+    }
+    if n > rows * cols {
+        return bad(format!("{n} panels do not fit a {rows}×{cols} grid"));
+    }
+    Ok(())
+}
+
+/// How errors name panel `i` of the figure `name`: by its title, or by its number.
+pub(crate) fn panel_name(name: &str, i: usize, title: &str) -> String {
+    if title.is_empty() {
+        format!("{name}, panel {}", i + 1)
+    } else {
+        format!("{name}, panel {title}")
+    }
+}
+
 /// Converts a plotters error, whatever its backend, into its message.
 pub(crate) fn msg(e: impl std::fmt::Display) -> String {
     e.to_string()
@@ -31,6 +84,15 @@ pub(crate) fn msg(e: impl std::fmt::Display) -> String {
 /// A text style of the embedded font at `size` pixels, in black.
 pub(crate) fn font(size: f64) -> TextStyle<'static> {
     TextStyle::from((FONT_FAMILY, size).into_font()).color(&BLACK)
+}
+
+/// Pixel size of `text` in `style` as the backend would lay it out.
+pub(crate) fn text_size<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    text: &str,
+    style: &TextStyle,
+) -> Result<(u32, u32), String> {
+    area.estimate_text_size(text, style).map_err(msg)
 }
 
 /// Renders `drawing` as an SVG document.
@@ -64,21 +126,4 @@ pub(crate) fn write_png(drawing: &impl Drawing, path: &Path) -> Result<()> {
     drawing.draw(&root).map_err(plot_err)?;
     // The bitmap backend encodes and saves the file on `present`.
     root.present().map_err(|e| plot_err(msg(e)))
-}
-
-/// Writes `drawing` to `stem.svg` and `stem.png`.
-pub(crate) fn write_both(drawing: &impl Drawing, stem: &Path) -> Result<FigureFiles> {
-    let files = FigureFiles::from_stem(stem);
-    write_svg(drawing, &files.svg)?;
-    write_png(drawing, &files.png)?;
-    Ok(files)
-}
-
-/// Pixel size of `text` in `style` as the backend would lay it out.
-pub(crate) fn text_size<DB: DrawingBackend>(
-    area: &DrawingArea<DB, Shift>,
-    text: &str,
-    style: &TextStyle,
-) -> Result<(u32, u32), String> {
-    area.estimate_text_size(text, style).map_err(msg)
 }

@@ -3,35 +3,14 @@
 //! The palette and the ramp are chosen to stay readable when printed, including in greyscale:
 //! the palette is Okabe and Ito's colour-blind-safe set without its yellow (invisible on white
 //! paper), and the ramp's lightness decreases monotonically from its first to its last colour.
+//! Colours are plotters' [`RGBColor`](plotters::style::RGBColor), re-exported as [`Rgb`], and
+//! the ramp is interpolated by plotters' `DerivedColorMap`.
 
 use std::sync::OnceLock;
 
-use plotters::style::{FontStyle, RGBColor};
-
-/// An opaque colour in 8-bit sRGB.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub struct Rgb(pub u8, pub u8, pub u8);
-
-impl Rgb {
-    /// Relative luminance in [0, 1] (Rec. 709 weights on linearised sRGB), used to check that a
-    /// ramp really goes from light to dark.
-    pub fn luminance(self) -> f64 {
-        fn linear(c: u8) -> f64 {
-            let c = f64::from(c) / 255.0;
-            if c <= 0.04045 { c / 12.92 } else { ((c + 0.055) / 1.055).powf(2.4) }
-        }
-        0.2126 * linear(self.0) + 0.7152 * linear(self.1) + 0.0722 * linear(self.2)
-    }
-
-    /// The colour as a lowercase `#rrggbb` string.
-    pub fn hex(self) -> String {
-        format!("#{:02x}{:02x}{:02x}", self.0, self.1, self.2)
-    }
-
-    pub(crate) fn to_plotters(self) -> RGBColor {
-        RGBColor(self.0, self.1, self.2)
-    }
-}
+use plotters::element::ComposedElement;
+use plotters::prelude::*;
+pub use plotters::style::RGBColor as Rgb;
 
 /// The categorical palette used for the series of line figures, in order.
 ///
@@ -57,26 +36,11 @@ pub fn palette(i: usize) -> Rgb {
 const RAMP: [Rgb; 5] =
     [Rgb(161, 218, 180), Rgb(65, 182, 196), Rgb(44, 127, 184), Rgb(37, 52, 148), Rgb(8, 29, 88)];
 
-/// The sequential colour ramp at `t` in [0, 1]: `ramp(0.0)` is the lightest colour and
-/// `ramp(1.0)` the darkest; values outside [0, 1] (and NaN, taken as 0) are clamped.
-pub fn ramp(t: f64) -> Rgb {
-    let t = if t.is_nan() { 0.0 } else { t.clamp(0.0, 1.0) };
-    let scaled = t * (RAMP.len() - 1) as f64;
-    // The last anchor is reached exactly at t = 1 and not extrapolated past.
-    let i = (scaled.floor() as usize).min(RAMP.len() - 2);
-    let f = scaled - i as f64;
-    let (a, b) = (RAMP[i], RAMP[i + 1]);
-    let mix = |x: u8, y: u8| (f64::from(x) + f * (f64::from(y) - f64::from(x))).round() as u8;
-    Rgb(mix(a.0, b.0), mix(a.1, b.1), mix(a.2, b.2))
-}
-
-/// `n` colours spread evenly along [`ramp`], light to dark; a single colour is the darkest.
-pub fn ramp_colors(n: usize) -> Vec<Rgb> {
-    match n {
-        0 => Vec::new(),
-        1 => vec![ramp(1.0)],
-        _ => (0..n).map(|i| ramp(i as f64 / (n - 1) as f64)).collect(),
-    }
+/// `n` colours spread evenly along the ramp, light to dark; a single colour is the darkest.
+pub(crate) fn ramp_colors(n: usize) -> Vec<Rgb> {
+    let map = DerivedColorMap::new(&RAMP);
+    let last = n.saturating_sub(1).max(1) as f64;
+    (0..n).map(|i| map.get_color(if n == 1 { 1.0 } else { i as f64 / last })).collect()
 }
 
 /// How the points of a series are joined.
@@ -101,7 +65,7 @@ pub enum Marker {
     Circle,
     /// An open square.
     Square,
-    /// An open upward triangle.
+    /// A filled upward triangle.
     Triangle,
     /// A diagonal cross.
     Cross,
@@ -116,6 +80,44 @@ pub struct SeriesStyle {
     pub marker: Marker,
     /// The colour; `None` takes the next colour of [`PALETTE`].
     pub color: Option<Rgb>,
+}
+
+/// A pixel offset, plotters' backend coordinate.
+type Px = (i32, i32);
+
+/// The composed plotters element that draws a marker; see [`marker_element`].
+pub(crate) type MarkerElement<C, DB> = ComposedElement<
+    C,
+    DB,
+    Circle<Px, i32>,
+    ComposedElement<
+        Px,
+        DB,
+        ComposedElement<Px, DB, Rectangle<Px>, TriangleMarker<Px, i32>>,
+        Cross<Px, i32>,
+    >,
+>;
+
+/// The plotters element of `marker` of radius `r` pixels at `at` (data coordinates on a chart,
+/// a pixel offset in a legend sample).
+///
+/// Every marker is the same composition of plotters' `Circle`, open `Rectangle` (plotters has
+/// no square marker), `TriangleMarker` and `Cross`, all transparent but the one shown (the
+/// backends skip transparent shapes), so that markers and legend samples of every kind have
+/// one type.
+pub(crate) fn marker_element<C, DB: DrawingBackend>(
+    marker: Marker,
+    at: C,
+    r: i32,
+    color: Rgb,
+) -> MarkerElement<C, DB> {
+    let pick = |kind, style: ShapeStyle| if marker == kind { style } else { TRANSPARENT.into() };
+    let open = color.stroke_width(2);
+    EmptyElement::at(at)
+        + Circle::new((0, 0), r, pick(Marker::Circle, color.filled()))
+        + Rectangle::new([(-r, -r), (r, r)], pick(Marker::Square, open))
+        + TriangleMarker::new((0, 0), (3 * r + 1) / 2, pick(Marker::Triangle, color.filled()))
+        + Cross::new((0, 0), r, pick(Marker::Cross, open))
 }
 
 /// The font family name under which the embedded DejaVu Sans is registered.
@@ -136,26 +138,26 @@ pub(crate) fn ensure_font() -> Result<(), String> {
 mod tests {
     use super::*;
 
-    #[test]
-    fn ramp_endpoints_are_the_first_and_last_anchor() {
-        assert_eq!(ramp(0.0), RAMP[0]);
-        assert_eq!(ramp(1.0), RAMP[RAMP.len() - 1]);
-        assert_eq!(ramp(-3.0), RAMP[0]);
-        assert_eq!(ramp(7.0), RAMP[RAMP.len() - 1]);
-        assert_eq!(ramp(f64::NAN), RAMP[0]);
+    /// Relative luminance (Rec. 709 weights on linearised sRGB).
+    fn luminance(c: Rgb) -> f64 {
+        let lin = |c: u8| {
+            let c = f64::from(c) / 255.0;
+            if c <= 0.04045 { c / 12.92 } else { ((c + 0.055) / 1.055).powf(2.4) }
+        };
+        0.2126 * lin(c.0) + 0.7152 * lin(c.1) + 0.0722 * lin(c.2)
     }
 
     #[test]
-    fn ramp_goes_from_light_to_dark() {
+    fn ramp_goes_from_light_to_dark_between_its_anchors() {
         let colors = ramp_colors(10);
         assert_eq!(colors.len(), 10);
-        assert_eq!(colors[0], ramp(0.0));
-        assert_eq!(colors[9], ramp(1.0));
+        assert_eq!((colors[0], colors[9]), (RAMP[0], RAMP[4]));
         for pair in colors.windows(2) {
-            assert!(pair[0].luminance() > pair[1].luminance(), "{pair:?}");
+            assert!(luminance(pair[0]) > luminance(pair[1]), "{pair:?}");
         }
-        assert!(colors[0].luminance() > 0.5 && colors[9].luminance() < 0.05);
-        assert_eq!(ramp_colors(1), vec![ramp(1.0)]);
+        assert!(luminance(colors[0]) > 0.5 && luminance(colors[9]) < 0.05);
+        assert_eq!(ramp_colors(5), RAMP.to_vec());
+        assert_eq!(ramp_colors(1), vec![RAMP[4]]);
         assert!(ramp_colors(0).is_empty());
     }
 
@@ -164,12 +166,7 @@ mod tests {
         assert_eq!(palette(0), palette(PALETTE.len()));
         for c in PALETTE {
             // Every series colour must contrast with white paper.
-            assert!(c.luminance() < 0.5, "{}", c.hex());
+            assert!(luminance(c) < 0.5, "{c:?}");
         }
-    }
-
-    #[test]
-    fn hex_is_lowercase_rrggbb() {
-        assert_eq!(Rgb(0, 114, 178).hex(), "#0072b2");
     }
 }
