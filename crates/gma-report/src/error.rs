@@ -5,9 +5,8 @@ use std::path::PathBuf;
 /// Everything that can go wrong while writing a table, a figure or a report page.
 ///
 /// Bad data never panics: it comes back as [`ReportError::InvalidData`] or
-/// [`ReportError::EmptyFigure`], naming the table, column, figure, panel or series concerned.
-/// Failures of the file system, the CSV writer and the plotting backends carry the path of the
-/// file being written.
+/// [`ReportError::EmptyFigure`], naming the table, column, figure, panel or series concerned;
+/// failures of the file system, the CSV writer and the backends carry the path being written.
 #[derive(Debug, thiserror::Error)]
 pub enum ReportError {
     /// Creating a directory, or creating or writing a file, failed.
@@ -34,8 +33,8 @@ pub enum ReportError {
         /// The underlying error.
         source: serde_json::Error,
     },
-    /// A plotting backend (SVG or PNG) failed; plotters' error types are generic over the
-    /// backend, so the cause is kept as its message.
+    /// A plotting backend (SVG or PNG) failed; its error type is generic, so only its message
+    /// is kept.
     #[error("plotting error on {}: {message}", path.display())]
     Plot {
         /// The image file being written.
@@ -43,8 +42,8 @@ pub enum ReportError {
         /// The backend's description of the failure.
         message: String,
     },
-    /// The data handed over is unusable: unequal column lengths, an empty series, a row of the
-    /// wrong width, a duplicate column name, a grid with too many panels, and the like.
+    /// The data is unusable: unequal column lengths, an empty series, a row of the wrong width,
+    /// a duplicate column name, a grid with too many panels, and the like.
     #[error("invalid data in {what}: {reason}")]
     InvalidData {
         /// What the data belongs to, e.g. `table column "G"` or `figure "Fig. 3", series "loose"`.
@@ -52,8 +51,8 @@ pub enum ReportError {
         /// What is wrong with it.
         reason: String,
     },
-    /// A figure would be drawn without a single curve: every point of every series was removed
-    /// by filtering (non-finite values, non-positive values on a log axis).
+    /// A figure would be drawn without a single curve: filtering (non-finite values,
+    /// non-positive values on a log axis) removed every point.
     #[error("figure \"{figure}\" has nothing to draw: {reason}")]
     EmptyFigure {
         /// The figure (and panel, for grids) that would be empty.
@@ -67,17 +66,14 @@ pub enum ReportError {
 pub type Result<T, E = ReportError> = std::result::Result<T, E>;
 
 impl ReportError {
-    /// Builds an [`ReportError::InvalidData`] from anything printable.
     pub(crate) fn invalid(what: impl Into<String>, reason: impl Into<String>) -> Self {
         Self::InvalidData { what: what.into(), reason: reason.into() }
     }
 
-    /// Builds an [`ReportError::EmptyFigure`] from anything printable.
     pub(crate) fn empty(figure: impl Into<String>, reason: impl Into<String>) -> Self {
         Self::EmptyFigure { figure: figure.into(), reason: reason.into() }
     }
 
-    /// Builds an [`ReportError::Io`] for `path`.
     pub(crate) fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
         Self::Io { path: path.into(), source }
     }

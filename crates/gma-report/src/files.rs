@@ -57,17 +57,3 @@ pub fn write_json<T: serde::Serialize + ?Sized>(path: impl AsRef<Path>, value: &
     create_parent(path)?;
     std::fs::write(path, text).map_err(|e| ReportError::io(path, e))
 }
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn figure_paths_get_both_extensions_once() {
-        let f = FigureFiles::from_stem("out/fig3");
-        assert_eq!(f.svg, Path::new("out/fig3.svg"));
-        assert_eq!(f.png, Path::new("out/fig3.png"));
-        assert_eq!(FigureFiles::from_stem("out/fig3.PNG").svg, Path::new("out/fig3.svg"));
-        assert_eq!(FigureFiles::from_stem("fig_0.5").png, Path::new("fig_0.5.png"));
-    }
-}

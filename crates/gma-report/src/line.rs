@@ -172,45 +172,31 @@ impl LineFigure {
 
     crate::render::figure_writers!();
 
-    fn prepare(&self) -> Result<PreparedFigure> {
+    fn prepare(&self) -> Result<PreparedFigure<'_>> {
         // Errors name the figure by its title, or by its single panel's; and the panel too,
         // unless the figure has only one.
         let name = match (self.title.is_empty(), self.panels.first()) {
-            (true, Some(p)) => p.title.clone(),
-            _ => self.title.clone(),
+            (true, Some(p)) => &p.title,
+            _ => &self.title,
         };
         let (rows, cols) = (self.rows, self.cols);
-        check_grid(&name, rows, cols, self.panels.len())?;
+        check_grid(name, rows, cols, self.panels.len())?;
         let single = rows * cols == 1;
-        let panels = (self.panels.iter().enumerate())
-            .map(|(i, p)| {
-                prepare_panel(
-                    p,
-                    &if single { name.clone() } else { panel_name(&name, i, &p.title) },
-                )
-            })
-            .collect::<Result<Vec<_>>>()?;
-        let (w, h) = if single {
-            (800, 600)
-        } else {
-            ((520 * cols as u32).max(800), 440 * rows as u32 + 50)
-        };
-        Ok(PreparedFigure {
-            title: self.title.clone(),
-            rows,
-            cols,
-            panels,
-            size: self.size.unwrap_or((w, h)),
-        })
+        let label =
+            |i, p: &LinePanel| if single { name.clone() } else { panel_name(name, i, &p.title) };
+        let panels = self.panels.iter().enumerate().map(|(i, p)| prepare_panel(p, &label(i, p)));
+        let panels = panels.collect::<Result<Vec<_>>>()?;
+        let grid = ((520 * cols as u32).max(800), 440 * rows as u32 + 50);
+        let size = self.size.unwrap_or(if single { (800, 600) } else { grid });
+        Ok(PreparedFigure { figure: self, panels, size })
     }
 }
 
 /// A series reduced to what will be drawn, in scaled coordinates.
-struct PreparedSeries {
-    name: String,
-    style: SeriesStyle,
+struct PreparedSeries<'a> {
+    series: &'a Series,
     color: Rgb,
-    /// Clipped pieces of line, each with at least two points.
+    /// Clipped pieces of line, each of two points or more.
     lines: Vec<Vec<(f64, f64)>>,
     /// Points shown by markers (inside the frame).
     markers: Vec<(f64, f64)>,
@@ -219,37 +205,31 @@ struct PreparedSeries {
     dots: Vec<(f64, f64)>,
 }
 
-impl PreparedSeries {
+impl PreparedSeries<'_> {
     fn is_drawn(&self) -> bool {
         !self.lines.is_empty() || !self.markers.is_empty() || !self.dots.is_empty()
     }
 }
 
-struct PreparedPanel {
-    title: String,
-    x: Axis,
-    y: Axis,
+struct PreparedPanel<'a> {
+    panel: &'a LinePanel,
     /// Scaled ranges of the axes.
     x_range: (f64, f64),
     y_range: (f64, f64),
-    series: Vec<PreparedSeries>,
-    legend: LegendPosition,
+    series: Vec<PreparedSeries<'a>>,
 }
 
-struct PreparedFigure {
-    title: String,
-    rows: usize,
-    cols: usize,
-    panels: Vec<PreparedPanel>,
+struct PreparedFigure<'a> {
+    figure: &'a LineFigure,
+    panels: Vec<PreparedPanel<'a>>,
     size: (u32, u32),
 }
 
-fn prepare_panel(panel: &LinePanel, figure: &str) -> Result<PreparedPanel> {
+fn prepare_panel<'a>(panel: &'a LinePanel, figure: &str) -> Result<PreparedPanel<'a>> {
     if let Some(s) = panel.series.iter().find(|s| s.points.is_empty()) {
         let what = format!("figure \"{figure}\", series \"{}\"", s.name);
         return Err(ReportError::invalid(what, "the series has no point"));
-    }
-    if panel.series.is_empty() {
+    } else if panel.series.is_empty() {
         return Err(ReportError::empty(figure, "the panel has no series"));
     }
     let (x, y) = (&panel.x, &panel.y);
@@ -257,7 +237,7 @@ fn prepare_panel(panel: &LinePanel, figure: &str) -> Result<PreparedPanel> {
     // Only points drawable on both axes decide the automatic ranges, so that a point skipped
     // for its y value cannot stretch the x axis.
     let drawable: Vec<(f64, f64)> =
-        panel.series.iter().flat_map(|s| s.points.iter()).filter_map(scaled).collect();
+        panel.series.iter().flat_map(|s| &s.points).filter_map(scaled).collect();
     if drawable.is_empty() {
         let reason = "every point is non-finite or non-positive on a log axis";
         return Err(ReportError::empty(figure, reason));
@@ -271,31 +251,29 @@ fn prepare_panel(panel: &LinePanel, figure: &str) -> Result<PreparedPanel> {
     let y_range = y.scaled_range(drawable.iter().filter(|p| within(p.0, fx)).map(|p| p.1));
     let (x_range, y_range) = (x_range.map_err(bad)?, y_range.map_err(bad)?);
     let inside = |p: &(f64, f64)| within(p.0, Some(x_range)) && within(p.1, Some(y_range));
-    let series: Vec<PreparedSeries> = (panel.series.iter().enumerate())
-        .map(|(i, s)| {
-            let pts: Vec<Option<(f64, f64)>> = s.points.iter().map(scaled).collect();
-            let (line, marker) = (s.style.line != LineKind::None, s.style.marker != Marker::None);
-            let isolated = (0..pts.len()).filter(|&i| {
-                !(i > 0 && pts[i - 1].is_some() || pts.get(i + 1).is_some_and(Option::is_some))
-            });
-            PreparedSeries {
-                name: s.name.clone(),
-                style: s.style,
-                color: s.style.color.unwrap_or_else(|| palette(i)),
-                lines: if line { clip_polyline(&pts, x_range, y_range) } else { Vec::new() },
-                markers: pts.iter().flatten().copied().filter(|p| marker && inside(p)).collect(),
-                dots: isolated
-                    .filter_map(|i| pts[i])
-                    .filter(|p| line && !marker && inside(p))
-                    .collect(),
-            }
-        })
-        .collect();
+    let prepare = |(i, s): (usize, &'a Series)| {
+        let pts: Vec<Option<(f64, f64)>> = s.points.iter().map(scaled).collect();
+        let (line, marker) = (s.style.line != LineKind::None, s.style.marker != Marker::None);
+        let alone = |&i: &usize| {
+            !(i > 0 && pts[i - 1].is_some() || pts.get(i + 1).is_some_and(Option::is_some))
+        };
+        PreparedSeries {
+            series: s,
+            color: s.style.color.unwrap_or_else(|| palette(i)),
+            lines: if line { clip_polyline(&pts, x_range, y_range) } else { Vec::new() },
+            markers: pts.iter().flatten().copied().filter(|p| marker && inside(p)).collect(),
+            dots: (0..pts.len())
+                .filter(alone)
+                .filter_map(|i| pts[i])
+                .filter(|p| line && !marker && inside(p))
+                .collect(),
+        }
+    };
+    let series: Vec<PreparedSeries> = panel.series.iter().enumerate().map(prepare).collect();
     if !series.iter().any(PreparedSeries::is_drawn) {
         return Err(ReportError::empty(figure, "no series has a point inside the axis ranges"));
     }
-    let (x, y, title, legend) = (x.clone(), y.clone(), panel.title.clone(), panel.legend);
-    Ok(PreparedPanel { title, x, y, x_range, y_range, series, legend })
+    Ok(PreparedPanel { panel, x_range, y_range, series })
 }
 
 /// Sizes of a panel's fonts and strokes scale with it, so that grids stay legible.
@@ -303,23 +281,25 @@ fn scale_of((w, h): (u32, u32)) -> f64 {
     (f64::from(w) / 800.0).min(f64::from(h) / 600.0).clamp(0.8, 2.5)
 }
 
-impl Drawing for PreparedFigure {
+impl Drawing for PreparedFigure<'_> {
     fn size(&self) -> (u32, u32) {
         self.size
     }
 
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
-        let body = if self.title.is_empty() {
+        let body = if self.figure.title.is_empty() {
             root.clone()
         } else {
             let size = (24.0 * scale_of(root.dim_in_pixel())).max(18.0);
-            root.titled(&self.title, font(size)).map_err(msg)?
+            root.titled(&self.figure.title, font(size)).map_err(msg)?
         };
         let lin = |(a, b): (f64, f64)| RangedCoordf64::from(a..b);
         let log = |(a, b): (f64, f64)| LogCoord::from((10f64.powf(a)..10f64.powf(b)).log_scale());
-        for (p, area) in self.panels.iter().zip(&body.split_evenly((self.rows, self.cols))) {
+        for (p, area) in
+            self.panels.iter().zip(&body.split_evenly((self.figure.rows, self.figure.cols)))
+        {
             let (x, y) = (p.x_range, p.y_range);
-            match (p.x.scale, p.y.scale) {
+            match (p.panel.x.scale, p.panel.y.scale) {
                 (Scale::Linear, Scale::Linear) => draw_panel(area, p, lin(x), lin(y)),
                 (Scale::Linear, Scale::Log10) => draw_panel(area, p, lin(x), log(y)),
                 (Scale::Log10, Scale::Linear) => draw_panel(area, p, log(x), lin(y)),
@@ -360,13 +340,13 @@ where
     X: Ranged<ValueType = f64> + ValueFormatter<f64>,
     Y: Ranged<ValueType = f64> + ValueFormatter<f64>,
 {
-    let s = scale_of(area.dim_in_pixel());
+    let (q, s) = (p.panel, scale_of(area.dim_in_pixel()));
     let px = |base: f64| (base * s).round().max(1.0) as i32;
     let label_font = font((15.0 * s).max(14.0));
     let desc_font = font((17.0 * s).max(15.0));
-    let x_fmt = labeller(p.x.scale, &x.key_points(max_labels(p.x.scale)));
-    let y_keys = y.key_points(max_labels(p.y.scale));
-    let y_fmt = labeller(p.y.scale, &y_keys);
+    let x_fmt = labeller(q.x.scale, &x.key_points(max_labels(q.x.scale)));
+    let y_keys = y.key_points(max_labels(q.y.scale));
+    let y_fmt = labeller(q.y.scale, &y_keys);
     // The label areas are sized from the widest tick label, so that long labels such as
     // "1.5e6" are never cut and short ones do not waste room.
     let mut widest = 0;
@@ -381,19 +361,19 @@ where
         .margin_right(px(22.0))
         .x_label_area_size(label_h + desc_h + px(24.0) as u32)
         .y_label_area_size(widest + desc_h + px(22.0) as u32);
-    if !p.title.is_empty() {
-        builder.caption(&p.title, font((21.0 * s).max(17.0)));
+    if !q.title.is_empty() {
+        builder.caption(&q.title, font((21.0 * s).max(17.0)));
     }
     let mut chart = builder.build_cartesian_2d(x, y).map_err(msg)?;
     // Light lines mark the multiples between decades, on log axes only.
     let light = |scale: Scale| if scale == Scale::Log10 { 10 } else { 0 };
     (chart.configure_mesh())
-        .x_labels(max_labels(p.x.scale))
-        .y_labels(max_labels(p.y.scale))
-        .x_max_light_lines(light(p.x.scale))
-        .y_max_light_lines(light(p.y.scale))
-        .x_desc(p.x.label.as_str())
-        .y_desc(p.y.label.as_str())
+        .x_labels(max_labels(q.x.scale))
+        .y_labels(max_labels(q.y.scale))
+        .x_max_light_lines(light(q.x.scale))
+        .y_max_light_lines(light(q.y.scale))
+        .x_desc(q.x.label.as_str())
+        .y_desc(q.y.label.as_str())
         .x_label_formatter(&x_fmt)
         .y_label_formatter(&y_fmt)
         .label_style(label_font.clone())
@@ -404,7 +384,7 @@ where
         .set_all_tick_mark_size(px(5.0))
         .draw()
         .map_err(msg)?;
-    let data = |(a, b): (f64, f64)| (p.x.scale.from_scaled(a), p.y.scale.from_scaled(b));
+    let data = |(a, b): (f64, f64)| (q.x.scale.from_scaled(a), q.y.scale.from_scaled(b));
     // A closed frame (plotters only draws the left and bottom axes) reads better in print.
     let frame = [data((p.x_range.0, p.y_range.0)), data((p.x_range.1, p.y_range.1))];
     chart
@@ -417,7 +397,7 @@ where
     let (marker_r, len) = (px(4.5), px(27.0));
     let mut any_legend = false;
     for ser in &p.series {
-        let (color, SeriesStyle { line, marker, .. }) = (ser.color, ser.style);
+        let (color, SeriesStyle { line, marker, .. }) = (ser.color, ser.series.style);
         let style = color.stroke_width(stroke);
         for pts in ser.lines.iter().map(|piece| piece.iter().map(|&q| data(q))) {
             match line {
@@ -434,16 +414,16 @@ where
         let markers = ser.markers.iter().map(|&q| data(q));
         let make = |at, r, _| marker_element(marker, at, r, color);
         chart.draw_series(PointSeries::of_element(markers, marker_r, color, &make)).map_err(msg)?;
-        if ser.name.is_empty() || p.legend == LegendPosition::Hidden {
+        if ser.series.name.is_empty() || q.legend == LegendPosition::Hidden {
             continue;
         }
         // The legend entry is attached to an empty series so that it appears exactly once,
         // whatever the number of pieces and markers drawn above. As for markers, both line
         // samples are drawn and all but the one shown are transparent.
         let label = if ser.is_drawn() {
-            ser.name.clone()
+            ser.series.name.clone()
         } else {
-            format!("{} (nothing to draw)", ser.name)
+            format!("{} (nothing to draw)", ser.series.name)
         };
         let pick = move |kind| if line == kind { style } else { TRANSPARENT.into() };
         let sample = [(0, 0), (len, 0)];
@@ -460,7 +440,7 @@ where
     if !any_legend {
         return Ok(());
     }
-    let corner = if p.legend == LegendPosition::Auto { auto_legend_corner(p) } else { p.legend };
+    let corner = if q.legend == LegendPosition::Auto { auto_legend_corner(p) } else { q.legend };
     let position = match corner {
         LegendPosition::UpperRight => SeriesLabelPosition::UpperRight,
         LegendPosition::LowerLeft => SeriesLabelPosition::LowerLeft,
@@ -513,92 +493,14 @@ fn auto_legend_corner(p: &PreparedPanel) -> LegendPosition {
 mod tests {
     use super::*;
 
-    fn panel(series: Vec<Series>) -> LinePanel {
-        let mut p = LinePanel::new("Fig. T", Axis::log10("σ22 (MPa)"), Axis::linear("e (–)"));
-        p.series = series;
-        p
-    }
-
-    #[test]
-    fn automatic_range_fits_the_points_inside_a_fixed_range() {
-        let s = Series::new("a", vec![(1.0, 1.0), (10.0, 2.0), (100.0, 50.0)]);
-        let mut p = panel(vec![s]);
-        p.x = p.x.with_range(1.0, 10.0);
-        let prepared = prepare_panel(&p, "t").unwrap();
-        assert_eq!(prepared.x_range, (0.0, 1.0));
-        let (lo, hi) = prepared.y_range;
-        assert!((lo - 0.95).abs() < 1e-12 && (hi - 2.05).abs() < 1e-12);
-        // The line to the point beyond the range is clipped at the frame.
-        assert_eq!(prepared.series[0].lines, vec![vec![(0.0, 1.0), (1.0, 2.0)]]);
-    }
-
-    #[test]
-    fn isolated_points_of_a_line_are_kept_as_dots() {
-        let pts = vec![(1.0, 0.0), (-1.0, 0.0), (2.0, 1.0), (0.0, 1.0), (3.0, 2.0), (4.0, 3.0)];
-        let prepared = prepare_panel(&panel(vec![Series::new("gaps", pts)]), "t").unwrap();
-        assert_eq!(prepared.series[0].dots, vec![(0.0, 0.0), (2f64.log10(), 1.0)]);
-        let one = Series::new("first step", vec![(1.0, 1.0)]);
-        let prepared = prepare_panel(&panel(vec![one.clone()]), "t").unwrap();
-        assert_eq!(prepared.series[0].dots.len(), 1);
-        let marked = prepare_panel(&panel(vec![one.with_markers(Marker::Cross)]), "t").unwrap();
-        assert!(marked.series[0].dots.is_empty() && marked.series[0].markers.len() == 1);
-    }
-
-    #[test]
-    fn bad_series_grids_and_ranges_are_errors_naming_them() {
-        let err = LineFigure::single(panel(vec![Series::new("loose", vec![])])).to_svg_string();
-        let err = err.unwrap_err();
-        assert!(
-            matches!(err, ReportError::InvalidData { .. }) && err.to_string().contains("loose")
-        );
-        // Every x is non-positive, so nothing can be shown on the log axis.
-        let s = Series::new("dense", vec![(0.0, 1.0), (-1.0, 2.0), (f64::NAN, 3.0)]);
-        let err = LineFigure::single(panel(vec![s])).to_svg_string().unwrap_err();
-        assert!(matches!(err, ReportError::EmptyFigure { ref figure, .. } if figure == "Fig. T"));
-        let err = LineFigure::grid("Fig. 7", 1, 3).to_svg_string().unwrap_err();
-        assert!(matches!(err, ReportError::EmptyFigure { .. }));
-        let s = Series::new("a", vec![(1.0, 1.0), (2.0, 2.0)]);
-        let fig = LineFigure::grid("g", 1, 1).panel(panel(vec![s.clone()])).panel(panel(vec![s]));
-        assert!(matches!(fig.to_svg_string(), Err(ReportError::InvalidData { .. })));
-        let huge = Series::new("huge", vec![(1.0, -1e308), (2.0, 1e308)]);
-        let err = LineFigure::single(panel(vec![huge])).to_svg_string().unwrap_err();
-        assert!(err.to_string().contains("Fig. T"), "{err}");
-    }
-
-    #[test]
-    fn series_skipped_entirely_stays_in_the_legend() {
-        let good = Series::new("good", vec![(1.0, 1.0), (10.0, 2.0)]);
-        let bad = Series::new("bad", vec![(-1.0, 1.0)]);
-        let svg = LineFigure::single(panel(vec![good, bad])).to_svg_string().unwrap();
-        assert!(svg.contains("bad (nothing to draw)"));
-    }
-
-    #[test]
-    fn every_marker_and_line_kind_draws_on_every_scale_pair() {
-        let markers =
-            [Marker::None, Marker::Circle, Marker::Square, Marker::Triangle, Marker::Cross];
-        let axis = |log: bool| if log { Axis::log10("a") } else { Axis::linear("a") };
-        for (x_log, y_log) in [(false, false), (false, true), (true, false), (true, true)] {
-            let mut p = LinePanel::new("all", axis(x_log), axis(y_log));
-            for (k, &m) in markers.iter().enumerate() {
-                let pts: Vec<(f64, f64)> =
-                    (1..=5).map(|i| (f64::from(i), f64::from(i) * (k as f64 + 1.0))).collect();
-                p.push(Series::new(format!("s{k}"), pts.clone()).with_markers(m));
-                p.push(Series::new(format!("d{k}"), pts).dashed().markers_only(m));
-            }
-            let svg = LineFigure::single(p).to_svg_string().unwrap();
-            assert!(svg.contains("\ns4\n") && svg.contains("\nd4\n"));
-        }
-    }
-
     #[test]
     fn legend_avoids_the_corner_the_curve_crosses() {
+        let corner = |points: Vec<(f64, f64)>| {
+            let p = LinePanel::new("t", Axis::log10("x"), Axis::linear("y"));
+            auto_legend_corner(&prepare_panel(&p.series(Series::new("s", points)), "t").unwrap())
+        };
         // A rising diagonal crosses the lower left and upper right corners.
-        let s = Series::new("rising", vec![(1.0, 0.0), (100.0, 1.0)]);
-        let p = prepare_panel(&panel(vec![s]), "t").unwrap();
-        assert_eq!(auto_legend_corner(&p), LegendPosition::UpperLeft);
-        let s = Series::new("falling", vec![(1.0, 1.0), (100.0, 0.0)]);
-        let p = prepare_panel(&panel(vec![s]), "t").unwrap();
-        assert_eq!(auto_legend_corner(&p), LegendPosition::UpperRight);
+        assert_eq!(corner(vec![(1.0, 0.0), (100.0, 1.0)]), LegendPosition::UpperLeft);
+        assert_eq!(corner(vec![(1.0, 1.0), (100.0, 0.0)]), LegendPosition::UpperRight);
     }
 }

@@ -1,18 +1,12 @@
-//! Grids of polar panels: closed curves r(θ) drawn as x = r cos θ, y = r sin θ, equal aspect.
+//! Grids of polar panels, the layout of the paper's Figs. 12–16: closed curves r(θ) drawn as
+//! x = r cos θ, y = r sin θ with equal aspect, coloured light to dark in order.
 //!
-//! This is the layout of the paper's Figs. 12–16 (a 4×4 grid: loading stages in rows, strain
-//! intervals in columns, about ten curves per panel coloured light to dark as the strain level
-//! increases). θ is in radians, measured from the horizontal (1-) axis towards the vertical
-//! (2-) axis; each curve is closed by joining its last point to its first.
-//!
-//! Points with a NaN or infinite θ or r are skipped and the curve is closed over the remaining
-//! points. A negative r is drawn on the opposite side (x = r cos θ keeps its sign), and the
-//! radial scale is set by |r|. A curve given without any point, or a panel without curves, is
-//! an error; so is a panel in which filtering leaves nothing to draw.
-//!
-//! plotters has no polar layout, so this is the crate's one piece of custom layout: each panel
-//! is a square plotters chart in Cartesian coordinates, with the rings, spokes and their labels
-//! placed here; ring radii are plotters' key points.
+//! θ is in radians from the horizontal (1-) axis towards the vertical (2-) axis; a curve is
+//! closed over its points with finite θ and r, a negative r is drawn on the opposite side, and
+//! |r| sets the radial scale. An empty curve, a panel without curves and without a note, or a
+//! panel left with nothing to draw, is an error. plotters has no polar layout, so this is the
+//! crate's one piece of custom layout: each panel is a square plotters chart, with rings at
+//! plotters' key points, spokes and labels placed here.
 
 use std::f64::consts::PI;
 use std::path::Path;
@@ -27,12 +21,6 @@ use crate::error::{ReportError, Result};
 use crate::files::FigureFiles;
 use crate::render::{Drawing, check_grid, font, msg, panel_name, text_size};
 use crate::style::ramp_colors;
-
-/// Maps the polar point (θ in radians, r) to Cartesian coordinates (r cos θ, r sin θ).
-fn cartesian(theta: f64, r: f64) -> (f64, f64) {
-    let (sin, cos) = theta.sin_cos();
-    (r * cos, r * sin)
-}
 
 /// One polar panel: a title and its curves, drawn light to dark in the given order.
 #[derive(Debug, Clone, PartialEq, Default)]
@@ -49,7 +37,7 @@ pub struct PolarPanel {
 impl PolarPanel {
     /// A panel without curves.
     pub fn new(title: impl Into<String>) -> Self {
-        Self { title: title.into(), curves: Vec::new(), note: None }
+        Self { title: title.into(), ..Self::default() }
     }
 
     /// Marks the panel as deliberately empty, explaining why in place of the plot.
@@ -68,8 +56,7 @@ impl PolarPanel {
 /// How the radial extent of the panels is chosen.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub enum RadialScale {
-    /// One scale for every panel of the figure: the largest |r| of all, so that panels can be
-    /// compared by eye.
+    /// The largest |r| of all panels for every panel, so that they can be compared by eye.
     #[default]
     Common,
     /// Each panel fitted to its own largest |r|.
@@ -138,7 +125,7 @@ impl PolarGrid {
 
     crate::render::figure_writers!();
 
-    fn prepare(&self) -> Result<PreparedGrid> {
+    fn prepare(&self) -> Result<PreparedGrid<'_>> {
         let (title, rows, cols) = (&self.title, self.rows, self.cols);
         check_grid(title, rows, cols, self.panels.len())?;
         if let RadialScale::Fixed(r) = self.radial_scale {
@@ -154,22 +141,24 @@ impl PolarGrid {
                 let what = format!("figure \"{name}\", curve {}", j + 1);
                 return Err(ReportError::invalid(what, "the curve has no point"));
             }
-            let finite = |c: &Vec<(f64, f64)>| -> Vec<(f64, f64)> {
-                c.iter().copied().filter(|(t, r)| t.is_finite() && r.is_finite()).collect()
-            };
-            let kept: Vec<Vec<(f64, f64)>> = p.curves.iter().map(finite).collect();
-            match (p.curves.is_empty(), &p.note) {
-                (true, None) => return Err(ReportError::empty(name, "the panel has no curve")),
-                (false, _) if kept.iter().all(Vec::is_empty) => {
-                    return Err(ReportError::empty(name, "every point is non-finite"));
-                }
-                _ => {}
+            let finite = |&(t, r): &(f64, f64)| t.is_finite() && r.is_finite();
+            let curves: Vec<Vec<(f64, f64)>> =
+                p.curves.iter().map(|c| c.iter().copied().filter(finite).collect()).collect();
+            if p.curves.is_empty() && p.note.is_none() {
+                return Err(ReportError::empty(name, "the panel has no curve"));
+            } else if !p.curves.is_empty() && curves.iter().all(Vec::is_empty) {
+                return Err(ReportError::empty(name, "every point is non-finite"));
             }
-            let r_max = kept.iter().flatten().fold(0.0f64, |m, (_, r)| m.max(r.abs()));
-            let curves = kept.iter().map(|c| c.iter().map(|&(t, r)| cartesian(t, r)).collect());
-            let note = p.note.clone().filter(|_| p.curves.is_empty());
-            let (title, curves) = (p.title.clone(), curves.collect());
-            panels.push(PreparedPolar { title, curves, r_max, step: 1.0, note });
+            let r_max = curves.iter().flatten().fold(0.0f64, |m, (_, r)| m.max(r.abs()));
+            let curves = curves.iter().map(|c| c.iter().map(|&(t, r)| cartesian(t, r)).collect());
+            let note = p.note.as_deref().filter(|_| p.curves.is_empty());
+            panels.push(PreparedPolar {
+                title: &p.title,
+                curves: curves.collect(),
+                r_max,
+                step: 1.0,
+                note,
+            });
         }
         if panels.iter().all(|p| p.note.is_some()) {
             return Err(ReportError::empty(title, "every panel is a note without curves"));
@@ -191,16 +180,21 @@ impl PolarGrid {
             "" => scale_note.to_owned(),
             label => format!("radius: {label} — {scale_note}"),
         };
-        let key_h = if self.ramp_label.is_empty() { 0 } else { 44 };
-        let size = (360 * cols as u32, 360 * rows as u32 + HEADER_HEIGHT as u32 + key_h);
-        let (title, ramp_label) = (title.clone(), self.ramp_label.clone());
-        let size = self.size.unwrap_or(size);
-        Ok(PreparedGrid { title, subtitle, ramp_label, rows, cols, panels, size })
+        let key = if self.ramp_label.is_empty() { 0 } else { 44 };
+        let size =
+            self.size.unwrap_or((360 * cols as u32, 360 * rows as u32 + HEADER as u32 + key));
+        Ok(PreparedGrid { grid: self, subtitle, panels, size })
     }
 }
 
-/// The distance between rings: the step of plotters' key points over [0, r], which gives
-/// about four rings (1, 2 or 5 times a power of ten).
+/// Maps the polar point (θ in radians, r) to Cartesian coordinates (r cos θ, r sin θ).
+fn cartesian(theta: f64, r: f64) -> (f64, f64) {
+    let (sin, cos) = theta.sin_cos();
+    (r * cos, r * sin)
+}
+
+/// The distance between rings: the step of plotters' key points over [0, r], which gives up to
+/// five rings at 1, 2 or 5 times a power of ten.
 fn ring_step(r: f64) -> f64 {
     match RangedCoordf64::from(0.0..r).key_points(6)[..] {
         [a, b, ..] => b - a,
@@ -208,75 +202,98 @@ fn ring_step(r: f64) -> f64 {
     }
 }
 
-/// The outer radius for data reaching `r`, and its ring step: the next ring, so that the
-/// outermost ring is a labelled round value. A field that is zero everywhere gets a unit
+/// The outer radius for data reaching `r` (the next ring, so that the outermost ring is a
+/// labelled round value), and its ring step. A field that is zero everywhere gets a unit
 /// scale; its curves then sit at the centre, which is what the data says.
 fn outer_radius(r: f64) -> (f64, f64) {
-    if !(r > 0.0 && r.is_finite()) {
-        return (1.0, ring_step(1.0));
-    }
+    let r = if r > 0.0 && r.is_finite() { r } else { 1.0 };
     let step = ring_step(r);
     // The tolerance keeps data that sits exactly on a ring from adding a ring beyond it.
     ((r / step * (1.0 - 1e-12)).ceil().max(1.0) * step, step)
 }
 
 /// Height of the title and subtitle band at a panel size of 360 pixels.
-const HEADER_HEIGHT: f64 = 76.0;
+const HEADER: f64 = 76.0;
 
-struct PreparedPolar {
-    title: String,
-    /// Curves already mapped to Cartesian coordinates.
+struct PreparedPolar<'a> {
+    title: &'a str,
+    /// Curves mapped to Cartesian coordinates.
     curves: Vec<Vec<(f64, f64)>>,
     /// Outer radius of the panel, and the distance between its rings.
     r_max: f64,
     step: f64,
     /// The text of a deliberately empty panel.
-    note: Option<String>,
+    note: Option<&'a str>,
 }
 
-struct PreparedGrid {
-    title: String,
+struct PreparedGrid<'a> {
+    grid: &'a PolarGrid,
     subtitle: String,
-    ramp_label: String,
-    rows: usize,
-    cols: usize,
-    panels: Vec<PreparedPolar>,
+    panels: Vec<PreparedPolar<'a>>,
     size: (u32, u32),
 }
 
-impl Drawing for PreparedGrid {
+/// Draws `text` with its anchor `(h, v)` at `at`.
+fn text<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    text: &str,
+    style: &TextStyle,
+    (h, v): (HPos, VPos),
+    at: (f64, f64),
+) -> Result<(), String> {
+    area.draw_text(text, &style.pos(Pos::new(h, v)), (at.0 as i32, at.1 as i32)).map_err(msg)
+}
+
+impl Drawing for PreparedGrid<'_> {
     fn size(&self) -> (u32, u32) {
         self.size
     }
 
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
+        let g = self.grid;
         let (w, h) = root.dim_in_pixel();
         // Sizes scale with the panel size so that a smaller or larger image keeps its look.
-        let cell = (f64::from(w) / self.cols as f64)
-            .min((f64::from(h) - HEADER_HEIGHT) / self.rows as f64)
-            .max(60.0);
-        let s = (cell / 360.0).clamp(0.5, 3.0);
-        let header = (HEADER_HEIGHT * s) as u32;
-        let key = if self.ramp_label.is_empty() { 0 } else { (44.0 * s) as u32 };
-        let centered = Pos::new(HPos::Center, VPos::Top);
-        let title_font = font((24.0 * s).max(16.0)).pos(centered);
-        root.draw_text(&self.title, &title_font, (w as i32 / 2, (10.0 * s) as i32)).map_err(msg)?;
-        let sub_font = font((15.0 * s).max(12.0)).color(&RGBColor(70, 70, 70)).pos(centered);
-        root.draw_text(&self.subtitle, &sub_font, (w as i32 / 2, (46.0 * s) as i32))
-            .map_err(msg)?;
+        let cell = (f64::from(w) / g.cols as f64).min((f64::from(h) - HEADER) / g.rows as f64);
+        let s = (cell.max(60.0) / 360.0).clamp(0.5, 3.0);
+        let top = (HPos::Center, VPos::Top);
+        text(root, &g.title, &font((24.0 * s).max(16.0)), top, (f64::from(w) / 2.0, 10.0 * s))?;
+        let sub_font = font((15.0 * s).max(12.0)).color(&RGBColor(70, 70, 70));
+        text(root, &self.subtitle, &sub_font, top, (f64::from(w) / 2.0, 46.0 * s))?;
+        let (header, key) =
+            ((HEADER * s) as u32, if g.ramp_label.is_empty() { 0 } else { (44.0 * s) as u32 });
         let (_, rest) = root.split_vertically(header);
         let (body, footer) = rest.split_vertically(h.saturating_sub(header + key));
-        for (panel, area) in self.panels.iter().zip(&body.split_evenly((self.rows, self.cols))) {
-            draw_polar_panel(area, panel, s)?;
+        for (panel, area) in self.panels.iter().zip(&body.split_evenly((g.rows, g.cols))) {
+            draw_panel(area, panel, s)?;
         }
-        if key > 0 {
-            draw_ramp_key(&footer, &self.ramp_label, s)?;
+        if key == 0 {
+            return Ok(());
         }
-        Ok(())
+        // The colour key: short strokes from the lightest to the darkest curve colour,
+        // followed by what the ramp means.
+        let (fw, fh) = footer.dim_in_pixel();
+        let (n, seg, gap) = (10, (22.0 * s) as i32, (3.0 * s) as i32);
+        let label = format!("light → dark: {}", g.ramp_label);
+        let key_font = font((14.0 * s).max(12.0));
+        let key_w = n * seg + (n - 1) * gap + (12.0 * s) as i32;
+        let x0 = (fw as i32 - key_w - text_size(&footer, &label, &key_font)?.0 as i32) / 2;
+        let (y, stroke) = (fh as i32 / 2, (4.0 * s).round().max(2.0) as u32);
+        for (i, c) in (0..).zip(ramp_colors(n as usize)) {
+            let x = x0 + i * (seg + gap);
+            let dash = PathElement::new(vec![(x, y), (x + seg, y)], c.stroke_width(stroke));
+            footer.draw(&dash).map_err(msg)?;
+        }
+        text(
+            &footer,
+            &label,
+            &key_font,
+            (HPos::Left, VPos::Center),
+            (f64::from(x0 + key_w), f64::from(y)),
+        )
     }
 }
 
-fn draw_polar_panel<DB: DrawingBackend>(
+fn draw_panel<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     p: &PreparedPolar,
     s: f64,
@@ -285,40 +302,33 @@ fn draw_polar_panel<DB: DrawingBackend>(
     let (w, h) = (f64::from(w), f64::from(h));
     let title_font = font((14.0 * s).max(12.0));
     let title_h = f64::from(text_size(area, "Gg", &title_font)?.1) + 10.0 * s;
-    let top = title_font.pos(Pos::new(HPos::Center, VPos::Top));
-    area.draw_text(&p.title, &top, ((w / 2.0) as i32, (4.0 * s) as i32)).map_err(msg)?;
+    text(area, p.title, &title_font, (HPos::Center, VPos::Top), (w / 2.0, 4.0 * s))?;
     let grey = RGBColor(110, 110, 110);
-    if let Some(note) = &p.note {
-        let note_font =
-            font((13.0 * s).max(11.0)).color(&grey).pos(Pos::new(HPos::Center, VPos::Center));
-        return area.draw_text(note, &note_font, ((w / 2.0) as i32, (h / 2.0) as i32)).map_err(msg);
+    if let Some(note) = p.note {
+        let note_font = font((13.0 * s).max(11.0)).color(&grey);
+        return text(area, note, &note_font, (HPos::Center, VPos::Center), (w / 2.0, h / 2.0));
     }
     // The plot is the largest centred square below the title that leaves room for the angle
     // labels around the outer ring, so that they never spill into the next panel.
     let angle_font = font((11.0 * s).max(10.0)).color(&grey);
     let off = 4.0 * s;
     let (label_w, label_h) = text_size(area, "180°", &angle_font)?;
-    let pad_x = f64::from(label_w) + off + 2.0;
-    let pad_y = f64::from(label_h) + off + 2.0;
+    let (pad_x, pad_y) = (f64::from(label_w) + off + 2.0, f64::from(label_h) + off + 2.0);
     let radius_px = (w - 2.0 * pad_x).min(h - title_h - 2.0 * pad_y).max(10.0) / 2.0;
     let (cx, cy) = (w / 2.0, title_h + pad_y + radius_px);
-    // Curves are clipped a little outside the outer ring (only a fixed scale can exceed it);
-    // the chart spans that square.
-    let (r_max, lim) = (p.r_max, p.r_max * 1.04);
-    let half = radius_px * 1.04;
-    let square = area.clone().shrink(
-        ((cx - half) as i32, (cy - half) as i32),
-        ((2.0 * half) as u32, (2.0 * half) as u32),
-    );
+    // The chart spans a little more than the outer ring; curves are clipped to it (only a
+    // fixed scale can exceed the ring).
+    let (r_max, lim, half) = (p.r_max, p.r_max * 1.04, radius_px * 1.04);
+    let corner = ((cx - half) as i32, (cy - half) as i32);
+    let square = area.clone().shrink(corner, ((2.0 * half) as u32, (2.0 * half) as u32));
     let mut chart =
         ChartBuilder::on(&square).build_cartesian_2d(-lim..lim, -lim..lim).map_err(msg)?;
     // Pixels per unit of r, as plotters maps the chart.
     let unit =
         f64::from(chart.backend_coord(&(lim, 0.0)).0 - chart.backend_coord(&(0.0, 0.0)).0) / lim;
-    let px = |r: f64| (r * unit).round() as i32;
 
-    let ring_style = RGBColor(205, 205, 205).stroke_width(1);
-    let frame_style = RGBColor(150, 150, 150).stroke_width(1);
+    let (ring_style, frame_style) =
+        (RGBColor(205, 205, 205).stroke_width(1), RGBColor(150, 150, 150).stroke_width(1));
     // Spokes every 45° give the eye the principal (0°, 90°) and diagonal directions.
     let spoke = |k: i32| {
         PathElement::new(vec![(0.0, 0.0), cartesian(f64::from(k) * PI / 4.0, r_max)], ring_style)
@@ -326,21 +336,15 @@ fn draw_polar_panel<DB: DrawingBackend>(
     chart.draw_series((0..8).map(spoke)).map_err(msg)?;
     let rings: Vec<f64> =
         (1..).map(|k| f64::from(k) * p.step).take_while(|&r| r <= r_max * (1.0 + 1e-9)).collect();
-    let on_frame = |r: f64| (r - r_max).abs() <= 1e-9 * r_max;
-    let ring = |r: f64, style| Circle::new((0.0, 0.0), px(r), style);
-    chart
-        .draw_series(
-            rings.iter().map(|&r| ring(r, if on_frame(r) { frame_style } else { ring_style })),
-        )
-        .map_err(msg)?;
-    // The frame ring at r_max shows the panel's extent when it is not itself a ring (fixed
-    // scales).
-    if !rings.last().is_some_and(|&r| on_frame(r)) {
-        chart.draw_series([ring(r_max, frame_style)]).map_err(msg)?;
-    }
+    // The outer radius is drawn as the frame, whether or not it is a ring (fixed scales).
+    let inner = rings.iter().filter(|&&r| (r - r_max).abs() > 1e-9 * r_max);
+    let circles = inner.map(|&r| (r, ring_style)).chain([(r_max, frame_style)]);
+    let circle =
+        |(r, style): (f64, ShapeStyle)| Circle::new((0.0, 0.0), (r * unit).round() as i32, style);
+    chart.draw_series(circles.map(circle)).map_err(msg)?;
 
-    // Curves: closed, clipped, and coloured light to dark in order. Two pixels at least:
-    // plotters' one-pixel bitmap lines come out dotted.
+    // Curves: closed, clipped, light to dark; two pixels at least, as plotters' one-pixel
+    // bitmap lines come out dotted. A single point is drawn as a dot.
     let stroke = (1.6 * s).round().max(2.0) as u32;
     for (curve, color) in p.curves.iter().zip(ramp_colors(p.curves.len())) {
         let closed: Vec<Option<(f64, f64)>> =
@@ -349,63 +353,33 @@ fn draw_polar_panel<DB: DrawingBackend>(
             chart.draw_series(LineSeries::new(piece, color.stroke_width(stroke))).map_err(msg)?;
         }
         if let [only] = curve[..] {
-            // A single point would otherwise be invisible.
             chart
                 .draw_series([Circle::new(only, stroke as i32 + 1, color.filled())])
                 .map_err(msg)?;
         }
     }
 
-    // Ring values along the 20° direction, where "8"-shaped fields along 90° leave room.
-    // Every ring is labelled when there are few; otherwise every second one from the outside,
-    // so that labels never crowd near the centre.
+    // Ring values along the 20° direction, where "8"-shaped fields along 90° leave room;
+    // every second one from the outside when there are many, so that they never crowd.
     let label_font = font((11.5 * s).max(10.0))
         .color(&RGBColor(90, 90, 90))
         .pos(Pos::new(HPos::Left, VPos::Bottom));
-    let every = if rings.len() > 4 { 2 } else { 1 };
-    let label = |r: f64| {
-        let text = tick_label(r, p.step, r_max);
-        EmptyElement::at(cartesian(20f64.to_radians(), r))
-            + Text::new(text, (2, 0), label_font.clone())
+    let label = |&r: &f64| {
+        let value = Text::new(tick_label(r, p.step, r_max), (2, 0), label_font.clone());
+        EmptyElement::at(cartesian(20f64.to_radians(), r)) + value
     };
-    chart.draw_series(rings.iter().rev().step_by(every).map(|&r| label(r))).map_err(msg)?;
-    for (deg, hpos, vpos) in [
-        (0, HPos::Left, VPos::Center),
-        (90, HPos::Center, VPos::Bottom),
-        (180, HPos::Right, VPos::Center),
-        (270, HPos::Center, VPos::Top),
+    let every = if rings.len() > 4 { 2 } else { 1 };
+    chart.draw_series(rings.iter().rev().step_by(every).map(label)).map_err(msg)?;
+    for (deg, anchor) in [
+        (0, (HPos::Left, VPos::Center)),
+        (90, (HPos::Center, VPos::Bottom)),
+        (180, (HPos::Right, VPos::Center)),
+        (270, (HPos::Center, VPos::Top)),
     ] {
         let (dx, dy) = cartesian(f64::from(deg).to_radians(), radius_px + off);
-        let at = ((cx + dx) as i32, (cy - dy) as i32);
-        area.draw_text(&format!("{deg}°"), &angle_font.pos(Pos::new(hpos, vpos)), at)
-            .map_err(msg)?;
+        text(area, &format!("{deg}°"), &angle_font, anchor, (cx + dx, cy - dy))?;
     }
     Ok(())
-}
-
-/// The colour key: a row of short strokes from the lightest to the darkest curve colour,
-/// followed by what the ramp means.
-fn draw_ramp_key<DB: DrawingBackend>(
-    area: &DrawingArea<DB, Shift>,
-    label: &str,
-    s: f64,
-) -> Result<(), String> {
-    let (w, h) = area.dim_in_pixel();
-    let (n, seg, gap) = (10, (22.0 * s) as i32, (3.0 * s) as i32);
-    let key_w = n * seg + (n - 1) * gap;
-    let text = format!("light → dark: {label}");
-    let text_font = font((14.0 * s).max(12.0));
-    let (tw, _) = text_size(area, &text, &text_font)?;
-    let x0 = (w as i32 - (key_w + (12.0 * s) as i32 + tw as i32)) / 2;
-    let y = h as i32 / 2;
-    let stroke = (4.0 * s).round().max(2.0) as u32;
-    for (i, c) in ramp_colors(n as usize).into_iter().enumerate() {
-        let x = x0 + i as i32 * (seg + gap);
-        area.draw(&PathElement::new(vec![(x, y), (x + seg, y)], c.stroke_width(stroke)))
-            .map_err(msg)?;
-    }
-    let at = (x0 + key_w + (12.0 * s) as i32, y);
-    area.draw_text(&text, &text_font.pos(Pos::new(HPos::Left, VPos::Center)), at).map_err(msg)
 }
 
 #[cfg(test)]
@@ -414,73 +388,13 @@ mod tests {
 
     #[test]
     fn polar_points_map_to_cartesian() {
-        let close =
-            |a: (f64, f64), b: (f64, f64)| (a.0 - b.0).abs() < 1e-12 && (a.1 - b.1).abs() < 1e-12;
-        assert!(close(cartesian(0.0, 2.0), (2.0, 0.0)));
-        assert!(close(cartesian(PI / 2.0, 2.0), (0.0, 2.0)));
+        let close = |a: (f64, f64), b: (f64, f64)| (a.0 - b.0).abs() + (a.1 - b.1).abs() < 1e-12;
+        assert!(
+            close(cartesian(0.0, 2.0), (2.0, 0.0)) && close(cartesian(PI / 2.0, 2.0), (0.0, 2.0))
+        );
         assert!(close(cartesian(3.0 * PI / 2.0, 3.0), (0.0, -3.0)));
         assert!(close(cartesian(PI / 4.0, 2f64.sqrt()), (1.0, 1.0)));
         // A negative radius points the other way.
         assert!(close(cartesian(0.0, -1.0), (-1.0, 0.0)));
-    }
-
-    fn eight(n: usize, a: f64, b: f64) -> Vec<(f64, f64)> {
-        (0..n)
-            .map(|k| 2.0 * PI * k as f64 / n as f64)
-            .map(|t| (t, a + b * t.sin().powi(2)))
-            .collect()
-    }
-
-    #[test]
-    fn a_noted_panel_may_be_empty_but_not_every_panel() {
-        let grid = PolarGrid::new("t", 1, 2)
-            .panel(PolarPanel::new("a").note("not reached"))
-            .panel(PolarPanel::new("b").curve(eight(72, 1.0, 1.0)));
-        let p = grid.prepare().unwrap();
-        assert!(p.panels[0].curves.is_empty());
-        assert!((p.panels[1].r_max - 2.0).abs() < 1e-12, "the note does not set the scale");
-        assert!(grid.to_svg_string().unwrap().contains("not reached"));
-        let only_notes = PolarGrid::new("t", 1, 1).panel(PolarPanel::new("a").note("n"));
-        assert!(matches!(only_notes.prepare().err().unwrap(), ReportError::EmptyFigure { .. }));
-    }
-
-    #[test]
-    fn common_scale_is_the_largest_radius_of_all_panels() {
-        let grid = PolarGrid::new("t", 1, 2)
-            .panel(PolarPanel::new("a").curve(eight(72, 1.0, 1.0)))
-            .panel(PolarPanel::new("b").curve(eight(72, 1.0, 4.0)));
-        let p = grid.prepare().unwrap();
-        assert!((p.panels[0].r_max - 5.0).abs() < 1e-12 && (p.panels[1].r_max - 5.0).abs() < 1e-12);
-        let p = grid.radial_scale(RadialScale::PerPanel).prepare().unwrap();
-        assert!((p.panels[0].r_max - 2.0).abs() < 1e-12);
-    }
-
-    #[test]
-    fn empty_curves_panels_and_grids_are_errors() {
-        let g = PolarGrid::new("Fig. 12", 1, 1).panel(PolarPanel::new("a").curve(vec![]));
-        let err = g.prepare().err().unwrap();
-        assert!(matches!(err, ReportError::InvalidData { .. }), "{err}");
-        let g = PolarGrid::new("Fig. 12", 1, 1).panel(PolarPanel::new("a"));
-        assert!(matches!(g.prepare().err().unwrap(), ReportError::EmptyFigure { .. }));
-        let g = PolarGrid::new("Fig. 12", 1, 1)
-            .panel(PolarPanel::new("a").curve(vec![(f64::NAN, 1.0), (0.0, f64::INFINITY)]));
-        let err = g.prepare().err().unwrap();
-        assert!(err.to_string().contains("Fig. 12"), "{err}");
-        assert!(matches!(err, ReportError::EmptyFigure { .. }));
-        assert!(PolarGrid::new("Fig. 12", 2, 2).prepare().is_err());
-        let g = PolarGrid::new("Fig. 12", 1, 1).radial_scale(RadialScale::Fixed(f64::NAN));
-        assert!(g.panel(PolarPanel::new("a").curve(eight(4, 1.0, 1.0))).prepare().is_err());
-    }
-
-    #[test]
-    fn outer_radius_is_rounded_up_to_a_ring() {
-        assert_eq!(outer_radius(1.0).0, 1.0);
-        assert!((outer_radius(1.44).0 - 1.5).abs() < 1e-12);
-        assert!((outer_radius(3.3e5).0 - 4e5).abs() < 1e-6);
-        assert!((outer_radius(5.0).1 - 1.0).abs() < 1e-12);
-        assert_eq!(outer_radius(0.0).0, 1.0);
-        // Ring labels use the digits of the step.
-        assert_eq!(tick_label(0.5, ring_step(1.44), 1.5), "0.5");
-        assert_eq!(tick_label(2e5, ring_step(3.3e5), 4e5), "2e5");
     }
 }

@@ -4,6 +4,7 @@
 //! Markdown viewer. Images are linked by paths relative to the page, so that a folder holding
 //! the page and its figures can be moved or published as a whole.
 
+use std::fmt::Write as _;
 use std::path::{Component, Path, PathBuf};
 
 use crate::error::{ReportError, Result};
@@ -213,25 +214,18 @@ impl MarkdownReport {
     fn render(&self, page_dir: Option<&Path>) -> String {
         let mut out = format!("# {}\n", self.title.trim());
         for block in &self.blocks {
-            out.push('\n');
-            match block {
+            // Writing to a String cannot fail.
+            let _ = match block {
                 Block::Heading(level, text) => {
-                    out.push_str(&format!("{} {}\n", "#".repeat(usize::from(*level)), text.trim()));
+                    writeln!(out, "\n{} {}", "#".repeat(usize::from(*level)), text.trim())
                 }
-                Block::Paragraph(text) => {
-                    out.push_str(text.trim_end());
-                    out.push('\n');
-                }
-                Block::Table(t) => out.push_str(&t.to_markdown()),
+                Block::Paragraph(text) => writeln!(out, "\n{}", text.trim_end()),
+                Block::Table(t) => write!(out, "\n{}", t.to_markdown()),
                 Block::Image { alt, path } => {
-                    let shown = relative_to(path, page_dir);
-                    out.push_str(&format!(
-                        "![{}]({})\n",
-                        alt.replace(['[', ']'], ""),
-                        url_path(&shown)
-                    ));
+                    let url = url_path(&relative_to(path, page_dir));
+                    writeln!(out, "\n![{}]({url})", alt.replace(['[', ']'], ""))
                 }
-            }
+            };
         }
         out
     }
@@ -260,54 +254,4 @@ fn url_path(path: &Path) -> String {
         })
         .collect();
     parts.join("/").replace(' ', "%20").replace('(', "%28").replace(')', "%29")
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn significant_digits_follow_percent_g() {
-        assert_eq!(format_significant(22.5, 3), "22.5");
-        assert_eq!(format_significant(0.15, 3), "0.150");
-        assert_eq!(format_significant(9.996, 3), "10.0");
-        assert_eq!(format_significant(1500.0, 3), "1.50e3");
-        assert_eq!(format_significant(-0.000123456, 2), "-0.00012");
-        assert_eq!(format_significant(0.0000123456, 2), "1.2e-5");
-        assert_eq!(format_significant(0.0, 3), "0.00");
-        assert_eq!(format_significant(f64::NAN, 3), "NaN");
-        assert_eq!(format_significant(f64::NEG_INFINITY, 3), "-inf");
-        assert_eq!(format_significant(7.0, 0), "7");
-    }
-
-    #[test]
-    fn page_has_title_table_and_relative_images() {
-        let mut page = MarkdownReport::new("Run");
-        let t = KeyTable::new(["specimen", "K0"])
-            .significant_digits(2)
-            .row([Cell::from("a|b"), Cell::from(0.1534)])
-            .unwrap();
-        page.heading(2, "Numbers").paragraph("Text.").table(t).image("Fig. 3", "figs/fig 3.png");
-        let md = page.to_markdown();
-        assert!(md.starts_with("# Run\n"));
-        assert!(md.contains("## Numbers\n"));
-        assert!(md.contains("| specimen | K0 |\n| --- | ---: |\n| a\\|b | 0.15 |\n"), "{md}");
-        assert!(md.contains("![Fig. 3](figs/fig%203.png)"), "{md}");
-    }
-
-    #[test]
-    fn absolute_images_inside_the_page_folder_become_relative() {
-        let dir = std::path::absolute("/tmp/page").unwrap();
-        assert_eq!(relative_to(&dir.join("f.png"), Some(&dir)), Path::new("f.png"));
-        assert_eq!(
-            relative_to(Path::new("/elsewhere/f.png"), Some(&dir)),
-            Path::new("/elsewhere/f.png")
-        );
-    }
-
-    #[test]
-    fn rows_of_the_wrong_width_are_rejected() {
-        let mut t = KeyTable::new(["a", "b"]);
-        assert!(matches!(t.push_row([Cell::from(1.0)]), Err(ReportError::InvalidData { .. })));
-    }
 }

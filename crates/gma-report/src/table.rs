@@ -1,10 +1,8 @@
 //! CSV tables of named columns: numbers written so that they read back bit for bit, and labels.
 //!
-//! Column names should carry their unit (`sigma22_MPa`, `S22_N_per_m`, `theta_deg`); the table
-//! does not interpret them. A table is built column by column ([`Table::numbers`],
-//! [`Table::labels`]) or declared and then filled row by row ([`Table::with_columns`],
-//! [`Table::push_row`]); both can be mixed as long as the columns end up the same length, which
-//! is checked when the table is written.
+//! Column names should carry their unit (`sigma22_MPa`, `theta_deg`). A table is built column
+//! by column ([`Table::numbers`], [`Table::labels`]) or declared and filled row by row
+//! ([`Table::with_columns`], [`Table::push_row`]); the column lengths are checked on writing.
 
 use std::collections::HashSet;
 use std::fs::File;
@@ -24,17 +22,11 @@ pub enum ColumnData {
 }
 
 impl ColumnData {
-    /// The number of cells.
-    pub fn len(&self) -> usize {
+    fn len(&self) -> usize {
         match self {
             ColumnData::Numbers(v) => v.len(),
             ColumnData::Labels(v) => v.len(),
         }
-    }
-
-    /// Whether the column has no cell.
-    pub fn is_empty(&self) -> bool {
-        self.len() == 0
     }
 }
 
@@ -172,16 +164,6 @@ impl Table {
         Ok(())
     }
 
-    /// The columns, in order.
-    pub fn columns(&self) -> &[Column] {
-        &self.columns
-    }
-
-    /// The column names, in order.
-    pub fn column_names(&self) -> Vec<&str> {
-        self.columns.iter().map(|c| c.name.as_str()).collect()
-    }
-
     /// The number of rows.
     ///
     /// # Errors
@@ -268,43 +250,4 @@ pub fn format_number(x: f64) -> String {
     }
     let a = x.abs();
     if a == 0.0 || (1e-5..1e16).contains(&a) { format!("{x}") } else { format!("{x:e}") }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn numbers_are_formatted_short_and_exact() {
-        assert_eq!(format_number(22.5), "22.5");
-        assert_eq!(format_number(0.1), "0.1");
-        assert_eq!(format_number(1e-300), "1e-300");
-        assert_eq!(format_number(-0.0), "-0");
-        assert_eq!(format_number(f64::NAN), "");
-        assert_eq!(format_number(f64::NEG_INFINITY), "");
-        for x in [1e-300, 5e-324, f64::MAX, 1.0 / 3.0, -2.5e17, 123456.789e-12] {
-            assert_eq!(format_number(x).parse::<f64>().unwrap().to_bits(), x.to_bits());
-        }
-    }
-
-    #[test]
-    fn rows_of_the_wrong_width_or_kind_are_rejected() {
-        let mut t = Table::with_columns([Column::number("G"), Column::label("stage")]);
-        t.push_row([Value::from(0.0), "loading".into()]).unwrap();
-        assert!(matches!(t.push_row([Value::from(1.0)]), Err(ReportError::InvalidData { .. })));
-        let err = t.push_row([Value::from(1.0), Value::from(2.0)]).unwrap_err();
-        assert!(err.to_string().contains("\"stage\""), "{err}");
-        assert_eq!(t.n_rows().unwrap(), 1);
-    }
-
-    #[test]
-    fn unequal_duplicate_or_missing_columns_are_errors() {
-        let t = Table::new().numbers("G", vec![0.0, 0.1]).numbers("sigma22_MPa", vec![1.0]);
-        let err = t.n_rows().unwrap_err();
-        assert!(err.to_string().contains("sigma22_MPa"), "{err}");
-        let t = Table::new().numbers("G", vec![0.0]).numbers("G", vec![1.0]);
-        assert!(matches!(t.n_rows(), Err(ReportError::InvalidData { .. })));
-        assert!(Table::new().n_rows().is_err());
-        assert!(Table::new().numbers("", vec![1.0]).n_rows().is_err());
-    }
 }

@@ -4,8 +4,9 @@ use std::f64::consts::PI;
 use std::path::{Path, PathBuf};
 
 use gma_report::{
-    Axis, Cell, Column, KeyTable, LineFigure, LinePanel, MarkdownReport, Marker, PolarGrid,
-    PolarPanel, RadialScale, ReportError, Series, Table, Value, write_json,
+    Axis, Cell, Column, FigureFiles, KeyTable, LineFigure, LinePanel, MarkdownReport, Marker,
+    PolarGrid, PolarPanel, RadialScale, ReportError, Series, Table, Value, format_number,
+    format_significant, write_json,
 };
 
 /// A fresh directory for one test, so that tests running in parallel never share files;
@@ -226,4 +227,237 @@ fn report_page_and_json_are_written() {
     let json: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("params.json")).unwrap()).unwrap();
     assert_eq!(json["k_c"], 1.5e6);
+}
+
+// Behaviour of the public API in memory: number formats, tables, pages, paths, figure errors.
+
+#[test]
+fn numbers_are_formatted_short_and_exact() {
+    assert_eq!(format_number(22.5), "22.5");
+    assert_eq!(format_number(0.1), "0.1");
+    assert_eq!(format_number(1e-300), "1e-300");
+    assert_eq!(format_number(-0.0), "-0");
+    assert_eq!(format_number(f64::NAN), "");
+    assert_eq!(format_number(f64::NEG_INFINITY), "");
+    for x in [1e-300, 5e-324, f64::MAX, 1.0 / 3.0, -2.5e17, 123456.789e-12] {
+        assert_eq!(format_number(x).parse::<f64>().unwrap().to_bits(), x.to_bits());
+    }
+}
+
+#[test]
+fn rows_of_the_wrong_width_or_kind_are_rejected() {
+    let mut t = Table::with_columns([Column::number("G"), Column::label("stage")]);
+    t.push_row([Value::from(0.0), "loading".into()]).unwrap();
+    assert!(matches!(t.push_row([Value::from(1.0)]), Err(ReportError::InvalidData { .. })));
+    let err = t.push_row([Value::from(1.0), Value::from(2.0)]).unwrap_err();
+    assert!(err.to_string().contains("\"stage\""), "{err}");
+    assert_eq!(t.n_rows().unwrap(), 1);
+    let mut k = KeyTable::new(["a", "b"]);
+    assert!(matches!(k.push_row([Cell::from(1.0)]), Err(ReportError::InvalidData { .. })));
+}
+
+#[test]
+fn unequal_duplicate_or_missing_columns_are_errors() {
+    let t = Table::new().numbers("G", vec![0.0, 0.1]).numbers("sigma22_MPa", vec![1.0]);
+    let err = t.n_rows().unwrap_err();
+    assert!(err.to_string().contains("sigma22_MPa"), "{err}");
+    let t = Table::new().numbers("G", vec![0.0]).numbers("G", vec![1.0]);
+    assert!(matches!(t.n_rows(), Err(ReportError::InvalidData { .. })));
+    assert!(Table::new().n_rows().is_err());
+    assert!(Table::new().numbers("", vec![1.0]).n_rows().is_err());
+}
+
+#[test]
+fn significant_digits_follow_percent_g() {
+    assert_eq!(format_significant(22.5, 3), "22.5");
+    assert_eq!(format_significant(0.15, 3), "0.150");
+    assert_eq!(format_significant(9.996, 3), "10.0");
+    assert_eq!(format_significant(1500.0, 3), "1.50e3");
+    assert_eq!(format_significant(-0.000123456, 2), "-0.00012");
+    assert_eq!(format_significant(0.0000123456, 2), "1.2e-5");
+    assert_eq!(format_significant(0.0, 3), "0.00");
+    assert_eq!(format_significant(f64::NAN, 3), "NaN");
+    assert_eq!(format_significant(f64::NEG_INFINITY, 3), "-inf");
+    assert_eq!(format_significant(7.0, 0), "7");
+}
+
+#[test]
+fn page_has_title_table_and_relative_images() {
+    let mut page = MarkdownReport::new("Run");
+    let t = KeyTable::new(["specimen", "K0"])
+        .significant_digits(2)
+        .row([Cell::from("a|b"), Cell::from(0.1534)])
+        .unwrap();
+    page.heading(2, "Numbers").paragraph("Text.").table(t).image("Fig. 3", "figs/fig 3.png");
+    let md = page.to_markdown();
+    assert!(md.starts_with("# Run\n"));
+    assert!(md.contains("## Numbers\n"));
+    assert!(md.contains("| specimen | K0 |\n| --- | ---: |\n| a\\|b | 0.15 |\n"), "{md}");
+    assert!(md.contains("![Fig. 3](figs/fig%203.png)"), "{md}");
+}
+
+#[test]
+fn absolute_images_become_relative_only_inside_the_page_folder() {
+    let dir = scratch("page");
+    let mut page = MarkdownReport::new("Run");
+    page.image("inside", std::path::absolute(dir.join("f.png")).unwrap());
+    page.image("outside", "/elsewhere/f.png");
+    page.write(dir.join("page.md")).unwrap();
+    let md = std::fs::read_to_string(dir.join("page.md")).unwrap();
+    assert!(md.contains("![inside](f.png)") && md.contains("![outside](/elsewhere/f.png)"), "{md}");
+}
+
+#[test]
+fn figure_paths_get_both_extensions_once() {
+    let f = FigureFiles::from_stem("out/fig3");
+    assert_eq!(f.svg, Path::new("out/fig3.svg"));
+    assert_eq!(f.png, Path::new("out/fig3.png"));
+    assert_eq!(FigureFiles::from_stem("out/fig3.PNG").svg, Path::new("out/fig3.svg"));
+    assert_eq!(FigureFiles::from_stem("fig_0.5").png, Path::new("fig_0.5.png"));
+}
+
+fn log_panel(series: Vec<Series>) -> LinePanel {
+    let mut p = LinePanel::new("Fig. T", Axis::log10("σ22 (MPa)"), Axis::linear("e (–)"));
+    p.series = series;
+    p
+}
+
+#[test]
+fn bad_series_grids_and_ranges_are_errors_naming_them() {
+    let err = LineFigure::single(log_panel(vec![Series::new("loose", vec![])])).to_svg_string();
+    let err = err.unwrap_err();
+    assert!(matches!(err, ReportError::InvalidData { .. }) && err.to_string().contains("loose"));
+    // Every x is non-positive, so nothing can be shown on the log axis.
+    let s = Series::new("dense", vec![(0.0, 1.0), (-1.0, 2.0), (f64::NAN, 3.0)]);
+    let err = LineFigure::single(log_panel(vec![s])).to_svg_string().unwrap_err();
+    assert!(matches!(err, ReportError::EmptyFigure { ref figure, .. } if figure == "Fig. T"));
+    let err = LineFigure::grid("Fig. 7", 1, 3).to_svg_string().unwrap_err();
+    assert!(matches!(err, ReportError::EmptyFigure { .. }));
+    let s = Series::new("a", vec![(1.0, 1.0), (2.0, 2.0)]);
+    let fig =
+        LineFigure::grid("g", 1, 1).panel(log_panel(vec![s.clone()])).panel(log_panel(vec![s]));
+    assert!(matches!(fig.to_svg_string(), Err(ReportError::InvalidData { .. })));
+    let huge = Series::new("huge", vec![(1.0, -1e308), (2.0, 1e308)]);
+    let err = LineFigure::single(log_panel(vec![huge])).to_svg_string().unwrap_err();
+    assert!(err.to_string().contains("Fig. T"), "{err}");
+}
+
+#[test]
+fn series_skipped_entirely_stays_in_the_legend() {
+    let good = Series::new("good", vec![(1.0, 1.0), (10.0, 2.0)]);
+    let bad = Series::new("bad", vec![(-1.0, 1.0)]);
+    let svg = LineFigure::single(log_panel(vec![good, bad])).to_svg_string().unwrap();
+    assert!(svg.contains("bad (nothing to draw)"));
+}
+
+#[test]
+fn every_marker_and_line_kind_draws_on_every_scale_pair() {
+    let markers = [Marker::None, Marker::Circle, Marker::Square, Marker::Triangle, Marker::Cross];
+    let axis = |log: bool| if log { Axis::log10("a") } else { Axis::linear("a") };
+    for (x_log, y_log) in [(false, false), (false, true), (true, false), (true, true)] {
+        let mut p = LinePanel::new("all", axis(x_log), axis(y_log));
+        for (k, &m) in markers.iter().enumerate() {
+            let pts: Vec<(f64, f64)> =
+                (1..=5).map(|i| (f64::from(i), f64::from(i) * (k as f64 + 1.0))).collect();
+            p.push(Series::new(format!("s{k}"), pts.clone()).with_markers(m));
+            p.push(Series::new(format!("d{k}"), pts).dashed().markers_only(m));
+        }
+        let svg = LineFigure::single(p).to_svg_string().unwrap();
+        assert!(svg.contains("\ns4\n") && svg.contains("\nd4\n"));
+    }
+}
+
+#[test]
+fn empty_curves_panels_and_grids_are_errors() {
+    let one = |panel: PolarPanel| PolarGrid::new("Fig. 12", 1, 1).panel(panel).to_svg_string();
+    let err = one(PolarPanel::new("a").curve(vec![])).unwrap_err();
+    assert!(matches!(err, ReportError::InvalidData { .. }), "{err}");
+    assert!(matches!(one(PolarPanel::new("a")), Err(ReportError::EmptyFigure { .. })));
+    let err = one(PolarPanel::new("a").curve(vec![(f64::NAN, 1.0), (0.0, f64::INFINITY)]));
+    let err = err.unwrap_err();
+    assert!(err.to_string().contains("Fig. 12"), "{err}");
+    assert!(matches!(err, ReportError::EmptyFigure { .. }));
+    assert!(PolarGrid::new("Fig. 12", 2, 2).to_svg_string().is_err());
+    let fixed = PolarGrid::new("Fig. 12", 1, 1).radial_scale(RadialScale::Fixed(f64::NAN));
+    let curve = vec![(0.0, 1.0), (PI, 1.0)];
+    assert!(fixed.panel(PolarPanel::new("a").curve(curve)).to_svg_string().is_err());
+}
+
+/// The texts of an SVG document written by plotters (each on a line of its own).
+fn texts(svg: &str) -> Vec<&str> {
+    svg.split("<text")
+        .skip(1)
+        .filter_map(|t| t.split_once(">\n")?.1.split_once("\n</text>").map(|(s, _)| s))
+        .collect()
+}
+
+fn labels_of(panel: LinePanel) -> Vec<String> {
+    let svg = LineFigure::single(panel).to_svg_string().unwrap();
+    texts(&svg).into_iter().map(str::to_owned).collect()
+}
+
+#[test]
+fn ticks_are_labelled_with_the_digits_of_the_step_or_by_decade() {
+    let pts = vec![(0.0, 1e-4), (0.1, 10.0)];
+    let labels = labels_of(
+        LinePanel::new("t", Axis::linear("G"), Axis::log10("s")).series(Series::new("a", pts)),
+    );
+    for label in ["0.00", "0.02", "0.10", "1e-4", "0.001", "0.01", "0.1", "1", "10"] {
+        assert!(labels.iter().any(|l| l == label), "{label} not in {labels:?}");
+    }
+    let pts = vec![(0.0, 0.0), (1.0, 2e6)];
+    let labels = labels_of(
+        LinePanel::new("t", Axis::linear("G"), Axis::linear("S")).series(Series::new("a", pts)),
+    );
+    for label in ["0", "5e5", "1e6", "1.5e6", "2e6"] {
+        assert!(labels.iter().any(|l| l == label), "{label} not in {labels:?}");
+    }
+}
+
+#[test]
+fn automatic_range_fits_the_points_inside_a_fixed_range() {
+    // With x fixed to [1, 10], y fits 1 and 2 and ignores the 50 reached at x = 100.
+    let s = Series::new("a", vec![(1.0, 1.0), (10.0, 2.0), (100.0, 50.0)]);
+    let x = Axis::log10("x").with_range(1.0, 10.0);
+    let labels = labels_of(LinePanel::new("t", x, Axis::linear("y")).series(s));
+    assert!(labels.iter().any(|l| l == "2.0") && !labels.iter().any(|l| l == "50" || l == "10.0"));
+}
+
+#[test]
+fn isolated_points_of_a_line_are_drawn_as_dots() {
+    let circles = |s: Series| {
+        let p = LinePanel::new("t", Axis::log10("x"), Axis::linear("y")).series(s);
+        LineFigure::single(p).to_svg_string().unwrap().matches("<circle").count()
+    };
+    // Two points lose both neighbours to skipped (non-positive) x values.
+    let gaps = vec![(1.0, 0.0), (-1.0, 0.0), (2.0, 1.0), (0.0, 1.0), (3.0, 2.0), (4.0, 3.0)];
+    assert_eq!(circles(Series::new("gaps", gaps)), 2);
+    assert_eq!(circles(Series::new("first step", vec![(1.0, 1.0)])), 1);
+    let crossed = Series::new("first step", vec![(1.0, 1.0)]).with_markers(Marker::Cross);
+    assert_eq!(circles(crossed), 0);
+}
+
+/// The ring labels of a one-row polar grid, as drawn.
+fn ring_labels(scale: RadialScale, radii: &[f64]) -> Vec<String> {
+    let mut grid = PolarGrid::new("t", 1, radii.len() + 1).radial_scale(scale);
+    grid = grid.panel(PolarPanel::new("skipped").note("not reached"));
+    for &r in radii {
+        let circle: Vec<(f64, f64)> = (0..36).map(|k| (f64::from(k) * PI / 18.0, r)).collect();
+        grid = grid.panel(PolarPanel::new("p").curve(circle));
+    }
+    let svg = grid.to_svg_string().unwrap();
+    let numeric = |t: &&str| t.parse::<f64>().is_ok();
+    texts(&svg).into_iter().filter(numeric).map(str::to_owned).collect()
+}
+
+#[test]
+fn rings_end_at_a_round_value_on_a_common_or_per_panel_scale() {
+    assert_eq!(ring_labels(RadialScale::PerPanel, &[1.44]), ["1.5", "1.0", "0.5"]);
+    assert_eq!(ring_labels(RadialScale::PerPanel, &[3.3e5]), ["4e5", "3e5", "2e5", "1e5"]);
+    // A field that is zero everywhere gets a unit scale; five rings are labelled every second.
+    assert_eq!(ring_labels(RadialScale::PerPanel, &[0.0]), ["1.0", "0.6", "0.2"]);
+    // The noted panel does not set the scale; the common one is the largest radius.
+    assert_eq!(ring_labels(RadialScale::Common, &[2.0, 5.0]), ["5", "3", "1", "5", "3", "1"]);
+    let per_panel = ring_labels(RadialScale::PerPanel, &[2.0, 5.0]);
+    assert_eq!(per_panel, ["2.0", "1.5", "1.0", "0.5", "5", "3", "1"]);
 }
