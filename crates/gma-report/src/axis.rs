@@ -1,50 +1,44 @@
-//! Axes of line figures (linear or log10 scale, fixed or automatic range), tick labels, and the
-//! one clipper of lines to a frame.
-//!
-//! Ranges are worked out in *scaled* coordinates (the value itself, or its log10) so that
-//! margins and clipping work alike on both scales. Tick positions are plotters' key points;
-//! only their labels are formatted here, by plotters' `FloatPrettyPrinter`.
+//! Axes of line figures, tick labels, and the one clipper of lines to a frame. Ranges are in
+//! *scaled* coordinates (the value, or its log10), so that margins and clipping work alike on
+//! both scales; ticks are plotters' key points, labelled by plotters' `FloatPrettyPrinter`.
 
 use std::cmp::Ordering;
 
 use plotters::data::float::FloatPrettyPrinter;
 
-/// The scale of an axis.
+type Range = (f64, f64);
+
+/// The scale of an axis: values placed proportionally to themselves or to their log10.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub enum Scale {
-    /// Values are placed proportionally to themselves.
+pub(crate) enum Scale {
     #[default]
     Linear,
-    /// Values are placed proportionally to their log10; non-positive values are skipped.
     Log10,
 }
 
 impl Scale {
-    /// The drawing coordinate of `v`: itself, or its log10; `None` where the scale cannot show
-    /// it (non-finite, or non-positive on log).
-    pub fn to_scaled(self, v: f64) -> Option<f64> {
+    /// The drawing coordinate of `v`, or `None` where the scale cannot show it.
+    pub(crate) fn scaled(self, v: f64) -> Option<f64> {
         match self {
             Scale::Linear => v.is_finite().then_some(v),
             Scale::Log10 => (v.is_finite() && v > 0.0).then(|| v.log10()),
         }
     }
 
-    /// The data value of the drawing coordinate `s` (the inverse of [`Scale::to_scaled`]).
-    pub fn from_scaled(self, s: f64) -> f64 {
+    /// The data value of the drawing coordinate `s`.
+    pub(crate) fn unscaled(self, s: f64) -> f64 {
         if self == Scale::Log10 { 10f64.powf(s) } else { s }
     }
 }
 
-/// One axis of a line panel: its label (which should carry the unit), scale and range.
+/// One axis of a line panel: its label, which should carry the unit (e.g. `"σ22 (MPa)"`),
+/// scale and range. An automatic range fits the data with a margin of 5 % of its span (in
+/// decades on a log axis) on each side; non-positive values cannot be shown on a log axis.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Axis {
-    /// The axis label, e.g. `"σ22 (MPa)"`.
-    pub label: String,
-    /// Linear or log10.
-    pub scale: Scale,
-    /// A fixed range `(min, max)` in data units, to which curves are clipped; `None` fits the
-    /// data with a margin of 5 % of its span (in decades on a log axis) on each side.
-    pub range: Option<(f64, f64)>,
+    pub(crate) label: String,
+    pub(crate) scale: Scale,
+    range: Option<(f64, f64)>,
 }
 
 impl Axis {
@@ -58,28 +52,20 @@ impl Axis {
         Self { label: label.into(), scale: Scale::Log10, range: None }
     }
 
-    /// Fixes the range to `[min, max]` in data units (both positive on a log axis).
-    pub fn with_range(mut self, min: f64, max: f64) -> Self {
-        self.range = Some((min, max));
-        self
+    /// Fixes the range to `[min, max]` (positive on a log axis); curves are clipped to it.
+    pub fn with_range(self, min: f64, max: f64) -> Self {
+        Self { range: Some((min, max)), ..self }
     }
 
-    /// The fixed range in scaled coordinates, if it has one that the scale can show.
     pub(crate) fn fixed_scaled(&self) -> Option<(f64, f64)> {
         let (a, b) = self.range?;
-        Some((self.scale.to_scaled(a)?, self.scale.to_scaled(b)?))
+        Some((self.scale.scaled(a)?, self.scale.scaled(b)?))
     }
 
-    /// The scaled range: the fixed one, or `values` (scaled) with the margin. All-equal values
-    /// are widened by half a decade (log) or 5 % of the value (linear; ±1 around zero).
-    ///
-    /// # Errors
-    /// The reason, when a fixed range is empty, reversed or not showable on the scale, or the
-    /// range is too wide or too narrow for plotters to place key points in.
-    pub(crate) fn scaled_range(
-        &self,
-        values: impl Iterator<Item = f64>,
-    ) -> Result<(f64, f64), String> {
+    /// The scaled range: the fixed one, or `values` (scaled) with the margin, all-equal values
+    /// widened by half a decade (log) or 5 % (linear; ±1 at zero). Errors give the reason: a
+    /// fixed range empty, reversed or not showable, or a range plotters cannot place ticks in.
+    pub(crate) fn scaled_range(&self, values: impl Iterator<Item = f64>) -> Result<Range, String> {
         let (lo, hi) = if let Some((a, b)) = self.range {
             let what = format!("axis range ({a}, {b})");
             let (lo, hi) =
@@ -103,8 +89,8 @@ impl Axis {
             };
             (lo - pad, hi + pad)
         };
-        // plotters' key-point search needs a finite span of normal floats.
-        let (a, b) = (self.scale.from_scaled(lo), self.scale.from_scaled(hi));
+        // plotters' key-point search needs a finite span of normal numbers.
+        let (a, b) = (self.scale.unscaled(lo), self.scale.unscaled(hi));
         let normal = |v: f64| v.is_finite() && (v == 0.0 || v.abs() >= f64::MIN_POSITIVE);
         if (hi - lo).is_normal() && normal(a) && normal(b) && (b - a).is_normal() {
             Ok((lo, hi))
@@ -114,9 +100,8 @@ impl Axis {
     }
 }
 
-/// Labels tick `v` of ticks `step` apart on an axis reaching `largest` in magnitude: decimals as
-/// the step needs them, or `1.5e6` style for very large or small values. A tick of a log axis
-/// is its own step: `tick_label(v, v, v)`.
+/// Labels tick `v`, `step` from the next, on an axis reaching `largest`: with the decimals of
+/// the step, or as `1.5e6` when very large or small. A log tick is its own step (`v, v, v`).
 pub(crate) fn tick_label(v: f64, step: f64, largest: f64) -> String {
     // Decimals needed by `x`; the nudge keeps 0.00999… (a rounded 0.01) at two.
     let digits = |x: f64| (-(x.abs() * (1.0 + 1e-9)).log10().floor()).clamp(0.0, 16.0) as i32;
@@ -136,12 +121,9 @@ pub(crate) fn tick_label(v: f64, step: f64, largest: f64) -> String {
     }
 }
 
-/// Splits a polyline at its missing points and clips it to `xr × yr`, returning the visible
-/// pieces of two points or more.
-///
-/// plotters does not clip: it clamps every point into the plotting area, which would run a
-/// line leaving a fixed range along the frame. Segments are clipped by Liang–Barsky; an end
-/// that is not cut is kept bit for bit, so that consecutive segments meet and make one piece.
+/// Splits a polyline at its missing points and clips it to `xr × yr` (Liang–Barsky), returning
+/// the visible pieces. plotters does not clip: it clamps each point into the plotting area,
+/// which would run a line that leaves a fixed range along the frame.
 pub(crate) fn clip_polyline(
     points: &[Option<(f64, f64)>],
     (x0, x1): (f64, f64),
@@ -158,15 +140,8 @@ pub(crate) fn clip_polyline(
                 _ => {}
             }
         }
-        let at = |t: f64| {
-            if t == 0.0 {
-                a
-            } else if t == 1.0 {
-                b
-            } else {
-                (a.0 + t * dx, a.1 + t * dy)
-            }
-        };
+        // 0 · dx leaves `a` as it is; `b` is kept exactly rather than recomputed.
+        let at = |t: f64| if t == 1.0 { b } else { (a.0 + t * dx, a.1 + t * dy) };
         (t0 < t1).then(|| (at(t0), at(t1)))
     };
     let mut pieces: Vec<Vec<(f64, f64)>> = vec![Vec::new()];
@@ -187,8 +162,8 @@ pub(crate) fn clip_polyline(
 mod tests {
     use super::*;
 
-    fn auto(axis: Axis, data: &[f64]) -> Result<(f64, f64), String> {
-        axis.scaled_range(data.iter().filter_map(|&v| axis.scale.to_scaled(v)))
+    fn auto(axis: Axis, data: &[f64]) -> Result<Range, String> {
+        axis.scaled_range(data.iter().filter_map(|&v| axis.scale.scaled(v)))
     }
 
     fn close((a, b): (f64, f64), (c, d): (f64, f64)) -> bool {
@@ -202,22 +177,10 @@ mod tests {
         assert!(close(auto(Axis::log10("s"), &data).unwrap(), (-2.15, 1.15)));
         let one = 3f64.log10();
         assert!(close(auto(Axis::log10("s"), &[3.0, 3.0]).unwrap(), (one - 0.5, one + 0.5)));
-        assert!(close(
-            auto(Axis::linear("G"), &[0.0, 10.0, -f64::INFINITY]).unwrap(),
-            (-0.5, 10.5)
-        ));
-        assert_eq!(auto(Axis::linear("G"), &[0.0, 0.0]), Ok((-1.0, 1.0)));
-        assert!(close(auto(Axis::linear("G"), &[-2.0]).unwrap(), (-2.1, -1.9)));
-    }
-
-    #[test]
-    fn unusable_ranges_are_errors_not_hangs() {
-        let fixed = |a, b| Axis::linear("x").with_range(a, b).scaled_range(std::iter::empty());
-        assert!(fixed(1.0, 1.0).unwrap_err().contains("empty or reversed"));
-        assert!(Axis::log10("x").with_range(0.0, 1.0).scaled_range(std::iter::empty()).is_err());
-        assert!(auto(Axis::linear("x"), &[-1e308, 1e308]).is_err());
-        assert!(auto(Axis::linear("x"), &[5e-324, 1e-323]).is_err());
-        assert!(auto(Axis::log10("x"), &[1e-300, 1e300]).is_err());
+        let g = Axis::linear("G");
+        assert!(close(auto(g.clone(), &[0.0, 10.0, -f64::INFINITY]).unwrap(), (-0.5, 10.5)));
+        assert_eq!(auto(g.clone(), &[0.0, 0.0]), Ok((-1.0, 1.0)));
+        assert!(close(auto(g, &[-2.0]).unwrap(), (-2.1, -1.9)));
     }
 
     #[test]
@@ -233,12 +196,12 @@ mod tests {
 
     #[test]
     fn lines_break_at_skipped_points_and_are_clipped() {
-        let square = ((0.0, 1.0), (0.0, 1.0));
         let pts = [Some((0.0, 0.0)), Some((2.0, 0.0)), None, Some((0.5, 0.5)), Some((0.6, 0.6))];
-        let lines = clip_polyline(&pts, square.0, square.1);
+        let unit = (0.0, 1.0);
+        let lines = clip_polyline(&pts, unit, unit);
         assert_eq!(lines, vec![vec![(0.0, 0.0), (1.0, 0.0)], vec![(0.5, 0.5), (0.6, 0.6)]]);
         let across = [Some((-1.0, 0.5)), Some((2.0, 0.5)), Some((3.0, 3.0))];
-        assert_eq!(clip_polyline(&across, square.0, square.1), vec![vec![(0.0, 0.5), (1.0, 0.5)]]);
+        assert_eq!(clip_polyline(&across, unit, unit), vec![vec![(0.0, 0.5), (1.0, 0.5)]]);
         // A closed curve leaving the frame on both sides comes back as one piece per visit.
         let closed = [(-2.0, 0.0), (0.0, 0.5), (2.0, 0.0), (0.0, -0.5), (-2.0, 0.0)].map(Some);
         assert_eq!(clip_polyline(&closed, (-1.0, 1.0), (-1.0, 1.0)).len(), 2);

@@ -2,11 +2,8 @@
 
 use std::path::PathBuf;
 
-/// Everything that can go wrong while writing a table, a figure or a report page.
-///
-/// Bad data never panics: it comes back as [`ReportError::InvalidData`] or
-/// [`ReportError::EmptyFigure`], naming the table, column, figure, panel or series concerned;
-/// failures of the file system, the CSV writer and the backends carry the path being written.
+/// Everything that can go wrong while writing a table, a figure or a report page: bad data
+/// (naming the table, column, figure, panel or series), or a failure writing a file (its path).
 #[derive(Debug, thiserror::Error)]
 pub enum ReportError {
     /// Creating a directory, or creating or writing a file, failed.
@@ -33,8 +30,7 @@ pub enum ReportError {
         /// The underlying error.
         source: serde_json::Error,
     },
-    /// A plotting backend (SVG or PNG) failed; its error type is generic, so only its message
-    /// is kept.
+    /// A plotting backend (SVG or PNG) failed; only its message is kept.
     #[error("plotting error on {}: {message}", path.display())]
     Plot {
         /// The image file being written.
@@ -51,8 +47,8 @@ pub enum ReportError {
         /// What is wrong with it.
         reason: String,
     },
-    /// A figure would be drawn without a single curve: filtering (non-finite values,
-    /// non-positive values on a log axis) removed every point.
+    /// A figure would have no curve: filtering (non-finite, or non-positive on a log axis)
+    /// removed every point.
     #[error("figure \"{figure}\" has nothing to draw: {reason}")]
     EmptyFigure {
         /// The figure (and panel, for grids) that would be empty.

@@ -4,8 +4,7 @@ use std::path::{Path, PathBuf};
 
 use crate::error::{ReportError, Result};
 
-/// Creates the parent directory of `path` if it is missing, so that writers can be pointed at
-/// a fresh output folder.
+/// Creates the missing parent directories of `path`, for writers pointed at a fresh folder.
 pub(crate) fn create_parent(path: &Path) -> Result<()> {
     match path.parent() {
         Some(dir) if !dir.as_os_str().is_empty() => {
@@ -29,26 +28,22 @@ impl FigureFiles {
     /// that extension replaced rather than doubled, while any other dot (`fig_0.5`) is kept.
     pub fn from_stem(stem: impl AsRef<Path>) -> Self {
         let stem = stem.as_ref();
-        let has_image_ext = stem
-            .extension()
-            .and_then(|e| e.to_str())
-            .is_some_and(|e| e.eq_ignore_ascii_case("svg") || e.eq_ignore_ascii_case("png"));
-        let base = if has_image_ext { stem.with_extension("") } else { stem.to_owned() };
+        let ext = stem.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
+        let base = match ext.as_deref() {
+            Some("svg" | "png") => stem.with_extension(""),
+            _ => stem.to_owned(),
+        };
         let with = |ext: &str| {
-            let mut s = base.clone().into_os_string();
-            s.push(".");
-            s.push(ext);
-            PathBuf::from(s)
+            let mut name = base.clone().into_os_string();
+            name.push(format!(".{ext}"));
+            PathBuf::from(name)
         };
         Self { svg: with("svg"), png: with("png") }
     }
 }
 
-/// Writes `value` as pretty-printed JSON to `path`, creating missing parent directories (for
-/// run parameters and other metadata stored next to the tables).
-///
-/// # Errors
-/// [`ReportError::Json`] or [`ReportError::Io`], naming `path`.
+/// Writes `value` (run parameters and other metadata) as pretty-printed JSON to `path`,
+/// creating missing parent directories; [`ReportError::Json`] or [`ReportError::Io`] on failure.
 pub fn write_json<T: serde::Serialize + ?Sized>(path: impl AsRef<Path>, value: &T) -> Result<()> {
     let path = path.as_ref();
     let mut text = serde_json::to_string_pretty(value)

@@ -1,19 +1,16 @@
 //! Writing the results of gma: CSV tables with units, line and polar figures (SVG and PNG), and
-//! Markdown report pages. It knows nothing of the mechanics: callers (the `gma` command line,
-//! `xtask reproduce-paper`) hand over named series, whose meaning travels only in names and
-//! axis labels.
+//! Markdown pages. It knows nothing of the mechanics: its callers (`gma`, `xtask`) hand over
+//! named series, whose meaning travels only in names and axis labels.
 //!
 //! - [`Table`]: columns of numbers and labels, written as CSV that reads back bit for bit.
 //! - [`LineFigure`]: one or a grid of [`LinePanel`]s of [`Series`] on linear or log10 [`Axis`].
 //! - [`PolarGrid`]: a grid of [`PolarPanel`]s of closed curves r(θ), as in the paper's Figs. 12–16.
 //! - [`MarkdownReport`]: a page of headings, paragraphs, [`KeyTable`]s and images.
 //!
-//! Figures are plotters charts, with text in DejaVu Sans embedded in the binary (so they render
-//! the same on a bare machine). Bad data never panics: NaN and infinite values are skipped in
-//! figures and written as empty CSV cells, and every other problem is a [`ReportError`] naming
-//! the table, figure, panel or series; a figure left with nothing to draw is an error, never a
-//! blank image. Each figure is validated before any file is touched, then drawn once per
-//! backend by the same code, so that the SVG and the PNG agree.
+//! Figures are plotters charts, their text in DejaVu Sans embedded in the binary. Bad data never
+//! panics: NaN and infinite values are skipped in figures and written as empty CSV cells, and
+//! any other problem is a [`ReportError`] naming the table, figure, panel or series (a figure
+//! left with nothing to draw is one); figures are validated before any file is touched.
 #![deny(missing_docs)]
 
 mod axis;
@@ -26,7 +23,7 @@ mod report;
 mod style;
 mod table;
 
-pub use axis::{Axis, Scale};
+pub use axis::Axis;
 pub use error::{ReportError, Result};
 pub use files::{FigureFiles, write_json};
 pub use line::{LegendPosition, LineFigure, LinePanel, Series};

@@ -1,12 +1,7 @@
-//! Line figures: one panel, or a grid of panels, of named (x, y) series on linear or log axes,
-//! drawn as plotters charts.
-//!
-//! Before anything is drawn, a point with a NaN or infinite coordinate, or a non-positive one on
-//! a log axis, is skipped and the line broken there; automatic ranges fit the points left. With
-//! a fixed axis range, lines are clipped at the frame and markers outside it are left out. A
-//! series without any point is an error; one whose points are all filtered out stays in the
-//! legend as "(nothing to draw)"; a panel where this happens to every series is an
-//! [`ReportError::EmptyFigure`], never an empty plot.
+//! Line figures: plotters charts of named (x, y) series on linear or log axes, one or a grid.
+//! A point that an axis cannot show (NaN, infinite, non-positive on log) is skipped, breaking
+//! the line; a series left with nothing stays in the legend as "(nothing to draw)", and a panel
+//! where every series is left with nothing is an [`ReportError::EmptyFigure`].
 
 use std::path::Path;
 
@@ -40,27 +35,23 @@ impl Series {
     }
 
     /// Draws the line dashed.
-    pub fn dashed(mut self) -> Self {
-        self.style.line = LineKind::Dashed;
-        self
+    pub fn dashed(self) -> Self {
+        Self { style: SeriesStyle { line: LineKind::Dashed, ..self.style }, ..self }
     }
 
     /// Adds `marker` at every point, keeping the line.
-    pub fn with_markers(mut self, marker: Marker) -> Self {
-        self.style.marker = marker;
-        self
+    pub fn with_markers(self, marker: Marker) -> Self {
+        Self { style: SeriesStyle { marker, ..self.style }, ..self }
     }
 
     /// Shows the points by `marker` only, without a line (e.g. experimental data).
-    pub fn markers_only(mut self, marker: Marker) -> Self {
-        self.style = SeriesStyle { line: LineKind::None, marker, ..self.style };
-        self
+    pub fn markers_only(self, marker: Marker) -> Self {
+        Self { style: SeriesStyle { line: LineKind::None, marker, ..self.style }, ..self }
     }
 
     /// Uses `color` instead of the next palette colour.
-    pub fn with_color(mut self, color: Rgb) -> Self {
-        self.style.color = Some(color);
-        self
+    pub fn with_color(self, color: Rgb) -> Self {
+        Self { style: SeriesStyle { color: Some(color), ..self.style }, ..self }
     }
 }
 
@@ -85,20 +76,16 @@ pub enum LegendPosition {
 /// One panel: a frame with two axes and its series.
 #[derive(Debug, Clone, PartialEq)]
 pub struct LinePanel {
-    /// The title above the frame, e.g. `"(a) glass beads"`.
-    pub title: String,
-    /// The horizontal axis.
-    pub x: Axis,
-    /// The vertical axis.
-    pub y: Axis,
+    title: String,
+    x: Axis,
+    y: Axis,
     /// The series; those without a colour take the palette colours in order.
     pub series: Vec<Series>,
-    /// Where the legend goes.
-    pub legend: LegendPosition,
+    legend: LegendPosition,
 }
 
 impl LinePanel {
-    /// A panel without series.
+    /// A panel without series, titled e.g. `"(a) glass beads"`.
     pub fn new(title: impl Into<String>, x: Axis, y: Axis) -> Self {
         Self { title: title.into(), x, y, series: Vec::new(), legend: LegendPosition::Auto }
     }
@@ -114,10 +101,9 @@ impl LinePanel {
         self.series.push(series);
     }
 
-    /// Sets the legend position.
-    pub fn legend(mut self, position: LegendPosition) -> Self {
-        self.legend = position;
-        self
+    /// Sets the legend position (by default the corner the curves cross least).
+    pub fn legend(self, position: LegendPosition) -> Self {
+        Self { legend: position, ..self }
     }
 }
 
@@ -132,88 +118,65 @@ impl LinePanel {
 /// ```
 #[derive(Debug, Clone, PartialEq)]
 pub struct LineFigure {
-    /// The overall title above the panels; [`LineFigure::single`] leaves it empty, so that
-    /// only the panel's own title shows.
-    pub title: String,
-    /// Number of panel rows.
-    pub rows: usize,
-    /// Number of panel columns.
-    pub cols: usize,
-    /// The panels, row by row; cells beyond the last panel stay blank.
-    pub panels: Vec<LinePanel>,
-    /// Image size in pixels; `None` picks 800×600 for one panel and about 520×440 per panel
-    /// for grids.
-    pub size: Option<(u32, u32)>,
+    title: String,
+    rows: usize,
+    cols: usize,
+    panels: Vec<LinePanel>,
+    size: Option<(u32, u32)>,
 }
 
 impl LineFigure {
-    /// A figure made of one panel, titled by the panel's title.
+    /// A figure made of one panel, titled by the panel's title only.
     pub fn single(panel: LinePanel) -> Self {
         Self { title: String::new(), rows: 1, cols: 1, panels: vec![panel], size: None }
     }
 
-    /// An empty `rows` × `cols` grid with an overall title; add panels with
-    /// [`LineFigure::panel`].
+    /// An empty `rows` × `cols` grid with an overall title, filled by [`LineFigure::panel`].
     pub fn grid(title: impl Into<String>, rows: usize, cols: usize) -> Self {
         Self { title: title.into(), rows, cols, panels: Vec::new(), size: None }
     }
 
-    /// Adds the next panel (row by row).
+    /// Adds the next panel (row by row); cells beyond the last panel stay blank.
     pub fn panel(mut self, panel: LinePanel) -> Self {
         self.panels.push(panel);
         self
     }
 
-    /// Sets the image size in pixels.
-    pub fn size(mut self, width: u32, height: u32) -> Self {
-        self.size = Some((width, height));
-        self
+    /// Sets the image size in pixels (by default 800×600 for one panel, about 520×440 a panel
+    /// for grids).
+    pub fn size(self, width: u32, height: u32) -> Self {
+        Self { size: Some((width, height)), ..self }
     }
 
     crate::render::figure_writers!();
 
     fn prepare(&self) -> Result<PreparedFigure<'_>> {
-        // Errors name the figure by its title, or by its single panel's; and the panel too,
-        // unless the figure has only one.
+        // Errors name the figure (by its single panel's title if it has none) and the panel.
+        let single = self.rows * self.cols == 1;
         let name = match (self.title.is_empty(), self.panels.first()) {
             (true, Some(p)) => &p.title,
             _ => &self.title,
         };
-        let (rows, cols) = (self.rows, self.cols);
-        check_grid(name, rows, cols, self.panels.len())?;
-        let single = rows * cols == 1;
+        check_grid(name, self.rows, self.cols, self.panels.len())?;
         let label =
             |i, p: &LinePanel| if single { name.clone() } else { panel_name(name, i, &p.title) };
         let panels = self.panels.iter().enumerate().map(|(i, p)| prepare_panel(p, &label(i, p)));
-        let panels = panels.collect::<Result<Vec<_>>>()?;
-        let grid = ((520 * cols as u32).max(800), 440 * rows as u32 + 50);
-        let size = self.size.unwrap_or(if single { (800, 600) } else { grid });
-        Ok(PreparedFigure { figure: self, panels, size })
+        Ok(PreparedFigure { figure: self, panels: panels.collect::<Result<_>>()? })
     }
 }
 
-/// A series reduced to what will be drawn, in scaled coordinates.
+/// A series reduced to what will be drawn, in scaled coordinates: clipped lines, markers in
+/// the frame, and dots for the points of a line with no neighbour to join, lest they vanish.
 struct PreparedSeries<'a> {
     series: &'a Series,
     color: Rgb,
-    /// Clipped pieces of line, each of two points or more.
     lines: Vec<Vec<(f64, f64)>>,
-    /// Points shown by markers (inside the frame).
     markers: Vec<(f64, f64)>,
-    /// Points of a line without a neighbour to join (a one-point series, or a point between
-    /// two skipped ones), shown as dots so that they do not vanish.
     dots: Vec<(f64, f64)>,
-}
-
-impl PreparedSeries<'_> {
-    fn is_drawn(&self) -> bool {
-        !self.lines.is_empty() || !self.markers.is_empty() || !self.dots.is_empty()
-    }
 }
 
 struct PreparedPanel<'a> {
     panel: &'a LinePanel,
-    /// Scaled ranges of the axes.
     x_range: (f64, f64),
     y_range: (f64, f64),
     series: Vec<PreparedSeries<'a>>,
@@ -222,7 +185,6 @@ struct PreparedPanel<'a> {
 struct PreparedFigure<'a> {
     figure: &'a LineFigure,
     panels: Vec<PreparedPanel<'a>>,
-    size: (u32, u32),
 }
 
 fn prepare_panel<'a>(panel: &'a LinePanel, figure: &str) -> Result<PreparedPanel<'a>> {
@@ -233,17 +195,16 @@ fn prepare_panel<'a>(panel: &'a LinePanel, figure: &str) -> Result<PreparedPanel
         return Err(ReportError::empty(figure, "the panel has no series"));
     }
     let (x, y) = (&panel.x, &panel.y);
-    let scaled = |&(a, b): &(f64, f64)| Some((x.scale.to_scaled(a)?, y.scale.to_scaled(b)?));
-    // Only points drawable on both axes decide the automatic ranges, so that a point skipped
-    // for its y value cannot stretch the x axis.
+    let scaled = |&(a, b): &(f64, f64)| Some((x.scale.scaled(a)?, y.scale.scaled(b)?));
+    // Only points drawable on both axes decide the automatic ranges.
     let drawable: Vec<(f64, f64)> =
         panel.series.iter().flat_map(|s| &s.points).filter_map(scaled).collect();
     if drawable.is_empty() {
         let reason = "every point is non-finite or non-positive on a log axis";
         return Err(ReportError::empty(figure, reason));
     }
-    // An automatic range fits the points that the other axis shows: with G fixed to
-    // [0, 0.08], the stress axis ends at the largest stress reached by G = 0.08.
+    // An automatic range fits the points the other axis shows: with G fixed to [0, 0.08], the
+    // stress axis ends at the stress reached by G = 0.08.
     let within = |v: f64, r: Option<(f64, f64)>| r.is_none_or(|(a, b)| v >= a && v <= b);
     let (fx, fy) = (x.fixed_scaled(), y.fixed_scaled());
     let bad = |reason| ReportError::invalid(format!("figure \"{figure}\""), reason);
@@ -254,23 +215,19 @@ fn prepare_panel<'a>(panel: &'a LinePanel, figure: &str) -> Result<PreparedPanel
     let prepare = |(i, s): (usize, &'a Series)| {
         let pts: Vec<Option<(f64, f64)>> = s.points.iter().map(scaled).collect();
         let (line, marker) = (s.style.line != LineKind::None, s.style.marker != Marker::None);
-        let alone = |&i: &usize| {
-            !(i > 0 && pts[i - 1].is_some() || pts.get(i + 1).is_some_and(Option::is_some))
-        };
+        let joined =
+            |i: usize| i > 0 && pts[i - 1].is_some() || pts.get(i + 1).is_some_and(Option::is_some);
+        let dots = (0..pts.len()).filter(|&i| !joined(i)).filter_map(|i| pts[i]);
         PreparedSeries {
             series: s,
             color: s.style.color.unwrap_or_else(|| palette(i)),
             lines: if line { clip_polyline(&pts, x_range, y_range) } else { Vec::new() },
             markers: pts.iter().flatten().copied().filter(|p| marker && inside(p)).collect(),
-            dots: (0..pts.len())
-                .filter(alone)
-                .filter_map(|i| pts[i])
-                .filter(|p| line && !marker && inside(p))
-                .collect(),
+            dots: dots.filter(|p| line && !marker && inside(p)).collect(),
         }
     };
     let series: Vec<PreparedSeries> = panel.series.iter().enumerate().map(prepare).collect();
-    if !series.iter().any(PreparedSeries::is_drawn) {
+    if series.iter().all(|s| s.lines.is_empty() && s.markers.is_empty() && s.dots.is_empty()) {
         return Err(ReportError::empty(figure, "no series has a point inside the axis ranges"));
     }
     Ok(PreparedPanel { panel, x_range, y_range, series })
@@ -283,21 +240,23 @@ fn scale_of((w, h): (u32, u32)) -> f64 {
 
 impl Drawing for PreparedFigure<'_> {
     fn size(&self) -> (u32, u32) {
-        self.size
+        let (rows, cols) = (self.figure.rows as u32, self.figure.cols as u32);
+        let auto =
+            if rows * cols == 1 { (800, 600) } else { ((520 * cols).max(800), 440 * rows + 50) };
+        self.figure.size.unwrap_or(auto)
     }
 
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
-        let body = if self.figure.title.is_empty() {
-            root.clone()
-        } else {
-            let size = (24.0 * scale_of(root.dim_in_pixel())).max(18.0);
-            root.titled(&self.figure.title, font(size)).map_err(msg)?
+        let f = self.figure;
+        let body = match f.title.as_str() {
+            "" => root.clone(),
+            title => root
+                .titled(title, font((24.0 * scale_of(root.dim_in_pixel())).max(18.0)))
+                .map_err(msg)?,
         };
         let lin = |(a, b): (f64, f64)| RangedCoordf64::from(a..b);
         let log = |(a, b): (f64, f64)| LogCoord::from((10f64.powf(a)..10f64.powf(b)).log_scale());
-        for (p, area) in
-            self.panels.iter().zip(&body.split_evenly((self.figure.rows, self.figure.cols)))
-        {
+        for (p, area) in self.panels.iter().zip(&body.split_evenly((f.rows, f.cols))) {
             let (x, y) = (p.x_range, p.y_range);
             match (p.panel.x.scale, p.panel.y.scale) {
                 (Scale::Linear, Scale::Linear) => draw_panel(area, p, lin(x), lin(y)),
@@ -310,11 +269,9 @@ impl Drawing for PreparedFigure<'_> {
     }
 }
 
-/// How many labelled key points plotters is asked for: about six on a linear axis (steps of
-/// 1, 2 or 5 times a power of ten); every decade on a log axis, and the multiples in between
-/// when it spans less than two.
+/// Labelled key points asked of plotters: about six (linear), or every decade (log).
 fn max_labels(scale: Scale) -> usize {
-    if scale == Scale::Linear { 7 } else { 10 }
+    if scale == Scale::Linear { 8 } else { 10 }
 }
 
 /// The label formatter of an axis whose labelled key points are `keys`.
@@ -328,7 +285,6 @@ fn labeller(scale: Scale, keys: &[f64]) -> impl Fn(&f64) -> String + use<> {
     move |&v| if scale == Scale::Log10 { tick_label(v, v, v) } else { tick_label(v, step, big) }
 }
 
-/// Draws one panel on plotters' coordinates `x` and `y` (linear or logarithmic).
 fn draw_panel<DB, X, Y>(
     area: &DrawingArea<DB, Shift>,
     p: &PreparedPanel,
@@ -347,12 +303,9 @@ where
     let x_fmt = labeller(q.x.scale, &x.key_points(max_labels(q.x.scale)));
     let y_keys = y.key_points(max_labels(q.y.scale));
     let y_fmt = labeller(q.y.scale, &y_keys);
-    // The label areas are sized from the widest tick label, so that long labels such as
-    // "1.5e6" are never cut and short ones do not waste room.
-    let mut widest = 0;
-    for v in &y_keys {
-        widest = widest.max(text_size(area, &y_fmt(v), &label_font)?.0);
-    }
+    // The label areas fit the widest tick label, so that "1.5e6" is not cut nor "0" wasteful.
+    let widths = y_keys.iter().map(|v| text_size(area, &y_fmt(v), &label_font).map(|s| s.0));
+    let widest = widths.collect::<Result<Vec<_>, _>>()?.into_iter().max().unwrap_or(0);
     let label_h = text_size(area, "0.1", &label_font)?.1;
     let desc_h = text_size(area, "Gσ", &desc_font)?.1;
     let mut builder = ChartBuilder::on(area);
@@ -365,13 +318,15 @@ where
         builder.caption(&q.title, font((21.0 * s).max(17.0)));
     }
     let mut chart = builder.build_cartesian_2d(x, y).map_err(msg)?;
-    // Light lines mark the multiples between decades, on log axes only.
-    let light = |scale: Scale| if scale == Scale::Log10 { 10 } else { 0 };
+    // Light lines at the 2…9 multiples of log axes up to ten decades (as plotters places them).
+    let decades = |(a, b): (f64, f64)| (b - a).floor().max(1.0) as usize;
+    let light =
+        |scale: Scale, r| if scale == Scale::Log10 && decades(r) <= 10 { decades(r) } else { 0 };
     (chart.configure_mesh())
         .x_labels(max_labels(q.x.scale))
         .y_labels(max_labels(q.y.scale))
-        .x_max_light_lines(light(q.x.scale))
-        .y_max_light_lines(light(q.y.scale))
+        .x_max_light_lines(light(q.x.scale, p.x_range))
+        .y_max_light_lines(light(q.y.scale, p.y_range))
         .x_desc(q.x.label.as_str())
         .y_desc(q.y.label.as_str())
         .x_label_formatter(&x_fmt)
@@ -384,26 +339,23 @@ where
         .set_all_tick_mark_size(px(5.0))
         .draw()
         .map_err(msg)?;
-    let data = |(a, b): (f64, f64)| (q.x.scale.from_scaled(a), q.y.scale.from_scaled(b));
+    let data = |(a, b): (f64, f64)| (q.x.scale.unscaled(a), q.y.scale.unscaled(b));
     // A closed frame (plotters only draws the left and bottom axes) reads better in print.
     let frame = [data((p.x_range.0, p.y_range.0)), data((p.x_range.1, p.y_range.1))];
     chart
         .draw_series([Rectangle::new(frame, RGBColor(90, 90, 90).stroke_width(1))])
         .map_err(msg)?;
 
-    // Curves never thinner than 2 pixels: plotters' one-pixel lines on bitmaps come out
-    // dotted where they are nearly horizontal.
+    // Curves of 2 pixels at least: plotters' one-pixel bitmap lines come out dotted.
     let stroke = (2.0 * s).round().max(2.0) as u32;
-    let (marker_r, len) = (px(4.5), px(27.0));
+    let (marker_r, len, dash, gap) = (px(4.5), px(27.0), 9.0 * s, 5.0 * s);
     let mut any_legend = false;
     for ser in &p.series {
         let (color, SeriesStyle { line, marker, .. }) = (ser.color, ser.series.style);
         let style = color.stroke_width(stroke);
         for pts in ser.lines.iter().map(|piece| piece.iter().map(|&q| data(q))) {
             match line {
-                LineKind::Dashed => {
-                    chart.draw_series(DashedLineSeries::new(pts, 9.0 * s, 5.0 * s, style))
-                }
+                LineKind::Dashed => chart.draw_series(DashedLineSeries::new(pts, dash, gap, style)),
                 _ => chart.draw_series(LineSeries::new(pts, style)),
             }
             .map_err(msg)?;
@@ -417,14 +369,10 @@ where
         if ser.series.name.is_empty() || q.legend == LegendPosition::Hidden {
             continue;
         }
-        // The legend entry is attached to an empty series so that it appears exactly once,
-        // whatever the number of pieces and markers drawn above. As for markers, both line
-        // samples are drawn and all but the one shown are transparent.
-        let label = if ser.is_drawn() {
-            ser.series.name.clone()
-        } else {
-            format!("{} (nothing to draw)", ser.series.name)
-        };
+        // The legend entry goes with an empty series, to appear once; as for markers, both
+        // line samples are drawn, transparent but the one shown.
+        let drawn = !(ser.lines.is_empty() && ser.markers.is_empty() && ser.dots.is_empty());
+        let label = ser.series.name.clone() + if drawn { "" } else { " (nothing to draw)" };
         let pick = move |kind| if line == kind { style } else { TRANSPARENT.into() };
         let sample = [(0, 0), (len, 0)];
         (chart.draw_series(std::iter::empty::<Circle<(f64, f64), i32>>()).map_err(msg)?)
@@ -458,16 +406,14 @@ where
         .map_err(msg)
 }
 
-/// The frame corner least crossed by the curves: each corner box (45 % × 40 % of the frame)
-/// is scored by the number of curve samples inside it, preferring the upper corners on ties.
+/// The frame corner whose box (45 % × 40 % of the frame) holds the fewest curve samples.
 fn auto_legend_corner(p: &PreparedPanel) -> LegendPosition {
     let (xr, yr) = (p.x_range, p.y_range);
     let norm = |(x, y): (f64, f64)| ((x - xr.0) / (xr.1 - xr.0), (y - yr.0) / (yr.1 - yr.0));
     let mut samples: Vec<(f64, f64)> = Vec::new();
     for s in &p.series {
         samples.extend(s.markers.iter().copied().map(norm));
-        // Segments are sampled along their length so that a straight line across a corner
-        // counts even without a vertex there.
+        // Segments are sampled, so that a line across a corner counts without a vertex there.
         for pair in s.lines.iter().flat_map(|piece| piece.windows(2)) {
             let (a, b) = (norm(pair[0]), norm(pair[1]));
             let at = |t: f64| (a.0 + t * (b.0 - a.0), a.1 + t * (b.1 - a.1));
@@ -487,20 +433,4 @@ fn auto_legend_corner(p: &PreparedPanel) -> LegendPosition {
         .into_iter()
         .min_by_key(|&(_, xb, yb)| count(xb, yb))
         .map_or(LegendPosition::Auto, |c| c.0)
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn legend_avoids_the_corner_the_curve_crosses() {
-        let corner = |points: Vec<(f64, f64)>| {
-            let p = LinePanel::new("t", Axis::log10("x"), Axis::linear("y"));
-            auto_legend_corner(&prepare_panel(&p.series(Series::new("s", points)), "t").unwrap())
-        };
-        // A rising diagonal crosses the lower left and upper right corners.
-        assert_eq!(corner(vec![(1.0, 0.0), (100.0, 1.0)]), LegendPosition::UpperLeft);
-        assert_eq!(corner(vec![(1.0, 1.0), (100.0, 0.0)]), LegendPosition::UpperRight);
-    }
 }

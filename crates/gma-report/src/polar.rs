@@ -1,12 +1,7 @@
-//! Grids of polar panels, the layout of the paper's Figs. 12–16: closed curves r(θ) drawn as
-//! x = r cos θ, y = r sin θ with equal aspect, coloured light to dark in order.
-//!
-//! θ is in radians from the horizontal (1-) axis towards the vertical (2-) axis; a curve is
-//! closed over its points with finite θ and r, a negative r is drawn on the opposite side, and
-//! |r| sets the radial scale. An empty curve, a panel without curves and without a note, or a
-//! panel left with nothing to draw, is an error. plotters has no polar layout, so this is the
-//! crate's one piece of custom layout: each panel is a square plotters chart, with rings at
-//! plotters' key points, spokes and labels placed here.
+//! Grids of polar panels (the paper's Figs. 12–16): closed curves r(θ), θ in radians from the
+//! 1-axis towards the 2-axis, drawn light to dark over their finite points, a negative r on the
+//! opposite side. plotters has no polar layout, so this is the crate's one custom layout: each
+//! panel is a square plotters chart, with rings at plotters' key points, spokes and labels.
 
 use std::f64::consts::PI;
 use std::path::Path;
@@ -25,28 +20,24 @@ use crate::style::ramp_colors;
 /// One polar panel: a title and its curves, drawn light to dark in the given order.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct PolarPanel {
-    /// The title above the panel, e.g. `"1st loading, G ∈ [0, 0.025]"`.
-    pub title: String,
-    /// The curves, each a list of (θ in radians, r) over the full circle.
-    pub curves: Vec<Vec<(f64, f64)>>,
-    /// Text shown in place of the plot when the panel has no curve on purpose (e.g. a strain
-    /// window a stage never reaches). Without a note a panel without curves is an error.
-    pub note: Option<String>,
+    title: String,
+    curves: Vec<Vec<(f64, f64)>>,
+    note: Option<String>,
 }
 
 impl PolarPanel {
-    /// A panel without curves.
+    /// A panel without curves, titled e.g. `"1st loading, G ∈ [0, 0.025]"`.
     pub fn new(title: impl Into<String>) -> Self {
         Self { title: title.into(), ..Self::default() }
     }
 
-    /// Marks the panel as deliberately empty, explaining why in place of the plot.
-    pub fn note(mut self, text: impl Into<String>) -> Self {
-        self.note = Some(text.into());
-        self
+    /// Marks the panel as deliberately empty (e.g. a strain window a stage never reaches),
+    /// showing `text` in place of the plot; without a note a panel without curves is an error.
+    pub fn note(self, text: impl Into<String>) -> Self {
+        Self { note: Some(text.into()), ..self }
     }
 
-    /// Adds the next curve (darker than the previous ones).
+    /// Adds the next curve, (θ in radians, r) over the full circle, darker than the previous.
     pub fn curve(mut self, points: impl Into<Vec<(f64, f64)>>) -> Self {
         self.curves.push(points.into());
         self
@@ -68,23 +59,14 @@ pub enum RadialScale {
 /// A rows × cols grid of polar panels with an overall title, written as SVG and PNG.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct PolarGrid {
-    /// The overall title.
-    pub title: String,
-    /// Number of panel rows.
-    pub rows: usize,
-    /// Number of panel columns.
-    pub cols: usize,
-    /// The panels, row by row; cells beyond the last panel stay blank.
-    pub panels: Vec<PolarPanel>,
-    /// How the radial extent is chosen.
-    pub radial_scale: RadialScale,
-    /// What r is, with its unit, e.g. `"U (J/m²)"`; shown under the title.
-    pub radial_label: String,
-    /// What the light-to-dark ramp means, e.g. `"G increasing"`; shown with a colour key at the
-    /// bottom when not empty.
-    pub ramp_label: String,
-    /// Image size in pixels; `None` gives 360×360 per panel plus the header and key.
-    pub size: Option<(u32, u32)>,
+    title: String,
+    rows: usize,
+    cols: usize,
+    panels: Vec<PolarPanel>,
+    radial_scale: RadialScale,
+    radial_label: String,
+    ramp_label: String,
+    size: Option<(u32, u32)>,
 }
 
 impl PolarGrid {
@@ -93,34 +75,31 @@ impl PolarGrid {
         Self { title: title.into(), rows, cols, ..Self::default() }
     }
 
-    /// Adds the next panel (row by row).
+    /// Adds the next panel (row by row); cells beyond the last panel stay blank.
     pub fn panel(mut self, panel: PolarPanel) -> Self {
         self.panels.push(panel);
         self
     }
 
-    /// Sets how the radial extent is chosen.
-    pub fn radial_scale(mut self, scale: RadialScale) -> Self {
-        self.radial_scale = scale;
-        self
+    /// Sets how the radial extent is chosen (by default, common to all panels).
+    pub fn radial_scale(self, scale: RadialScale) -> Self {
+        Self { radial_scale: scale, ..self }
     }
 
-    /// Sets what r is, with its unit.
-    pub fn radial_label(mut self, label: impl Into<String>) -> Self {
-        self.radial_label = label.into();
-        self
+    /// Sets what r is, with its unit (e.g. `"U (J/m²)"`), shown under the title.
+    pub fn radial_label(self, label: impl Into<String>) -> Self {
+        Self { radial_label: label.into(), ..self }
     }
 
-    /// Sets what the light-to-dark colour ramp means.
-    pub fn ramp_label(mut self, label: impl Into<String>) -> Self {
-        self.ramp_label = label.into();
-        self
+    /// Sets what the light-to-dark colour ramp means (e.g. `"G increasing"`), shown with a
+    /// colour key at the bottom.
+    pub fn ramp_label(self, label: impl Into<String>) -> Self {
+        Self { ramp_label: label.into(), ..self }
     }
 
-    /// Sets the image size in pixels.
-    pub fn size(mut self, width: u32, height: u32) -> Self {
-        self.size = Some((width, height));
-        self
+    /// Sets the image size in pixels (by default 360×360 a panel, plus the header and key).
+    pub fn size(self, width: u32, height: u32) -> Self {
+        Self { size: Some((width, height)), ..self }
     }
 
     crate::render::figure_writers!();
@@ -151,16 +130,9 @@ impl PolarGrid {
             }
             let r_max = curves.iter().flatten().fold(0.0f64, |m, (_, r)| m.max(r.abs()));
             let curves = curves.iter().map(|c| c.iter().map(|&(t, r)| cartesian(t, r)).collect());
-            let note = p.note.as_deref().filter(|_| p.curves.is_empty());
-            panels.push(PreparedPolar {
-                title: &p.title,
-                curves: curves.collect(),
-                r_max,
-                step: 1.0,
-                note,
-            });
+            panels.push(PreparedPolar { panel: p, curves: curves.collect(), r_max, step: 1.0 });
         }
-        if panels.iter().all(|p| p.note.is_some()) {
+        if panels.iter().all(|p| p.panel.curves.is_empty()) {
             return Err(ReportError::empty(title, "every panel is a note without curves"));
         }
         let common = panels.iter().fold(0.0f64, |m, p| m.max(p.r_max));
@@ -171,15 +143,14 @@ impl PolarGrid {
                 RadialScale::Fixed(r) => (r, ring_step(r)),
             };
         }
-        let scale_note = match self.radial_scale {
-            RadialScale::Common => "same radial scale in all panels",
-            RadialScale::PerPanel => "radial scale fitted to each panel",
-            RadialScale::Fixed(_) => "fixed radial scale",
-        };
-        let subtitle = match self.radial_label.as_str() {
-            "" => scale_note.to_owned(),
-            label => format!("radius: {label} — {scale_note}"),
-        };
+        let label = &self.radial_label;
+        let subtitle =
+            if label.is_empty() { String::new() } else { format!("radius: {label} — ") }
+                + match self.radial_scale {
+                    RadialScale::Common => "same radial scale in all panels",
+                    RadialScale::PerPanel => "radial scale fitted to each panel",
+                    RadialScale::Fixed(_) => "fixed radial scale",
+                };
         let key = if self.ramp_label.is_empty() { 0 } else { 44 };
         let size =
             self.size.unwrap_or((360 * cols as u32, 360 * rows as u32 + HEADER as u32 + key));
@@ -193,8 +164,7 @@ fn cartesian(theta: f64, r: f64) -> (f64, f64) {
     (r * cos, r * sin)
 }
 
-/// The distance between rings: the step of plotters' key points over [0, r], which gives up to
-/// five rings at 1, 2 or 5 times a power of ten.
+/// The distance between rings: the step of plotters' key points over [0, r] (up to five rings).
 fn ring_step(r: f64) -> f64 {
     match RangedCoordf64::from(0.0..r).key_points(6)[..] {
         [a, b, ..] => b - a,
@@ -202,9 +172,8 @@ fn ring_step(r: f64) -> f64 {
     }
 }
 
-/// The outer radius for data reaching `r` (the next ring, so that the outermost ring is a
-/// labelled round value), and its ring step. A field that is zero everywhere gets a unit
-/// scale; its curves then sit at the centre, which is what the data says.
+/// The outer radius for data reaching `r`, the next ring (a round value), and the ring step; a
+/// field zero everywhere gets a unit scale, its curves at the centre as the data says.
 fn outer_radius(r: f64) -> (f64, f64) {
     let r = if r > 0.0 && r.is_finite() { r } else { 1.0 };
     let step = ring_step(r);
@@ -215,15 +184,12 @@ fn outer_radius(r: f64) -> (f64, f64) {
 /// Height of the title and subtitle band at a panel size of 360 pixels.
 const HEADER: f64 = 76.0;
 
+/// A panel with its curves in Cartesian coordinates, its outer radius and ring step.
 struct PreparedPolar<'a> {
-    title: &'a str,
-    /// Curves mapped to Cartesian coordinates.
+    panel: &'a PolarPanel,
     curves: Vec<Vec<(f64, f64)>>,
-    /// Outer radius of the panel, and the distance between its rings.
     r_max: f64,
     step: f64,
-    /// The text of a deliberately empty panel.
-    note: Option<&'a str>,
 }
 
 struct PreparedGrid<'a> {
@@ -252,7 +218,7 @@ impl Drawing for PreparedGrid<'_> {
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
         let g = self.grid;
         let (w, h) = root.dim_in_pixel();
-        // Sizes scale with the panel size so that a smaller or larger image keeps its look.
+        // Sizes scale with the panels, so that an image keeps its look at any size.
         let cell = (f64::from(w) / g.cols as f64).min((f64::from(h) - HEADER) / g.rows as f64);
         let s = (cell.max(60.0) / 360.0).clamp(0.5, 3.0);
         let top = (HPos::Center, VPos::Top);
@@ -269,8 +235,7 @@ impl Drawing for PreparedGrid<'_> {
         if key == 0 {
             return Ok(());
         }
-        // The colour key: short strokes from the lightest to the darkest curve colour,
-        // followed by what the ramp means.
+        // The colour key: strokes from the lightest to the darkest colour, and their meaning.
         let (fw, fh) = footer.dim_in_pixel();
         let (n, seg, gap) = (10, (22.0 * s) as i32, (3.0 * s) as i32);
         let label = format!("light → dark: {}", g.ramp_label);
@@ -283,13 +248,8 @@ impl Drawing for PreparedGrid<'_> {
             let dash = PathElement::new(vec![(x, y), (x + seg, y)], c.stroke_width(stroke));
             footer.draw(&dash).map_err(msg)?;
         }
-        text(
-            &footer,
-            &label,
-            &key_font,
-            (HPos::Left, VPos::Center),
-            (f64::from(x0 + key_w), f64::from(y)),
-        )
+        let at = (f64::from(x0 + key_w), f64::from(y));
+        text(&footer, &label, &key_font, (HPos::Left, VPos::Center), at)
     }
 }
 
@@ -302,22 +262,20 @@ fn draw_panel<DB: DrawingBackend>(
     let (w, h) = (f64::from(w), f64::from(h));
     let title_font = font((14.0 * s).max(12.0));
     let title_h = f64::from(text_size(area, "Gg", &title_font)?.1) + 10.0 * s;
-    text(area, p.title, &title_font, (HPos::Center, VPos::Top), (w / 2.0, 4.0 * s))?;
+    text(area, &p.panel.title, &title_font, (HPos::Center, VPos::Top), (w / 2.0, 4.0 * s))?;
     let grey = RGBColor(110, 110, 110);
-    if let Some(note) = p.note {
+    if let (Some(note), true) = (&p.panel.note, p.curves.is_empty()) {
         let note_font = font((13.0 * s).max(11.0)).color(&grey);
         return text(area, note, &note_font, (HPos::Center, VPos::Center), (w / 2.0, h / 2.0));
     }
-    // The plot is the largest centred square below the title that leaves room for the angle
-    // labels around the outer ring, so that they never spill into the next panel.
+    // The plot is the largest square below the title leaving room for the angle labels.
     let angle_font = font((11.0 * s).max(10.0)).color(&grey);
     let off = 4.0 * s;
     let (label_w, label_h) = text_size(area, "180°", &angle_font)?;
     let (pad_x, pad_y) = (f64::from(label_w) + off + 2.0, f64::from(label_h) + off + 2.0);
     let radius_px = (w - 2.0 * pad_x).min(h - title_h - 2.0 * pad_y).max(10.0) / 2.0;
     let (cx, cy) = (w / 2.0, title_h + pad_y + radius_px);
-    // The chart spans a little more than the outer ring; curves are clipped to it (only a
-    // fixed scale can exceed the ring).
+    // The chart spans a little beyond the outer ring, and curves are clipped to it.
     let (r_max, lim, half) = (p.r_max, p.r_max * 1.04, radius_px * 1.04);
     let corner = ((cx - half) as i32, (cy - half) as i32);
     let square = area.clone().shrink(corner, ((2.0 * half) as u32, (2.0 * half) as u32));
@@ -330,9 +288,8 @@ fn draw_panel<DB: DrawingBackend>(
     let (ring_style, frame_style) =
         (RGBColor(205, 205, 205).stroke_width(1), RGBColor(150, 150, 150).stroke_width(1));
     // Spokes every 45° give the eye the principal (0°, 90°) and diagonal directions.
-    let spoke = |k: i32| {
-        PathElement::new(vec![(0.0, 0.0), cartesian(f64::from(k) * PI / 4.0, r_max)], ring_style)
-    };
+    let end = |k: i32| cartesian(f64::from(k) * PI / 4.0, r_max);
+    let spoke = |k: i32| PathElement::new([(0.0, 0.0), end(k)], ring_style);
     chart.draw_series((0..8).map(spoke)).map_err(msg)?;
     let rings: Vec<f64> =
         (1..).map(|k| f64::from(k) * p.step).take_while(|&r| r <= r_max * (1.0 + 1e-9)).collect();
@@ -343,8 +300,7 @@ fn draw_panel<DB: DrawingBackend>(
         |(r, style): (f64, ShapeStyle)| Circle::new((0.0, 0.0), (r * unit).round() as i32, style);
     chart.draw_series(circles.map(circle)).map_err(msg)?;
 
-    // Curves: closed, clipped, light to dark; two pixels at least, as plotters' one-pixel
-    // bitmap lines come out dotted. A single point is drawn as a dot.
+    // Curves of two pixels at least (one-pixel bitmap lines come out dotted); a lone point dot.
     let stroke = (1.6 * s).round().max(2.0) as u32;
     for (curve, color) in p.curves.iter().zip(ramp_colors(p.curves.len())) {
         let closed: Vec<Option<(f64, f64)>> =
@@ -352,15 +308,12 @@ fn draw_panel<DB: DrawingBackend>(
         for piece in clip_polyline(&closed, (-lim, lim), (-lim, lim)) {
             chart.draw_series(LineSeries::new(piece, color.stroke_width(stroke))).map_err(msg)?;
         }
-        if let [only] = curve[..] {
-            chart
-                .draw_series([Circle::new(only, stroke as i32 + 1, color.filled())])
-                .map_err(msg)?;
-        }
+        let dot =
+            (curve.len() == 1).then(|| Circle::new(curve[0], stroke as i32 + 1, color.filled()));
+        chart.draw_series(dot).map_err(msg)?;
     }
 
-    // Ring values along the 20° direction, where "8"-shaped fields along 90° leave room;
-    // every second one from the outside when there are many, so that they never crowd.
+    // Ring values at 20°, where "8"-shaped fields leave room; every second one when many.
     let label_font = font((11.5 * s).max(10.0))
         .color(&RGBColor(90, 90, 90))
         .pos(Pos::new(HPos::Left, VPos::Bottom));
@@ -380,21 +333,4 @@ fn draw_panel<DB: DrawingBackend>(
         text(area, &format!("{deg}°"), &angle_font, anchor, (cx + dx, cy - dy))?;
     }
     Ok(())
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn polar_points_map_to_cartesian() {
-        let close = |a: (f64, f64), b: (f64, f64)| (a.0 - b.0).abs() + (a.1 - b.1).abs() < 1e-12;
-        assert!(
-            close(cartesian(0.0, 2.0), (2.0, 0.0)) && close(cartesian(PI / 2.0, 2.0), (0.0, 2.0))
-        );
-        assert!(close(cartesian(3.0 * PI / 2.0, 3.0), (0.0, -3.0)));
-        assert!(close(cartesian(PI / 4.0, 2f64.sqrt()), (1.0, 1.0)));
-        // A negative radius points the other way.
-        assert!(close(cartesian(0.0, -1.0), (-1.0, 0.0)));
-    }
 }

@@ -1,24 +1,25 @@
-//! Markdown report pages: headings, paragraphs, tables of key numbers and embedded figures.
-//!
-//! The page is plain CommonMark with GitHub-style tables, readable as text and rendered by any
-//! Markdown viewer. Images are linked by paths relative to the page, so that a folder holding
-//! the page and its figures can be moved or published as a whole.
+//! Markdown report pages (CommonMark with GitHub tables): headings, paragraphs, tables of key
+//! numbers, and figures linked relative to the page, so that its folder can be moved whole.
 
-use std::fmt::Write as _;
 use std::path::{Component, Path, PathBuf};
 
 use crate::error::{ReportError, Result};
 use crate::files::create_parent;
+use crate::table::Value;
 
 /// Formats `x` with `digits` significant digits (at least 1), like C's `%g` without dropping
 /// trailing zeros: plain decimals for exponents from -4 to `digits - 1`, scientific notation
 /// (`1.50e6`) outside; `NaN`, `inf` and `-inf` are written as such.
 pub fn format_significant(x: f64, digits: usize) -> String {
-    if x.is_nan() {
-        return "NaN".to_owned();
-    }
-    if x.is_infinite() {
-        return if x > 0.0 { "inf".to_owned() } else { "-inf".to_owned() };
+    if !x.is_finite() {
+        return if x.is_nan() {
+            "NaN"
+        } else if x > 0.0 {
+            "inf"
+        } else {
+            "-inf"
+        }
+        .to_owned();
     }
     let digits = digits.max(1);
     if x == 0.0 {
@@ -36,32 +37,9 @@ pub fn format_significant(x: f64, digits: usize) -> String {
     }
 }
 
-/// One cell of a [`KeyTable`].
-#[derive(Debug, Clone, PartialEq)]
-pub enum Cell {
-    /// A number, formatted with the table's significant digits.
-    Number(f64),
-    /// Text, written as given (pipes are escaped).
-    Text(String),
-}
-
-impl From<f64> for Cell {
-    fn from(v: f64) -> Self {
-        Cell::Number(v)
-    }
-}
-
-impl From<&str> for Cell {
-    fn from(v: &str) -> Self {
-        Cell::Text(v.to_owned())
-    }
-}
-
-impl From<String> for Cell {
-    fn from(v: String) -> Self {
-        Cell::Text(v)
-    }
-}
+/// One cell of a [`KeyTable`]: a number, formatted with the table's significant digits, or
+/// text, written as given (pipes escaped).
+pub type Cell = Value;
 
 /// A small table of key numbers for a report page (a header and rows of equal width).
 #[derive(Debug, Clone, PartialEq)]
@@ -78,31 +56,23 @@ impl KeyTable {
     }
 
     /// Sets the number of significant digits of the numeric cells.
-    pub fn significant_digits(mut self, digits: usize) -> Self {
-        self.digits = digits.max(1);
-        self
+    pub fn significant_digits(self, digits: usize) -> Self {
+        Self { digits: digits.max(1), ..self }
     }
 
-    /// Appends a row.
-    ///
-    /// # Errors
-    /// [`ReportError::InvalidData`] when the row's width differs from the header's.
+    /// Appends a row; [`ReportError::InvalidData`] when its width differs from the header's.
     pub fn push_row(&mut self, row: impl IntoIterator<Item = Cell>) -> Result<()> {
         let row: Vec<Cell> = row.into_iter().collect();
         if row.len() != self.header.len() {
-            return Err(ReportError::invalid(
-                format!("report table [{}]", self.header.join(", ")),
-                format!("a row of {} cells for {} columns", row.len(), self.header.len()),
-            ));
+            let what = format!("report table [{}]", self.header.join(", "));
+            let reason = format!("a row of {} cells for {} columns", row.len(), self.header.len());
+            return Err(ReportError::invalid(what, reason));
         }
         self.rows.push(row);
         Ok(())
     }
 
-    /// Appends a row (builder form of [`KeyTable::push_row`]).
-    ///
-    /// # Errors
-    /// As [`KeyTable::push_row`].
+    /// Appends a row (builder form of [`KeyTable::push_row`], with its errors).
     pub fn row(mut self, row: impl IntoIterator<Item = Cell>) -> Result<Self> {
         self.push_row(row)?;
         Ok(self)
@@ -110,25 +80,19 @@ impl KeyTable {
 
     fn to_markdown(&self) -> String {
         let line = |cells: Vec<String>| format!("| {} |\n", cells.join(" | "));
-        let mut out = line(self.header.iter().map(|h| escape_cell(h)).collect());
+        let cell = |c: &Cell| match c {
+            Value::Number(x) => format_significant(*x, self.digits),
+            Value::Label(t) => escape_cell(t),
+        };
         // Numbers are right-aligned so that their digits line up in rendered tables.
-        let numeric: Vec<bool> = (0..self.header.len())
-            .map(|j| {
-                !self.rows.is_empty() && self.rows.iter().all(|r| matches!(r[j], Cell::Number(_)))
-            })
-            .collect();
-        out.push_str(&line(
-            numeric.iter().map(|&n| if n { "---:" } else { "---" }.to_owned()).collect(),
-        ));
+        let numeric = |j: usize| {
+            !self.rows.is_empty() && self.rows.iter().all(|r| matches!(r[j], Value::Number(_)))
+        };
+        let rule = (0..self.header.len()).map(|j| if numeric(j) { "---:" } else { "---" }.into());
+        let mut out =
+            line(self.header.iter().map(|h| escape_cell(h)).collect()) + &line(rule.collect());
         for row in &self.rows {
-            out.push_str(&line(
-                row.iter()
-                    .map(|c| match c {
-                        Cell::Number(x) => format_significant(*x, self.digits),
-                        Cell::Text(t) => escape_cell(t),
-                    })
-                    .collect(),
-            ));
+            out += &line(row.iter().map(cell).collect());
         }
         out
     }
@@ -139,11 +103,10 @@ fn escape_cell(s: &str) -> String {
     s.replace('|', "\\|").replace(['\n', '\r'], " ")
 }
 
+/// A block of a page: its Markdown, or an image whose link depends on where the page goes.
 #[derive(Debug, Clone, PartialEq)]
 enum Block {
-    Heading(u8, String),
-    Paragraph(String),
-    Table(KeyTable),
+    Text(String),
     Image { alt: String, path: PathBuf },
 }
 
@@ -173,19 +136,20 @@ impl MarkdownReport {
 
     /// Adds a heading of `level` 2 to 6 (level 1 is the page title; other levels are clamped).
     pub fn heading(&mut self, level: u8, text: impl Into<String>) -> &mut Self {
-        self.blocks.push(Block::Heading(level.clamp(2, 6), text.into()));
+        let hashes = "#".repeat(usize::from(level.clamp(2, 6)));
+        self.blocks.push(Block::Text(format!("{hashes} {}\n", text.into().trim())));
         self
     }
 
     /// Adds a paragraph of text, written as given (Markdown markup in it is kept).
     pub fn paragraph(&mut self, text: impl Into<String>) -> &mut Self {
-        self.blocks.push(Block::Paragraph(text.into()));
+        self.blocks.push(Block::Text(format!("{}\n", text.into().trim_end())));
         self
     }
 
     /// Adds a table of key numbers.
     pub fn table(&mut self, table: KeyTable) -> &mut Self {
-        self.blocks.push(Block::Table(table));
+        self.blocks.push(Block::Text(table.to_markdown()));
         self
     }
 
@@ -201,10 +165,8 @@ impl MarkdownReport {
         self.render(None)
     }
 
-    /// Writes the page to `path`, creating missing parent directories.
-    ///
-    /// # Errors
-    /// [`ReportError::Io`] naming `path`.
+    /// Writes the page to `path`, creating missing parent directories; [`ReportError::Io`]
+    /// naming `path` on failure.
     pub fn write(&self, path: impl AsRef<Path>) -> Result<()> {
         let path = path.as_ref();
         create_parent(path)?;
@@ -214,16 +176,11 @@ impl MarkdownReport {
     fn render(&self, page_dir: Option<&Path>) -> String {
         let mut out = format!("# {}\n", self.title.trim());
         for block in &self.blocks {
-            // Writing to a String cannot fail.
-            let _ = match block {
-                Block::Heading(level, text) => {
-                    writeln!(out, "\n{} {}", "#".repeat(usize::from(*level)), text.trim())
-                }
-                Block::Paragraph(text) => writeln!(out, "\n{}", text.trim_end()),
-                Block::Table(t) => write!(out, "\n{}", t.to_markdown()),
+            out += &match block {
+                Block::Text(text) => format!("\n{text}"),
                 Block::Image { alt, path } => {
                     let url = url_path(&relative_to(path, page_dir));
-                    writeln!(out, "\n![{}]({url})", alt.replace(['[', ']'], ""))
+                    format!("\n![{}]({url})\n", alt.replace(['[', ']'], ""))
                 }
             };
         }

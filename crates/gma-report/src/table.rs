@@ -1,8 +1,5 @@
-//! CSV tables of named columns: numbers written so that they read back bit for bit, and labels.
-//!
-//! Column names should carry their unit (`sigma22_MPa`, `theta_deg`). A table is built column
-//! by column ([`Table::numbers`], [`Table::labels`]) or declared and filled row by row
-//! ([`Table::with_columns`], [`Table::push_row`]); the column lengths are checked on writing.
+//! CSV tables of named columns (whose names should carry their unit, `sigma22_MPa`): numbers
+//! written so that they read back bit for bit, and labels.
 
 use std::collections::HashSet;
 use std::fs::File;
@@ -51,12 +48,12 @@ impl Column {
     }
 }
 
-/// One cell handed to [`Table::push_row`].
+/// One cell handed to [`Table::push_row`] (or to a report's [`KeyTable`](crate::KeyTable)).
 #[derive(Debug, Clone, PartialEq)]
 pub enum Value {
     /// A number, for a numeric column.
     Number(f64),
-    /// A label, for a label column.
+    /// A label (text), for a label column.
     Label(String),
 }
 
@@ -78,12 +75,9 @@ impl From<String> for Value {
     }
 }
 
-/// A table of named numeric and label columns, written as CSV.
-///
-/// Numbers are written in the shortest form that parses back to the same `f64` (Rust's
-/// `Display`, or `LowerExp` for magnitudes below 1e-5 or from 1e16 up, which is equally exact
-/// and shorter), so a round trip through the file is bit-exact, `-0` included. NaN and
-/// infinities are written as **empty cells**.
+/// A table of named numeric and label columns, built column by column or declared and filled
+/// row by row, and written as CSV: a round trip through the file is bit-exact (see
+/// [`format_number`]), and NaN and infinities are written as **empty cells**.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Table {
     columns: Vec<Column>,
@@ -122,84 +116,57 @@ impl Table {
         self.columns.push(column);
     }
 
-    /// Appends one row, one value per column in column order.
-    ///
-    /// # Errors
-    /// [`ReportError::InvalidData`] when the row's width differs from the number of columns,
-    /// or a value's kind (number or label) does not match its column; the table is then left
-    /// unchanged.
+    /// Appends one row, one value per column in order; [`ReportError::InvalidData`], leaving
+    /// the table unchanged, when the width or a value's kind does not match the columns.
     pub fn push_row(&mut self, row: impl IntoIterator<Item = Value>) -> Result<()> {
         let row: Vec<Value> = row.into_iter().collect();
         if row.len() != self.columns.len() {
-            return Err(ReportError::invalid(
-                "table row",
-                format!("{} values for {} columns", row.len(), self.columns.len()),
-            ));
+            let reason = format!("{} values for {} columns", row.len(), self.columns.len());
+            return Err(ReportError::invalid("table row", reason));
         }
         for (column, value) in self.columns.iter().zip(&row) {
-            let matches = matches!(
-                (&column.data, value),
-                (ColumnData::Numbers(_), Value::Number(_))
-                    | (ColumnData::Labels(_), Value::Label(_))
-            );
-            if !matches {
-                let expected = match column.data {
-                    ColumnData::Numbers(_) => "a number",
-                    ColumnData::Labels(_) => "a label",
-                };
-                return Err(ReportError::invalid(
-                    format!("table column \"{}\"", column.name),
-                    format!("expected {expected}, got {value:?}"),
-                ));
-            }
+            let expected = match (&column.data, value) {
+                (ColumnData::Numbers(_), Value::Label(_)) => "a number",
+                (ColumnData::Labels(_), Value::Number(_)) => "a label",
+                _ => continue,
+            };
+            let what = format!("table column \"{}\"", column.name);
+            return Err(ReportError::invalid(what, format!("expected {expected}, got {value:?}")));
         }
         for (column, value) in self.columns.iter_mut().zip(row) {
             match (&mut column.data, value) {
                 (ColumnData::Numbers(v), Value::Number(x)) => v.push(x),
                 (ColumnData::Labels(v), Value::Label(s)) => v.push(s),
-                // The kinds were checked above, so this arm is never taken.
-                _ => {}
+                _ => unreachable!("the kinds were checked above"),
             }
         }
         Ok(())
     }
 
-    /// The number of rows.
-    ///
-    /// # Errors
-    /// [`ReportError::InvalidData`] when the table has no column, two columns share a name, or
-    /// the columns differ in length (naming the first offending column).
+    /// The number of rows; [`ReportError::InvalidData`] when the table has no column, two
+    /// columns share a name, or the columns differ in length (naming the first offending one).
     pub fn n_rows(&self) -> Result<usize> {
-        let first = self
-            .columns
-            .first()
-            .ok_or_else(|| ReportError::invalid("table", "it has no column"))?;
+        let first =
+            self.columns.first().ok_or(ReportError::invalid("table", "it has no column"))?;
         let mut seen = HashSet::new();
         for c in &self.columns {
             if c.name.is_empty() {
                 return Err(ReportError::invalid("table", "a column has an empty name"));
             }
             if !seen.insert(c.name.as_str()) {
-                return Err(ReportError::invalid(
-                    format!("table column \"{}\"", c.name),
-                    "two columns have this name",
-                ));
+                let what = format!("table column \"{}\"", c.name);
+                return Err(ReportError::invalid(what, "two columns have this name"));
             }
         }
         let n = first.data.len();
         if let Some(c) = self.columns.iter().find(|c| c.data.len() != n) {
-            return Err(ReportError::invalid(
-                format!("table column \"{}\"", c.name),
-                format!("{} rows, but column \"{}\" has {n}", c.data.len(), first.name),
-            ));
+            let reason = format!("{} rows, but column \"{}\" has {n}", c.data.len(), first.name);
+            return Err(ReportError::invalid(format!("table column \"{}\"", c.name), reason));
         }
         Ok(n)
     }
 
-    /// The table as CSV text (header line, then one line per row).
-    ///
-    /// # Errors
-    /// As [`Table::n_rows`].
+    /// The table as CSV text (header line, then one line per row); errors as [`Table::n_rows`].
     pub fn to_csv_string(&self) -> Result<String> {
         let mut buf = Vec::new();
         self.write_to(&mut buf, Path::new("<memory>"))?;
@@ -207,10 +174,8 @@ impl Table {
         String::from_utf8(buf).map_err(|e| ReportError::invalid("table", e.to_string()))
     }
 
-    /// Writes the table as CSV to `path`, creating missing parent directories.
-    ///
-    /// # Errors
-    /// As [`Table::n_rows`], plus [`ReportError::Io`] or [`ReportError::Csv`] naming `path`.
+    /// Writes the table as CSV to `path`, creating missing parent directories; errors as
+    /// [`Table::n_rows`], plus [`ReportError::Io`] or [`ReportError::Csv`] naming `path`.
     pub fn write_csv(&self, path: impl AsRef<Path>) -> Result<()> {
         let path = path.as_ref();
         // Validating first means that bad data never leaves a truncated file behind.
@@ -240,10 +205,8 @@ impl Table {
     }
 }
 
-/// Formats `x` in the shortest form that parses back to the same bits; empty for NaN and ±inf.
-///
-/// Rust's float formatting is shortest-round-trip in both `{}` and `{:e}`; plain decimals are
-/// used where they stay short, and exponent form where `{}` would write long runs of zeros.
+/// Formats `x` in the shortest form that parses back to the same bits (Rust's `{}`, or `{:e}`
+/// below 1e-5 and from 1e16 up, where `{}` would write long runs of zeros); empty if not finite.
 pub fn format_number(x: f64) -> String {
     if !x.is_finite() {
         return String::new();

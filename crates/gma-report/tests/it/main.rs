@@ -5,8 +5,8 @@ use std::path::{Path, PathBuf};
 
 use gma_report::{
     Axis, Cell, Column, FigureFiles, KeyTable, LineFigure, LinePanel, MarkdownReport, Marker,
-    PolarGrid, PolarPanel, RadialScale, ReportError, Series, Table, Value, format_number,
-    format_significant, write_json,
+    PALETTE, PolarGrid, PolarPanel, RadialScale, ReportError, Rgb, Series, Table, Value,
+    format_number, format_significant, palette, write_json,
 };
 
 /// A fresh directory for one test, so that tests running in parallel never share files;
@@ -460,4 +460,102 @@ fn rings_end_at_a_round_value_on_a_common_or_per_panel_scale() {
     assert_eq!(ring_labels(RadialScale::Common, &[2.0, 5.0]), ["5", "3", "1", "5", "3", "1"]);
     let per_panel = ring_labels(RadialScale::PerPanel, &[2.0, 5.0]);
     assert_eq!(per_panel, ["2.0", "1.5", "1.0", "0.5", "5", "3", "1"]);
+}
+
+/// Relative luminance (Rec. 709 weights on linearised sRGB).
+fn luminance(Rgb(r, g, b): Rgb) -> f64 {
+    let lin = |c: u8| {
+        let c = f64::from(c) / 255.0;
+        if c <= 0.04045 { c / 12.92 } else { ((c + 0.055) / 1.055).powf(2.4) }
+    };
+    0.2126 * lin(r) + 0.7152 * lin(g) + 0.0722 * lin(b)
+}
+
+#[test]
+fn palette_cycles_and_has_no_pale_colour() {
+    assert_eq!(palette(0), palette(PALETTE.len()));
+    // Every series colour must contrast with white paper.
+    assert!(PALETTE.iter().all(|&c| luminance(c) < 0.5));
+}
+
+#[test]
+fn polar_curves_go_from_light_to_dark() {
+    let mut panel = PolarPanel::new("p");
+    for k in 1..=10 {
+        panel = panel
+            .curve((0..36).map(|i| (f64::from(i) * PI / 18.0, f64::from(k))).collect::<Vec<_>>());
+    }
+    let svg = PolarGrid::new("t", 1, 1).panel(panel).to_svg_string().unwrap();
+    // The curves are the coloured polylines; spokes and rings are grey.
+    let colors: Vec<Rgb> = svg
+        .split("<polyline")
+        .filter_map(|p| p.split_once("stroke=\"#")?.1.get(..6))
+        .map(|hex| {
+            let byte = |i: usize| u8::from_str_radix(&hex[i..i + 2], 16).unwrap();
+            Rgb(byte(0), byte(2), byte(4))
+        })
+        .filter(|c| !(c.0 == c.1 && c.1 == c.2))
+        .collect();
+    assert_eq!(colors.len(), 10);
+    assert_eq!((colors[0], colors[9]), (Rgb(161, 218, 180), Rgb(8, 29, 88)));
+    assert!(colors.windows(2).all(|w| luminance(w[0]) > luminance(w[1])), "{colors:?}");
+    assert!(luminance(colors[0]) > 0.5 && luminance(colors[9]) < 0.05);
+}
+
+#[test]
+fn unusable_axis_ranges_are_errors_not_hangs() {
+    let figure = |x: Axis, pts: Vec<(f64, f64)>| {
+        let panel = LinePanel::new("Fig. R", x, Axis::linear("y")).series(Series::new("s", pts));
+        LineFigure::single(panel).to_svg_string()
+    };
+    let err = figure(Axis::linear("x").with_range(1.0, 1.0), vec![(1.0, 1.0)]).unwrap_err();
+    assert!(err.to_string().contains("Fig. R") && err.to_string().contains("empty or reversed"));
+    assert!(figure(Axis::log10("x").with_range(0.0, 1.0), vec![(1.0, 1.0)]).is_err());
+    for pts in [vec![(5e-324, 0.0), (1e-323, 1.0)], vec![(-1e308, 0.0), (1e308, 1.0)]] {
+        assert!(figure(Axis::linear("x"), pts).is_err());
+    }
+    assert!(figure(Axis::log10("x"), vec![(1e-300, 0.0), (1e300, 1.0)]).is_err());
+}
+
+/// The numbers of attribute `name` of the first `tag` element of `svg` that contains `marker`.
+fn attrs(svg: &str, tag: &str, marker: &str, names: &[&str]) -> Vec<f64> {
+    let element = svg.split(tag).skip(1).find(|e| e.split('>').next().unwrap().contains(marker));
+    let element =
+        element.unwrap_or_else(|| panic!("no {tag} with {marker}")).split('>').next().unwrap();
+    let value =
+        |n: &str| element.split(&format!(" {n}=\"")).nth(1).unwrap().split('"').next().unwrap();
+    names.iter().map(|n| value(n).parse().unwrap()).collect()
+}
+
+#[test]
+fn legend_goes_to_the_corner_the_curves_cross_least() {
+    let legend_x = |points: Vec<(f64, f64)>| {
+        let panel = LinePanel::new("t", Axis::log10("x"), Axis::linear("y"));
+        let svg = LineFigure::single(panel.series(Series::new("s", points))).to_svg_string();
+        // The legend box is the one drawn with a translucent white background.
+        attrs(&svg.unwrap(), "<rect", "opacity=\"0.9\"", &["x"])[0]
+    };
+    // A rising diagonal crosses the lower left and upper right corners, a falling one the others.
+    assert!(legend_x(vec![(1.0, 0.0), (100.0, 1.0)]) < 400.0);
+    assert!(legend_x(vec![(1.0, 1.0), (100.0, 0.0)]) > 400.0);
+}
+
+#[test]
+fn polar_angles_run_from_the_1_axis_towards_the_2_axis() {
+    // Single dots, seen from the centre that the spokes start from.
+    let dot = |theta: f64, r: f64| {
+        let grid = PolarGrid::new("t", 1, 1).panel(PolarPanel::new("p").curve(vec![(theta, r)]));
+        let svg = grid.to_svg_string().unwrap();
+        let centre = svg.split("points=\"").nth(1).unwrap().split(' ').next().unwrap().to_owned();
+        let (cx, cy) = centre.split_once(',').unwrap();
+        let at = attrs(&svg, "<circle", "fill=\"#", &["cx", "cy"]);
+        (at[0] - cx.parse::<f64>().unwrap(), at[1] - cy.parse::<f64>().unwrap())
+    };
+    let (dx, dy) = dot(PI / 2.0, 1.0);
+    assert!(dx.abs() <= 1.0 && dy < -50.0, "{dx}, {dy}");
+    let (dx, dy) = dot(0.0, 1.0);
+    assert!(dx > 50.0 && dy.abs() <= 1.0, "{dx}, {dy}");
+    // A negative radius points the other way.
+    let (dx, dy) = dot(0.0, -1.0);
+    assert!(dx < -50.0 && dy.abs() <= 1.0, "{dx}, {dy}");
 }
