@@ -75,8 +75,7 @@ impl Axis {
             }
             (lo, hi)
         } else {
-            let (lo, hi) =
-                values.fold((f64::INFINITY, -f64::INFINITY), |(l, h), v| (l.min(v), h.max(v)));
+            let (lo, hi) = values.fold((f64::MAX, f64::MIN), |(l, h), v| (l.min(v), h.max(v)));
             let (lo, hi) = if lo <= hi { (lo, hi) } else { (0.0, 1.0) };
             let pad = if hi - lo > 1e-12 * lo.abs().max(hi.abs()) {
                 0.05 * (hi - lo)

@@ -14,7 +14,7 @@ use plotters::prelude::*;
 use crate::axis::{Axis, Scale, clip_polyline, tick_label};
 use crate::error::{ReportError, Result};
 use crate::files::FigureFiles;
-use crate::render::{Drawing, check_grid, font, msg, panel_name, text_size};
+use crate::render::{Drawing, check_grid, font, msg, panel_name};
 use crate::style::{LineKind, Marker, Rgb, SeriesStyle, marker_element, palette};
 
 /// One named series of (x, y) points.
@@ -165,8 +165,8 @@ impl LineFigure {
     }
 }
 
-/// A series reduced to what will be drawn, in scaled coordinates: clipped lines, markers in
-/// the frame, and dots for the points of a line with no neighbour to join, lest they vanish.
+/// A series reduced to what is drawn (scaled): clipped lines, markers in the frame, and dots
+/// for the points of a line with no neighbour to join, lest they vanish.
 struct PreparedSeries<'a> {
     series: &'a Series,
     color: Rgb,
@@ -282,7 +282,13 @@ fn labeller(scale: Scale, keys: &[f64]) -> impl Fn(&f64) -> String + use<> {
         _ => 1.0,
     };
     let big = keys.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-    move |&v| if scale == Scale::Log10 { tick_label(v, v, v) } else { tick_label(v, step, big) }
+    // Under two decades a log axis has a key point at each multiple; 1, 2 and 5 are labelled.
+    let mantissa = |v: f64| (v / 10f64.powf((v * (1.0 + 1e-9)).log10().floor())).round();
+    move |&v| match scale {
+        Scale::Log10 if [1.0, 2.0, 5.0].contains(&mantissa(v)) => tick_label(v, v, v),
+        Scale::Log10 => String::new(),
+        Scale::Linear => tick_label(v, step, big),
+    }
 }
 
 fn draw_panel<DB, X, Y>(
@@ -304,10 +310,11 @@ where
     let y_keys = y.key_points(max_labels(q.y.scale));
     let y_fmt = labeller(q.y.scale, &y_keys);
     // The label areas fit the widest tick label, so that "1.5e6" is not cut nor "0" wasteful.
-    let widths = y_keys.iter().map(|v| text_size(area, &y_fmt(v), &label_font).map(|s| s.0));
+    let text_size = |t: &str, f: &TextStyle| area.estimate_text_size(t, f).map_err(msg);
+    let widths = y_keys.iter().map(|v| text_size(&y_fmt(v), &label_font).map(|s| s.0));
     let widest = widths.collect::<Result<Vec<_>, _>>()?.into_iter().max().unwrap_or(0);
-    let label_h = text_size(area, "0.1", &label_font)?.1;
-    let desc_h = text_size(area, "Gσ", &desc_font)?.1;
+    let label_h = text_size("0.1", &label_font)?.1;
+    let desc_h = text_size("Gσ", &desc_font)?.1;
     let mut builder = ChartBuilder::on(area);
     builder
         .margin(px(10.0))

@@ -14,7 +14,7 @@ use plotters::style::text_anchor::{HPos, Pos, VPos};
 use crate::axis::{clip_polyline, tick_label};
 use crate::error::{ReportError, Result};
 use crate::files::FigureFiles;
-use crate::render::{Drawing, check_grid, font, msg, panel_name, text_size};
+use crate::render::{Drawing, check_grid, font, msg, panel_name};
 use crate::style::ramp_colors;
 
 /// One polar panel: a title and its curves, drawn light to dark in the given order.
@@ -107,12 +107,6 @@ impl PolarGrid {
     fn prepare(&self) -> Result<PreparedGrid<'_>> {
         let (title, rows, cols) = (&self.title, self.rows, self.cols);
         check_grid(title, rows, cols, self.panels.len())?;
-        if let RadialScale::Fixed(r) = self.radial_scale {
-            if !(r.is_finite() && r > 0.0) {
-                let reason = format!("fixed radial scale {r} is not a positive number");
-                return Err(ReportError::invalid(format!("figure \"{title}\""), reason));
-            }
-        }
         let mut panels = Vec::with_capacity(self.panels.len());
         for (i, p) in self.panels.iter().enumerate() {
             let name = panel_name(title, i, &p.title);
@@ -136,12 +130,19 @@ impl PolarGrid {
             return Err(ReportError::empty(title, "every panel is a note without curves"));
         }
         let common = panels.iter().fold(0.0f64, |m, p| m.max(p.r_max));
+        let drawable = |r: f64| r > 0.0 && (r * 1.04).is_finite();
         for p in &mut panels {
             (p.r_max, p.step) = match self.radial_scale {
                 RadialScale::Common => outer_radius(common),
                 RadialScale::PerPanel => outer_radius(p.r_max),
-                RadialScale::Fixed(r) => (r, ring_step(r)),
+                RadialScale::Fixed(r) if drawable(r) => (r, ring_step(r)),
+                RadialScale::Fixed(r) => (r, r),
             };
+        }
+        // A fixed scale must be a positive number, and data radii must leave room to draw.
+        if let Some(r) = panels.iter().map(|p| p.r_max).find(|&r| !drawable(r)) {
+            let reason = format!("radial scale {r} is not a positive number that can be drawn");
+            return Err(ReportError::invalid(format!("figure \"{title}\""), reason));
         }
         let label = &self.radial_label;
         let subtitle =
@@ -151,10 +152,7 @@ impl PolarGrid {
                     RadialScale::PerPanel => "radial scale fitted to each panel",
                     RadialScale::Fixed(_) => "fixed radial scale",
                 };
-        let key = if self.ramp_label.is_empty() { 0 } else { 44 };
-        let size =
-            self.size.unwrap_or((360 * cols as u32, 360 * rows as u32 + HEADER as u32 + key));
-        Ok(PreparedGrid { grid: self, subtitle, panels, size })
+        Ok(PreparedGrid { grid: self, subtitle, panels })
     }
 }
 
@@ -164,7 +162,7 @@ fn cartesian(theta: f64, r: f64) -> (f64, f64) {
     (r * cos, r * sin)
 }
 
-/// The distance between rings: the step of plotters' key points over [0, r] (up to five rings).
+/// The distance between rings: the step of plotters' key points over [0, r] (up to 6 rings).
 fn ring_step(r: f64) -> f64 {
     match RangedCoordf64::from(0.0..r).key_points(6)[..] {
         [a, b, ..] => b - a,
@@ -196,7 +194,6 @@ struct PreparedGrid<'a> {
     grid: &'a PolarGrid,
     subtitle: String,
     panels: Vec<PreparedPolar<'a>>,
-    size: (u32, u32),
 }
 
 /// Draws `text` with its anchor `(h, v)` at `at`.
@@ -212,7 +209,8 @@ fn text<DB: DrawingBackend>(
 
 impl Drawing for PreparedGrid<'_> {
     fn size(&self) -> (u32, u32) {
-        self.size
+        let (g, key) = (self.grid, if self.grid.ramp_label.is_empty() { 0 } else { 44 });
+        g.size.unwrap_or((360 * g.cols as u32, 360 * g.rows as u32 + HEADER as u32 + key))
     }
 
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
@@ -241,7 +239,8 @@ impl Drawing for PreparedGrid<'_> {
         let label = format!("light → dark: {}", g.ramp_label);
         let key_font = font((14.0 * s).max(12.0));
         let key_w = n * seg + (n - 1) * gap + (12.0 * s) as i32;
-        let x0 = (fw as i32 - key_w - text_size(&footer, &label, &key_font)?.0 as i32) / 2;
+        let label_w = footer.estimate_text_size(&label, &key_font).map_err(msg)?.0 as i32;
+        let x0 = (fw as i32 - key_w - label_w) / 2;
         let (y, stroke) = (fh as i32 / 2, (4.0 * s).round().max(2.0) as u32);
         for (i, c) in (0..).zip(ramp_colors(n as usize)) {
             let x = x0 + i * (seg + gap);
@@ -261,7 +260,8 @@ fn draw_panel<DB: DrawingBackend>(
     let (w, h) = area.dim_in_pixel();
     let (w, h) = (f64::from(w), f64::from(h));
     let title_font = font((14.0 * s).max(12.0));
-    let title_h = f64::from(text_size(area, "Gg", &title_font)?.1) + 10.0 * s;
+    let text_size = |t: &str, f: &TextStyle| area.estimate_text_size(t, f).map_err(msg);
+    let title_h = f64::from(text_size("Gg", &title_font)?.1) + 10.0 * s;
     text(area, &p.panel.title, &title_font, (HPos::Center, VPos::Top), (w / 2.0, 4.0 * s))?;
     let grey = RGBColor(110, 110, 110);
     if let (Some(note), true) = (&p.panel.note, p.curves.is_empty()) {
@@ -271,7 +271,7 @@ fn draw_panel<DB: DrawingBackend>(
     // The plot is the largest square below the title leaving room for the angle labels.
     let angle_font = font((11.0 * s).max(10.0)).color(&grey);
     let off = 4.0 * s;
-    let (label_w, label_h) = text_size(area, "180°", &angle_font)?;
+    let (label_w, label_h) = text_size("180°", &angle_font)?;
     let (pad_x, pad_y) = (f64::from(label_w) + off + 2.0, f64::from(label_h) + off + 2.0);
     let radius_px = (w - 2.0 * pad_x).min(h - title_h - 2.0 * pad_y).max(10.0) / 2.0;
     let (cx, cy) = (w / 2.0, title_h + pad_y + radius_px);
@@ -285,14 +285,16 @@ fn draw_panel<DB: DrawingBackend>(
     let unit =
         f64::from(chart.backend_coord(&(lim, 0.0)).0 - chart.backend_coord(&(0.0, 0.0)).0) / lim;
 
-    let (ring_style, frame_style) =
-        (RGBColor(205, 205, 205).stroke_width(1), RGBColor(150, 150, 150).stroke_width(1));
+    let grey_line = |v: u8| RGBColor(v, v, v).stroke_width(1);
+    let (ring_style, frame_style) = (grey_line(205), grey_line(150));
     // Spokes every 45° give the eye the principal (0°, 90°) and diagonal directions.
     let end = |k: i32| cartesian(f64::from(k) * PI / 4.0, r_max);
     let spoke = |k: i32| PathElement::new([(0.0, 0.0), end(k)], ring_style);
     chart.draw_series((0..8).map(spoke)).map_err(msg)?;
-    let rings: Vec<f64> =
-        (1..).map(|k| f64::from(k) * p.step).take_while(|&r| r <= r_max * (1.0 + 1e-9)).collect();
+    let rings: Vec<f64> = (1..=10)
+        .map(|k| f64::from(k) * p.step)
+        .take_while(|&r| r <= r_max * (1.0 + 1e-9))
+        .collect();
     // The outer radius is drawn as the frame, whether or not it is a ring (fixed scales).
     let inner = rings.iter().filter(|&&r| (r - r_max).abs() > 1e-9 * r_max);
     let circles = inner.map(|&r| (r, ring_style)).chain([(r_max, frame_style)]);

@@ -68,15 +68,6 @@ pub(crate) fn font(size: f64) -> TextStyle<'static> {
     TextStyle::from((FONT_FAMILY, size).into_font()).color(&BLACK)
 }
 
-/// Pixel size of `text` in `style` as the backend would lay it out.
-pub(crate) fn text_size<DB: DrawingBackend>(
-    area: &DrawingArea<DB, Shift>,
-    text: &str,
-    style: &TextStyle,
-) -> Result<(u32, u32), String> {
-    area.estimate_text_size(text, style).map_err(msg)
-}
-
 /// Renders `drawing` as an SVG document (`path_for_errors` names it in errors).
 pub(crate) fn svg_string(drawing: &impl Drawing, path_for_errors: &Path) -> Result<String> {
     let plot_err = |message| ReportError::Plot { path: path_for_errors.to_owned(), message };

@@ -559,3 +559,13 @@ fn polar_angles_run_from_the_1_axis_towards_the_2_axis() {
     let (dx, dy) = dot(0.0, -1.0);
     assert!(dx < -50.0 && dy.abs() <= 1.0, "{dx}, {dy}");
 }
+
+#[test]
+fn radii_too_large_to_draw_are_errors_not_hangs() {
+    let huge = vec![(0.0, f64::MAX), (PI, 1.0)];
+    let err =
+        PolarGrid::new("Fig. H", 1, 1).panel(PolarPanel::new("p").curve(huge)).to_svg_string();
+    assert!(err.unwrap_err().to_string().contains("Fig. H"));
+    let inf = PolarGrid::new("Fig. H", 1, 1).radial_scale(RadialScale::Fixed(f64::INFINITY));
+    assert!(inf.panel(PolarPanel::new("p").curve(vec![(0.0, 1.0)])).to_svg_string().is_err());
+}
