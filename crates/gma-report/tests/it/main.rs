@@ -569,3 +569,14 @@ fn radii_too_large_to_draw_are_errors_not_hangs() {
     let inf = PolarGrid::new("Fig. H", 1, 1).radial_scale(RadialScale::Fixed(f64::INFINITY));
     assert!(inf.panel(PolarPanel::new("p").curve(vec![(0.0, 1.0)])).to_svg_string().is_err());
 }
+
+#[test]
+fn a_noted_panel_may_be_empty_but_not_every_panel() {
+    let circle: Vec<(f64, f64)> = (0..36).map(|k| (f64::from(k) * PI / 18.0, 2.0)).collect();
+    let grid = PolarGrid::new("t", 1, 2)
+        .panel(PolarPanel::new("a").note("not reached"))
+        .panel(PolarPanel::new("b").curve(circle));
+    assert!(grid.to_svg_string().unwrap().contains("not reached"));
+    let only_notes = PolarGrid::new("t", 1, 1).panel(PolarPanel::new("a").note("n"));
+    assert!(matches!(only_notes.to_svg_string(), Err(ReportError::EmptyFigure { .. })));
+}
