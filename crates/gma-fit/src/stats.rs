@@ -200,3 +200,43 @@ pub(crate) fn analyse(
 
     Some(Analysis { singular_values: s, sd, dof, se_x, correlation, unidentified, studentized })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::fit::SplitMix64;
+
+    /// A straight line fitted to noisy samples: over many noise draws the errors of the
+    /// estimates, in units of their standard errors, have unit variance.
+    #[test]
+    fn standard_errors_match_the_spread_of_estimates_over_noise_draws() {
+        let t: Vec<f64> = (0..40).map(|i| i as f64 / 10.0).collect();
+        let jac = Mat::<f64>::from_fn(t.len(), 2, |i, j| if j == 0 { 1.0 } else { t[i] });
+        let mut sum_z2 = [0.0; 2];
+        let draws = 2000;
+        let mut rng = SplitMix64::new(11);
+        for _ in 0..draws {
+            let noise: Vec<f64> = t.iter().map(|_| 0.1 * rng.normal()).collect();
+            // Least squares for y = 1 + 2t + noise, by the normal equations of a 2×2 (exact
+            // here, and independent of the code under test).
+            let (n, st, stt) =
+                (t.len() as f64, t.iter().sum::<f64>(), t.iter().map(|x| x * x).sum::<f64>());
+            let y: Vec<f64> = t.iter().zip(&noise).map(|(x, e)| 1.0 + 2.0 * x + e).collect();
+            let (sy, sty) =
+                (y.iter().sum::<f64>(), t.iter().zip(&y).map(|(x, v)| x * v).sum::<f64>());
+            let det = n * stt - st * st;
+            let b = (n * sty - st * sy) / det;
+            let a = (sy - b * st) / n;
+            let r: Vec<f64> = t.iter().zip(&y).map(|(x, v)| a + b * x - v).collect();
+            let an = analyse(&jac, &r, Loss::Linear, 1.0, &["a", "b"], &[false, false]).unwrap();
+            for (k, est) in [a - 1.0, b - 2.0].into_iter().enumerate() {
+                let z = est / an.se_x[k].unwrap();
+                sum_z2[k] += z * z;
+            }
+        }
+        for s in sum_z2 {
+            let rms = (s / draws as f64).sqrt();
+            assert!((rms - 1.0).abs() < 0.05, "rms z = {rms}");
+        }
+    }
+}
