@@ -17,6 +17,7 @@ use gma_law::{Param, Params, Specimen};
 use gma_scene::{RunError, RunOutput, SavedState, Scene, SceneError};
 use gma_solver::{HistoryPoint, MixedStage};
 
+mod fit;
 mod output;
 
 const EXAMPLES: &str = "Examples:
@@ -75,6 +76,8 @@ enum Command {
         #[arg(long)]
         out: Option<PathBuf>,
     },
+    /// Calibrate the model on a measured oedometer test, with uncertainty (docs/calibration.md).
+    Fit(fit::Args),
 }
 
 /// An error with its exit code.
@@ -100,6 +103,7 @@ fn main() -> ExitCode {
         Command::Check { scene } => cmd_check(&scene),
         Command::Presets { json } => cmd_presets(json).map_err(Failure::from),
         Command::Replay { dir, out } => cmd_replay(&dir, out),
+        Command::Fit(args) => fit::run(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -1,0 +1,288 @@
+//! `gma fit`: calibrate the model on a measured oedometer test and write the result —
+//! `fit.json`, the scene that reproduces the fitted curve, the fitted history and the points
+//! as CSV, and the figures — into a directory that appears only once it is complete.
+
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result};
+use gma_fit::{FitConfig, FitError, FitOutcome, Measurements, axial_strain, scene_toml};
+use gma_law::Param;
+use gma_report::{Axis, LegendPosition, LineFigure, LinePanel, Marker, Series, Table, palette};
+
+use crate::Failure;
+
+/// The options of `gma fit`.
+#[derive(Debug, clap::Args)]
+#[command(
+    after_help = "Example:\n  gma fit fixtures/kfs/OE6.csv --config fixtures/kfs/fit.toml --out results/fit-OE6\n\n\
+    DATA.csv: a header, stress as sigma_kpa or sigma_mpa, axial strain as strain_percent or\n\
+    strain (compression positive), optionally void_ratio; rows in test order.\n\
+    FIT.toml: see docs/calibration.md (without --config: preset toyoura, the default free set).\n\n\
+    Output: DIR/fit.json, DIR/fitted.toml (gma run reproduces the fit), DIR/history.csv,\n\
+    DIR/points.csv, DIR/figures/*.{svg,png}. Bad input: exit code 2 and nothing written."
+)]
+pub struct Args {
+    /// The measured test (CSV).
+    data: PathBuf,
+    /// The fit configuration (TOML; see docs/calibration.md).
+    #[arg(long)]
+    config: Option<PathBuf>,
+    /// The output directory [default: results/fit-<data file stem>].
+    #[arg(long)]
+    out: Option<PathBuf>,
+}
+
+fn input(message: String) -> Failure {
+    Failure { code: 2, error: anyhow::anyhow!(message) }
+}
+
+/// Runs `gma fit`.
+pub fn run(args: &Args) -> Result<(), Failure> {
+    let data = Measurements::from_path(&args.data)
+        .map_err(|e| input(format!("{}: {e}", args.data.display())))?;
+    let config = match &args.config {
+        Some(path) => {
+            FitConfig::from_path(path).map_err(|e| input(format!("{}: {e}", path.display())))?
+        }
+        None => FitConfig::from_toml("[material]\npreset = \"toyoura\"\n")
+            .expect("the default configuration is valid"),
+    };
+    let out = args.out.clone().unwrap_or_else(|| {
+        Path::new("results").join(format!("fit-{}", data.name.replace(['/', '\\'], "_")))
+    });
+    let outcome = gma_fit::fit(data, &config).map_err(|e| match e {
+        FitError::Config(ref c) => {
+            let file = args.config.as_ref().map_or("FIT.toml".into(), |p| p.display().to_string());
+            input(format!("{file}: {c}"))
+        }
+        e if e.is_input() => input(format!("{}: {e}", args.data.display())),
+        e => Failure { code: 1, error: anyhow::anyhow!("{}: {e}", args.data.display()) },
+    })?;
+
+    let temp = crate::sibling(&out, &format!(".partial-{}", std::process::id()));
+    if let Err(e) = write_all(&temp, &outcome, &args.data) {
+        let _ = std::fs::remove_dir_all(&temp);
+        return Err(e.context(format!("writing the fit of {}", args.data.display())).into());
+    }
+    if out.exists() {
+        std::fs::remove_dir_all(&out)
+            .with_context(|| format!("replacing the old results in {}", out.display()))?;
+    }
+    std::fs::rename(&temp, &out)
+        .with_context(|| format!("moving the results into {}", out.display()))?;
+
+    let r = &outcome.report;
+    for note in r.notes.iter().filter(|n| n.contains("outlier") || n.contains("not identifiable")) {
+        eprintln!("warning: {note}");
+    }
+    if std::io::stdout().is_terminal() {
+        println!(
+            "{}: rms void ratio {:.3e} over {} points, {} simulations in {:.2} s; results in {}",
+            r.test,
+            r.rms_void_ratio,
+            r.n_points,
+            r.n_simulations,
+            r.wall_s,
+            out.display()
+        );
+    } else {
+        let line = serde_json::json!({
+            "status": "ok",
+            "test": r.test,
+            "out": out.display().to_string(),
+            "rms_void_ratio": r.rms_void_ratio,
+            "n_simulations": r.n_simulations,
+            "wall_s": r.wall_s,
+            "outliers": r.outliers.len(),
+            "not_identifiable": r.not_identifiable.iter().map(|u| u.name.clone()).collect::<Vec<_>>(),
+        });
+        println!("{line}");
+    }
+    Ok(())
+}
+
+/// Writes every output of a fit into the (new) directory `dir`.
+fn write_all(dir: &Path, outcome: &FitOutcome, data_path: &Path) -> Result<()> {
+    std::fs::create_dir_all(dir.join("figures"))?;
+    let r = &outcome.report;
+    gma_report::write_json(dir.join("fit.json"), r)?;
+
+    let free: Vec<&str> = r.free.iter().map(String::as_str).collect();
+    let comments = vec![
+        format!(
+            "Fitted by `gma fit` to {} ({} points): rms void ratio {:.4e}, loss {}.",
+            data_path.display(),
+            r.n_points,
+            r.rms_void_ratio,
+            r.loss.name()
+        ),
+        "The stages are the test's own program; `gma run` on this file reproduces the fit."
+            .to_owned(),
+    ];
+    let mut scene = outcome.scene.clone();
+    scene.output.history = true;
+    scene.output.plots = true;
+    let note = |p: Param| -> Option<String> {
+        let report = r.parameters.iter().find(|q| q.name == p.name())?;
+        if free.contains(&p.name()) {
+            Some(match report.identifiable {
+                Some(false) => "fitted, not identifiable".to_owned(),
+                _ => match report.relative_standard_error {
+                    Some(rel) => format!("fitted, ± {:.1} %", 100.0 * rel),
+                    None => "fitted".to_owned(),
+                },
+            })
+        } else {
+            report.tied_to.as_ref().map(|t| format!("tied to {t}"))
+        }
+    };
+    std::fs::write(dir.join("fitted.toml"), scene_toml(&scene, &comments, &note))?;
+
+    let h = &outcome.history.points;
+    let col = |f: &dyn Fn(&gma_solver::HistoryPoint) -> f64| h.iter().map(f).collect::<Vec<f64>>();
+    Table::new()
+        .numbers("stage", col(&|q| q.stage as f64))
+        .numbers("G", col(&|q| q.g))
+        .numbers("strain", col(&|q| axial_strain(q.g)))
+        .numbers("sigma22_kPa", col(&|q| q.sigma22_mpa * 1e3))
+        .numbers("sigma11_kPa", col(&|q| q.sigma11_mpa * 1e3))
+        .numbers("K0", col(&|q| q.k0.unwrap_or(f64::NAN)))
+        .numbers("void_ratio", col(&|q| q.void_ratio))
+        .write_csv(dir.join("history.csv"))?;
+
+    let p = &r.points;
+    let outlier_lines: Vec<usize> = r.outliers.iter().map(|o| o.line).collect();
+    Table::new()
+        .numbers("index", p.iter().map(|q| q.index as f64).collect::<Vec<_>>())
+        .numbers("line", p.iter().map(|q| q.line as f64).collect::<Vec<_>>())
+        .numbers("branch", p.iter().map(|q| q.branch as f64).collect::<Vec<_>>())
+        .numbers("sigma_kPa", p.iter().map(|q| q.sigma_kpa).collect::<Vec<_>>())
+        .numbers("strain", p.iter().map(|q| q.strain).collect::<Vec<_>>())
+        .numbers("void_ratio", p.iter().map(|q| q.void_ratio).collect::<Vec<_>>())
+        .numbers("model_void_ratio", p.iter().map(|q| q.model_void_ratio).collect::<Vec<_>>())
+        .numbers("residual", p.iter().map(|q| q.residual.unwrap_or(f64::NAN)).collect::<Vec<_>>())
+        .numbers(
+            "standard_deviations",
+            p.iter().map(|q| q.standard_deviations.unwrap_or(f64::NAN)).collect::<Vec<_>>(),
+        )
+        .numbers(
+            "outlier",
+            p.iter()
+                .map(|q| f64::from(u8::from(outlier_lines.contains(&q.line))))
+                .collect::<Vec<_>>(),
+        )
+        .write_csv(dir.join("points.csv"))?;
+
+    figures(&dir.join("figures"), outcome)
+}
+
+/// The data as markers and the model as lines, branch by branch; outliers as crosses.
+fn figures(dir: &Path, outcome: &FitOutcome) -> Result<()> {
+    let r = &outcome.report;
+    let run = &outcome.history;
+    let outliers: Vec<usize> = r.outliers.iter().map(|o| o.index).collect();
+    let title = |what: &str| format!("{}: {what} (rms e {:.2e})", r.test, r.rms_void_ratio);
+    let model = |x: &dyn Fn(&gma_solver::HistoryPoint) -> f64,
+                 y: &dyn Fn(&gma_solver::HistoryPoint) -> f64| {
+        let mut series = Vec::new();
+        for (b, &end) in run.stage_ends.iter().enumerate() {
+            let begin = if b == 0 { 0 } else { run.stage_ends[b - 1] };
+            let pts: Vec<(f64, f64)> =
+                run.points[begin..=end].iter().map(|q| (x(q), y(q))).collect();
+            let name = if b == 0 { "model".to_owned() } else { String::new() };
+            series.push(Series::new(name, pts).with_color(palette(0)));
+        }
+        series
+    };
+    let data = |x: &dyn Fn(&gma_fit::PointReport) -> f64,
+                y: &dyn Fn(&gma_fit::PointReport) -> f64,
+                positive_x: bool| {
+        let (normal, odd): (Vec<_>, Vec<_>) = r
+            .points
+            .iter()
+            .filter(|p| !positive_x || x(p) > 0.0)
+            .partition(|p| !outliers.contains(&p.index));
+        let mut s = vec![
+            Series::new("data", normal.iter().map(|p| (x(p), y(p))).collect::<Vec<_>>())
+                .markers_only(Marker::Circle)
+                .with_color(palette(1)),
+        ];
+        if !odd.is_empty() {
+            s.push(
+                Series::new("outlier", odd.iter().map(|p| (x(p), y(p))).collect::<Vec<_>>())
+                    .markers_only(Marker::Cross)
+                    .with_color(palette(3)),
+            );
+        }
+        s
+    };
+    let panel = |name: &str, x: Axis, y: Axis, series: Vec<Series>| {
+        let mut p = LinePanel::new(title(name), x, y).legend(LegendPosition::Auto);
+        for s in series {
+            p.push(s);
+        }
+        p
+    };
+
+    let mut s = data(&|p| p.strain * 100.0, &|p| p.sigma_kpa, false);
+    s.extend(model(&|q| axial_strain(q.g) * 100.0, &|q| q.sigma22_mpa * 1e3));
+    LineFigure::single(panel(
+        "stress against strain",
+        Axis::linear("axial strain Δh/h₀ (%)"),
+        Axis::linear("σ (kPa)"),
+        s,
+    ))
+    .write(dir.join("sigma_strain"))?;
+
+    let mut s = data(&|p| p.sigma_kpa, &|p| p.void_ratio, true);
+    s.extend(model(&|q| q.sigma22_mpa * 1e3, &|q| q.void_ratio));
+    // The model's unloading tail reaches σ = 0 through ever smaller stresses: the axis spans
+    // the measured stresses, and the lines are clipped there.
+    let positive = r.points.iter().map(|p| p.sigma_kpa).filter(|&s| s > 0.0);
+    let (lo, hi) = positive.fold((f64::INFINITY, 0.0f64), |(a, b), s| (a.min(s), b.max(s)));
+    let log_axis = Axis::log10("σ (kPa), log scale; σ = 0 not shown");
+    let log_axis = if lo < hi { log_axis.with_range(lo / 2.0, hi * 2.0) } else { log_axis };
+    LineFigure::single(panel(
+        "void ratio against stress",
+        log_axis,
+        Axis::linear("void ratio e"),
+        s,
+    ))
+    .write(dir.join("e_log_sigma"))?;
+
+    let mut residual = Vec::new();
+    for (b, branch) in r.branches.iter().enumerate() {
+        let pts: Vec<(f64, f64)> = r
+            .points
+            .iter()
+            .filter(|p| p.branch == b && !outliers.contains(&p.index))
+            .filter_map(|p| p.residual.map(|res| (p.sigma_kpa, res)))
+            .collect();
+        if pts.is_empty() {
+            continue;
+        }
+        let kind = match branch.kind {
+            gma_fit::BranchKind::Loading => "loading",
+            gma_fit::BranchKind::Unloading => "unloading",
+        };
+        residual.push(
+            Series::new(format!("branch {b} ({kind})"), pts)
+                .with_markers(Marker::Circle)
+                .with_color(palette(b)),
+        );
+    }
+    let odd: Vec<(f64, f64)> = r.outliers.iter().map(|o| (o.sigma_kpa, o.residual)).collect();
+    if !odd.is_empty() {
+        residual
+            .push(Series::new("outlier", odd).markers_only(Marker::Cross).with_color(palette(3)));
+    }
+    LineFigure::single(panel(
+        "residuals",
+        Axis::linear("σ (kPa)"),
+        Axis::linear("e_model − e_measured"),
+        residual,
+    ))
+    .write(dir.join("residuals"))?;
+    Ok(())
+}

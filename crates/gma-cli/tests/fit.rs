@@ -1,0 +1,223 @@
+//! Tests of `gma fit`: a complete result that `gma run` reproduces, and bad input — exit
+//! code 2, a message naming what is wrong, nothing written.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn gma(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_gma")).args(args).output().expect("the binary runs")
+}
+
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+fn text(bytes: &[u8]) -> String {
+    String::from_utf8_lossy(bytes).into_owned()
+}
+
+/// A scratch directory that is removed when the test ends (pass or fail).
+struct Scratch(PathBuf);
+
+impl Scratch {
+    fn new(name: &str) -> Self {
+        let dir = std::env::temp_dir().join(format!("gma-cli-fit-{name}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        Self(dir)
+    }
+
+    fn file(&self, name: &str, contents: &str) -> PathBuf {
+        let path = self.0.join(name);
+        std::fs::write(&path, contents).unwrap();
+        path
+    }
+
+    fn entries(&self) -> Vec<String> {
+        let mut names: Vec<String> = std::fs::read_dir(&self.0)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        names.sort();
+        names
+    }
+}
+
+impl Drop for Scratch {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
+const COARSE: &str = "[material]\npreset = \"toyoura\"\n[grid]\nn_theta = 36\n\
+                      [fit]\nstarts = 1\nmax_step = 1e-3\n";
+
+/// One column of a CSV file written by gma, by name.
+fn column(csv: &str, name: &str) -> Vec<String> {
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let k = header.iter().position(|h| *h == name).unwrap_or_else(|| panic!("no {name}"));
+    lines.map(|l| l.split(',').nth(k).unwrap().to_owned()).collect()
+}
+
+#[test]
+fn a_fit_writes_a_complete_result_that_gma_run_reproduces() {
+    let dir = Scratch::new("ok");
+    let config = dir.file("fit.toml", COARSE);
+    let out = dir.0.join("result");
+    let data = root().join("fixtures/kfs/OE12.csv");
+    let o = gma(&[
+        "fit",
+        data.to_str().unwrap(),
+        "--config",
+        config.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    let line: serde_json::Value = serde_json::from_str(text(&o.stdout).trim()).unwrap();
+    assert_eq!(line["status"], "ok");
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("fit.json")).unwrap()).unwrap();
+    assert_eq!(report["rms_void_ratio"], line["rms_void_ratio"]);
+    let rms = report["rms_void_ratio"].as_f64().unwrap();
+    // A fit of OE12 with the default free set lands at a few 1e-3 (docs/calibration.md).
+    assert!(rms > 5e-4 && rms < 1e-2, "rms {rms}");
+    assert_eq!(report["parameters"].as_array().unwrap().len(), 15);
+    assert_eq!(report["n_points"], 83);
+    for key in [
+        "correlation",
+        "singular_values",
+        "not_identifiable",
+        "outliers",
+        "n_simulations",
+        "wall_s",
+    ] {
+        assert!(!report[key].is_null(), "fit.json has {key}");
+    }
+    let points = std::fs::read_to_string(out.join("points.csv")).unwrap();
+    assert_eq!(points.lines().count(), 1 + 84);
+    for stem in ["sigma_strain", "e_log_sigma", "residuals"] {
+        for ext in ["svg", "png"] {
+            assert!(out.join(format!("figures/{stem}.{ext}")).exists(), "{stem}.{ext}");
+        }
+    }
+    assert_eq!(dir.entries(), ["fit.toml", "result"], "no temporary directory is left");
+
+    // The fitted scene runs, and its history is the fitted one.
+    let rerun = dir.0.join("rerun");
+    let fitted = out.join("fitted.toml");
+    let o = gma(&["run", fitted.to_str().unwrap(), "--out", rerun.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    let fitted_history = std::fs::read_to_string(out.join("history.csv")).unwrap();
+    let run_history = std::fs::read_to_string(rerun.join("history.csv")).unwrap();
+    assert_eq!(column(&fitted_history, "void_ratio"), column(&run_history, "void_ratio"));
+    assert_eq!(column(&fitted_history, "G"), column(&run_history, "G"));
+}
+
+#[test]
+fn bad_input_exits_with_2_names_what_is_wrong_and_writes_nothing() {
+    let dir = Scratch::new("bad");
+    let good = std::fs::read_to_string(root().join("fixtures/kfs/OE6.csv")).unwrap();
+    let with_cell = |line: usize, cell: &str| -> String {
+        good.lines()
+            .enumerate()
+            .map(|(i, l)| {
+                if i + 1 == line {
+                    let mut cells: Vec<&str> = l.split(',').collect();
+                    cells[2] = cell;
+                    cells.join(",") + "\n"
+                } else {
+                    format!("{l}\n")
+                }
+            })
+            .collect()
+    };
+    // Every line without its first cell (the stress).
+    let without_stress: String =
+        good.lines().map(|l| l.split_once(',').unwrap().1.to_owned() + "\n").collect();
+    let loading_only: String = good.lines().take(29).map(|l| format!("{l}\n")).collect();
+    let cases: Vec<(&str, String, String, &str)> = vec![
+        ("missing column", without_stress, COARSE.into(), "no stress column"),
+        (
+            "misnamed column",
+            good.replacen("sigma_kpa", "sigma_kPa", 1),
+            COARSE.into(),
+            "unknown column `sigma_kPa` (did you mean `sigma_kpa`?)",
+        ),
+        (
+            "non-numeric cell",
+            with_cell(12, "0.9x"),
+            COARSE.into(),
+            "line 12 (data row 11), column `void_ratio`: \"0.9x\" is not a number",
+        ),
+        (
+            "NaN",
+            with_cell(20, "NaN"),
+            COARSE.into(),
+            "line 20 (data row 19), column `void_ratio` = NaN",
+        ),
+        ("one branch only", loading_only, COARSE.into(), "one branch only"),
+        (
+            "fewer points than free parameters",
+            "sigma_kpa,void_ratio\n0,0.9\n10,0.89\n100,0.87\n0,0.88\n".into(),
+            COARSE.into(),
+            "3 measured points (residuals) for 6 free parameters",
+        ),
+        (
+            "unknown parameter",
+            good.clone(),
+            COARSE.replace("starts = 1", "free = [\"k_cc\"]"),
+            "`fit.free[0]` = \"k_cc\": expected a parameter name (did you mean \"k_c\"?)",
+        ),
+        (
+            "non-fittable parameter",
+            good.clone(),
+            COARSE.replace("starts = 1", "free = [\"l\"]"),
+            "`fit.free[0]` = \"l\": expected a fittable parameter",
+        ),
+        (
+            "bounds that exclude the start",
+            good.clone(),
+            COARSE.replace("starts = 1", "free = [\"k_c\"]\nbounds = { k_c = [1e6, 1e7] }"),
+            "bounds that contain the start value k_c = 2.93e8",
+        ),
+        (
+            "unknown key",
+            good.clone(),
+            COARSE.replace("starts = 1", "start = 1"),
+            "unknown key `fit.start` (did you mean `fit.starts`?)",
+        ),
+    ];
+    for (what, data, config, expected) in cases {
+        let data_path = dir.file("data.csv", &data);
+        let config_path = dir.file("fit.toml", &config);
+        let out = dir.0.join("out");
+        let o = gma(&[
+            "fit",
+            data_path.to_str().unwrap(),
+            "--config",
+            config_path.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        let stderr = text(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{what}: {stderr}");
+        assert!(stderr.contains(expected), "{what}: `{expected}` not in {stderr}");
+        assert!(!stderr.contains("panicked"), "{what}: {stderr}");
+        assert!(o.stdout.is_empty(), "{what}: {}", text(&o.stdout));
+        assert_eq!(dir.entries(), ["data.csv", "fit.toml"], "{what}: nothing is written");
+    }
+    let o = gma(&["fit", dir.0.join("absent.csv").to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(text(&o.stderr).contains("cannot read"), "{}", text(&o.stderr));
+}
+
+#[test]
+fn fit_help_shows_an_example() {
+    let o = gma(&["fit", "--help"]);
+    let help = text(&o.stdout);
+    assert!(help.contains("Example") && help.contains("gma fit fixtures/kfs/"), "{help}");
+    let o = gma(&["--help"]);
+    assert!(text(&o.stdout).contains("fit"));
+}
