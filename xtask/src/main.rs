@@ -4,6 +4,7 @@
 use clap::{Parser, Subcommand};
 
 mod accuracy;
+mod calibration;
 mod paper;
 
 /// Project automation for gma.
@@ -20,11 +21,14 @@ enum Command {
     ReproducePaper(paper::Args),
     /// Measure what accuracy costs in time (N_theta and step) and write docs/accuracy.md.
     Accuracy(accuracy::Args),
+    /// Calibrate the model on the five KFS oedometer tests and write docs/calibration.md.
+    Calibration(calibration::Args),
 }
 
 fn main() -> anyhow::Result<()> {
     match Cli::parse().command {
         Command::ReproducePaper(args) => paper::run(&args),
         Command::Accuracy(args) => accuracy::run_study(&args),
+        Command::Calibration(args) => calibration::run(&args),
     }
 }

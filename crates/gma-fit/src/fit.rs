@@ -6,6 +6,7 @@ use std::time::Instant;
 
 use gma_law::{Param, Params};
 use gma_scene::{RunOutput, Scene};
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::FitError;
@@ -301,8 +302,15 @@ impl Problem {
         };
         let mut starts = Vec::new();
         let mut best: Option<(usize, lm::Outcome)> = None;
-        for (k, x0) in start_points(&coords, config.starts, config.seed).into_iter().enumerate() {
-            let out = lm::minimize(&residual_fn, &x0, &bounds, &settings);
+        // The starts run in parallel (each one's Jacobian columns too): their trial steps are
+        // sequential, and another start keeps the cores busy meanwhile. Each start is
+        // deterministic, so the result does not depend on the scheduling.
+        let points: Vec<Vec<f64>> = start_points(&coords, config.starts, config.seed);
+        let outcomes: Vec<lm::Outcome> = points
+            .par_iter()
+            .map(|x0| lm::minimize(&residual_fn, x0, &bounds, &settings))
+            .collect();
+        for (k, (x0, out)) in points.into_iter().zip(outcomes).enumerate() {
             let ok = out.status != Status::StartFailed;
             starts.push(StartReport {
                 index: k,
