@@ -529,7 +529,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     }
     let data: Vec<Measurements> = TESTS
         .iter()
-        .map(|t| Measurements::from_path(fixtures.join(format!("{t}.csv"))))
+        .map(|t| Measurements::from_path(fixtures.join(format!("{t}.csv")), None))
         .collect::<Result<_, _>>()?;
 
     // (a) Each test on its own.

@@ -39,8 +39,6 @@ fn input(message: String) -> Failure {
 
 /// Runs `gma fit`.
 pub fn run(args: &Args) -> Result<(), Failure> {
-    let data = Measurements::from_path(&args.data)
-        .map_err(|e| input(format!("{}: {e}", args.data.display())))?;
     let config = match &args.config {
         Some(path) => {
             FitConfig::from_path(path).map_err(|e| input(format!("{}: {e}", path.display())))?
@@ -48,6 +46,8 @@ pub fn run(args: &Args) -> Result<(), Failure> {
         None => FitConfig::from_toml("[material]\npreset = \"toyoura\"\n")
             .expect("the default configuration is valid"),
     };
+    let data = Measurements::from_path(&args.data, config.initial_void_ratio)
+        .map_err(|e| input(format!("{}: {e}", args.data.display())))?;
     let out = args.out.clone().unwrap_or_else(|| {
         Path::new("results").join(format!("fit-{}", data.name.replace(['/', '\\'], "_")))
     });

@@ -221,3 +221,39 @@ fn fit_help_shows_an_example() {
     let o = gma(&["--help"]);
     assert!(text(&o.stdout).contains("fit"));
 }
+
+#[test]
+fn strain_only_data_take_e0_from_the_configuration() {
+    let dir = Scratch::new("strain");
+    // OE12 without its void ratio column: e is computed from e₀ and the strain.
+    let full = std::fs::read_to_string(root().join("fixtures/kfs/OE12.csv")).unwrap();
+    let strain_only: String =
+        full.lines().map(|l| l.rsplit_once(',').unwrap().0.to_owned() + "\n").collect();
+    let data = dir.file("strain.csv", &strain_only);
+    let out = dir.0.join("out");
+    let run = |config: &str| {
+        let config = dir.file("fit.toml", config);
+        gma(&[
+            "fit",
+            data.to_str().unwrap(),
+            "--config",
+            config.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ])
+    };
+    let o = run(COARSE);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(text(&o.stderr).contains("data.initial_void_ratio"), "{}", text(&o.stderr));
+    let o = run(&format!("{COARSE}[data]\ninitial_void_ratio = 0.72148\n"));
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("fit.json")).unwrap()).unwrap();
+    assert_eq!(report["initial_void_ratio"], 0.72148);
+    // e = e₀ − (1 + e₀) ε, the README's relation, to the printed digits of the file.
+    let points = report["points"].as_array().unwrap();
+    let row = &points[28];
+    let expected = 0.72148 - 1.72148 * 0.01097;
+    assert!((row["void_ratio"].as_f64().unwrap() - expected).abs() < 1e-12, "{row}");
+    assert!((row["void_ratio"].as_f64().unwrap() - 0.70260).abs() < 1e-5, "{row}");
+}

@@ -232,18 +232,22 @@ pub struct Columns {
 }
 
 impl Measurements {
-    /// Reads a data file (CSV with a header line).
+    /// Reads a data file (CSV with a header line); `initial_void_ratio` as in
+    /// [`Measurements::from_csv`] (`FitConfig::initial_void_ratio`, from `data.initial_void_ratio`).
     ///
     /// # Errors
     /// A [`DataError`] naming the line, column and value.
-    pub fn from_path(path: impl AsRef<Path>) -> Result<Self, DataError> {
+    pub fn from_path(
+        path: impl AsRef<Path>,
+        initial_void_ratio: Option<f64>,
+    ) -> Result<Self, DataError> {
         let path = path.as_ref();
         let text = std::fs::read_to_string(path).map_err(|e| DataError::Io {
             path: path.display().to_string(),
             message: e.to_string(),
         })?;
         let name = path.file_stem().map(|s| s.to_string_lossy().into_owned());
-        Self::from_csv(&text, name.as_deref().unwrap_or("data"), None)
+        Self::from_csv(&text, name.as_deref().unwrap_or("data"), initial_void_ratio)
     }
 
     /// Reads CSV text with a header: stress as `sigma_kpa` or `sigma_mpa`, axial strain as

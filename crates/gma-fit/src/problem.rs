@@ -120,6 +120,19 @@ impl Problem {
     /// has no more points than free parameters.
     pub fn new(data: Measurements, config: &FitConfig) -> Result<Self, FitError> {
         config.validate()?;
+        if let Some(e0) = config.initial_void_ratio {
+            if e0 != data.initial_void_ratio || data.void_ratio_measured {
+                return Err(FitError::Config(gma_scene::SceneError::Invalid {
+                    key: "data.initial_void_ratio".into(),
+                    value: e0.to_string(),
+                    expected: format!(
+                        "the e₀ the data were read with ({}{})",
+                        data.initial_void_ratio,
+                        if data.void_ratio_measured { ", their first void ratio" } else { "" }
+                    ),
+                }));
+            }
+        }
         let mut scene = config.base.clone();
         scene.name = format!("fit-{}", sanitize(&data.name));
         scene.geometry.initial_void_ratio = data.initial_void_ratio;

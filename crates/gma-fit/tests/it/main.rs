@@ -17,7 +17,7 @@ pub fn root() -> PathBuf {
 
 /// A KFS test from the fixtures.
 pub fn kfs(name: &str) -> Measurements {
-    Measurements::from_path(root().join(format!("fixtures/kfs/{name}.csv"))).unwrap()
+    Measurements::from_path(root().join(format!("fixtures/kfs/{name}.csv")), None).unwrap()
 }
 
 /// A coarse fit configuration (the algorithm is the point, not the physics).
