@@ -17,11 +17,14 @@
 //!   of it as plain serialisable data; [`FitOutcome`] adds the fitted scene and history.
 //! - [`scene_toml`] writes the fitted scene as a scene file that `gma run` reproduces.
 //!
-//! Why hand-written: the crates that implement Levenberg–Marquardt in Rust
-//! (`levenberg-marquardt`, a MINPACK port, and `argmin`) are built on nalgebra or ndarray,
-//! have no bounds, and evaluate their Jacobian themselves or not at all; here the Jacobian is
-//! the expensive part (one simulation per column, run in parallel), the parameters need bounds
-//! and log coordinates, and the linear algebra is faer's, as in the rest of the workspace.
+//! Why hand-written: `levenberg-marquardt` (a MINPACK port) is built on nalgebra and has no
+//! bounds; `argmin` has no bounded least squares. `basin` has a bounded Levenberg–Marquardt
+//! with a faer 0.24 backend, but it needs Rust 1.87 (the workspace promises 1.85) and went
+//! through three major versions within its first year. The iteration here is small, runs the
+//! expensive part — one simulation per Jacobian column — in parallel itself, takes no step
+//! along numerically null directions, and stops on a statistical criterion (see `lm`), all
+//! of which a general optimiser would have to be bent to; it can be swapped for one later
+//! behind [`Problem::fit`].
 //!
 //! Not for: files and figures (the `gma fit` command writes them), or the simulation itself
 //! (`gma-scene` runs it; this crate only builds scenes and reads their histories).
