@@ -89,7 +89,7 @@ pub fn scene_toml(
             Stop::Strain(g) => format!("{{ strain = {} }}", num(g)),
             Stop::Sigma22Mpa(x) => format!("{{ sigma22_mpa = {} }}", num(x)),
             Stop::S22Zero => "{ s22 = 0.0 }".to_owned(),
-            Stop::PeakFraction(f) => format!("{{ peak_fraction = {} }}", num(f)),
+            Stop::StartFraction(f) => format!("{{ start_fraction = {} }}", num(f)),
         };
         t.push_str(&format!(
             "\n[[stage]]\nkind = \"{kind}\"\nuntil = {until}\nmax_step = {}\n",
