@@ -1,0 +1,457 @@
+//! The batch: `n` material points of one material, each with its committed and trial
+//! per-direction states, integrated together (rayon over points) with the consistent
+//! tangent, and committed or reverted together.
+
+use gma_homogenizer::{Material, MaterialError, Parallelism, StepError, Tangent3};
+use gma_kinematics::Sym2;
+use gma_law::{LawError, PairState};
+use gma_scene::Field;
+use rayon::prelude::*;
+
+use crate::{BatchError, BatchMaterial};
+
+/// A strain `(ε11, ε22, γ12)` (engineering shear `γ12 = 2 G12`) or a stress `(S11, S22, S12)`
+/// (N/m), in Voigt order.
+pub type Voigt = [f64; 3];
+
+/// `K[i][j] = ∂S_i/∂ε_j` in Voigt order (N/m): columns `ε11, ε22, γ12`.
+pub type VoigtTangent = [[f64; 3]; 3];
+
+/// The Green–St-Venant tensor of a Voigt strain (`G12 = γ12 / 2`).
+pub fn voigt_to_strain(e: &Voigt) -> Sym2 {
+    Sym2 { xx: e[0], yy: e[1], xy: 0.5 * e[2] }
+}
+
+/// The Voigt strain of a Green–St-Venant tensor (`γ12 = 2 G12`).
+pub fn strain_to_voigt(g: &Sym2) -> Voigt {
+    [g.xx, g.yy, 2.0 * g.xy]
+}
+
+fn stress_to_voigt(s: &Sym2) -> Voigt {
+    [s.xx, s.yy, s.xy]
+}
+
+/// `dS/dG` (tensor G12) to `dS/dε` (engineering γ12): the shear column is halved.
+fn tangent_to_voigt(t: &Tangent3) -> VoigtTangent {
+    t.map(|row| [row[0], row[1], 0.5 * row[2]])
+}
+
+/// One failed point: its index and the material's error (the direction, its angle, and the
+/// law's reason with the iteration count and residual).
+#[derive(Debug, Clone, PartialEq)]
+pub struct PointFailure {
+    /// The point's index in the batch.
+    pub point: usize,
+    /// Why it failed.
+    pub error: MaterialError,
+}
+
+impl PointFailure {
+    /// The index of the computed direction that failed, if a direction did.
+    pub fn direction(&self) -> Option<usize> {
+        match &self.error {
+            StepError::Direction { index, .. } => Some(*index),
+            _ => None,
+        }
+    }
+
+    /// The angle of that direction in degrees.
+    pub fn theta_deg(&self) -> Option<f64> {
+        match &self.error {
+            StepError::Direction { theta_deg, .. } => Some(*theta_deg),
+            _ => None,
+        }
+    }
+
+    /// The smallest non-dimensional KKT residual reached, if the law did not converge.
+    pub fn residual(&self) -> Option<f64> {
+        match &self.error {
+            StepError::Direction { source, .. } => match source.as_ref() {
+                LawError::KktNotConverged { residual, .. } => Some(*residual),
+                _ => None,
+            },
+            _ => None,
+        }
+    }
+}
+
+impl std::fmt::Display for PointFailure {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "point {}: {}", self.point, self.error)
+    }
+}
+
+/// The trial side of one point, written by [`Batch::integrate`].
+#[derive(Debug, Clone)]
+struct Slot {
+    strain: Sym2,
+    stress: Sym2,
+    energy: f64,
+    tangent: Tangent3,
+    failure: Option<MaterialError>,
+}
+
+impl Slot {
+    const EMPTY: Self = Self {
+        strain: Sym2::ZERO,
+        stress: Sym2::ZERO,
+        energy: 0.0,
+        tangent: [[0.0; 3]; 3],
+        failure: None,
+    };
+}
+
+/// `n` material points of one material. Every point has its own committed and trial
+/// per-direction states; [`Batch::integrate`] goes from the committed states to trial states
+/// at given strains, [`Batch::update`] commits them, [`Batch::revert`] discards them.
+///
+/// All buffers are allocated once, when the batch is made: an integration allocates nothing
+/// (unless a point fails, for its error). The sequential and the parallel integration give
+/// the same bits, since every point is computed by the same sequential code.
+#[derive(Debug, Clone)]
+pub struct Batch {
+    material: BatchMaterial,
+    n: usize,
+    m: usize,
+    parallelism: Parallelism,
+    committed: Vec<PairState>,
+    trial: Vec<PairState>,
+    committed_strain: Vec<Sym2>,
+    committed_stress: Vec<Sym2>,
+    committed_energy: Vec<f64>,
+    slots: Vec<Slot>,
+    pending: bool,
+}
+
+/// Whether `g` is the Green strain of a deformation, and if not why: `C = I + 2G` must be
+/// positive definite.
+fn deformation_error(g: &Sym2) -> Option<String> {
+    let (c11, c22, c12) = (1.0 + 2.0 * g.xx, 1.0 + 2.0 * g.yy, g.xy * 2.0);
+    if c11 <= 0.0 {
+        return Some(format!("1 + 2 ε11 = {c11:e} ≤ 0"));
+    }
+    if c22 <= 0.0 {
+        return Some(format!("1 + 2 ε22 = {c22:e} ≤ 0"));
+    }
+    let det = c11 * c22 - c12 * c12;
+    if det <= 0.0 {
+        return Some(format!("det(I + 2G) = (1 + 2 ε11)(1 + 2 ε22) − γ12² = {det:e} ≤ 0"));
+    }
+    None
+}
+
+/// Checks one Voigt strain: finite, and the strain of a deformation.
+pub(crate) fn check_strain(i: usize, e: &Voigt) -> Result<Sym2, BatchError> {
+    let show = || format!("({:e}, {:e}, {:e})", e[0], e[1], e[2]);
+    if !e.iter().all(|v| v.is_finite()) {
+        return Err(BatchError::invalid(
+            format!("strain[{i}]"),
+            show(),
+            "finite numbers (ε11, ε22, γ12): NaN and infinity are not strains",
+        ));
+    }
+    let g = voigt_to_strain(e);
+    if let Some(why) = deformation_error(&g) {
+        return Err(BatchError::invalid(
+            format!("strain[{i}]"),
+            show(),
+            format!(
+                "the Green–St-Venant strain of a deformation (ε11, ε22, γ12 = 2 G12), with \
+                 C = I + 2G positive definite; here {why}"
+            ),
+        ));
+    }
+    Ok(g)
+}
+
+impl Batch {
+    /// `n_points` virgin points of `material`, integrated in parallel over points.
+    ///
+    /// # Errors
+    /// [`BatchError::Invalid`] for `n_points = 0`.
+    pub fn new(material: BatchMaterial, n_points: usize) -> Result<Self, BatchError> {
+        if n_points == 0 {
+            return Err(BatchError::invalid("n_points", 0, "at least one point"));
+        }
+        let m = material.n_directions();
+        let total = n_points.checked_mul(m).filter(|t| *t <= isize::MAX as usize / 64);
+        let Some(total) = total else {
+            return Err(BatchError::invalid(
+                "n_points",
+                n_points,
+                format!("a batch whose {m} states per point fit in memory"),
+            ));
+        };
+        Ok(Self {
+            material,
+            n: n_points,
+            m,
+            parallelism: Parallelism::Rayon,
+            committed: vec![PairState::VIRGIN; total],
+            trial: vec![PairState::VIRGIN; total],
+            committed_strain: vec![Sym2::ZERO; n_points],
+            committed_stress: vec![Sym2::ZERO; n_points],
+            committed_energy: vec![0.0; n_points],
+            slots: vec![Slot::EMPTY; n_points],
+            pending: false,
+        })
+    }
+
+    /// The same batch integrating its points sequentially or on rayon's pool (the results
+    /// are the same bits).
+    pub fn with_parallelism(mut self, parallelism: Parallelism) -> Self {
+        self.parallelism = parallelism;
+        self
+    }
+
+    /// Sets how points are integrated.
+    pub fn set_parallelism(&mut self, parallelism: Parallelism) {
+        self.parallelism = parallelism;
+    }
+
+    /// How points are integrated.
+    pub fn parallelism(&self) -> Parallelism {
+        self.parallelism
+    }
+
+    /// The material.
+    pub fn material(&self) -> &BatchMaterial {
+        &self.material
+    }
+
+    /// The number of points.
+    pub fn len(&self) -> usize {
+        self.n
+    }
+
+    /// Whether the batch has no point (never true for a constructed batch).
+    pub fn is_empty(&self) -> bool {
+        self.n == 0
+    }
+
+    /// The number of computed directions per point.
+    pub fn n_directions(&self) -> usize {
+        self.m
+    }
+
+    /// Whether a successful integration waits to be committed or reverted.
+    pub fn pending(&self) -> bool {
+        self.pending
+    }
+
+    /// From the committed states, the trial states of every point at the end-of-step
+    /// `strain`s (Voigt, one per point), writing each point's stress into `stress` and, if
+    /// given, its consistent tangent into `tangent`.
+    ///
+    /// Integrating again without [`Batch::update`] starts from the committed states again.
+    ///
+    /// # Errors
+    /// [`BatchError::Invalid`] for a strain that is not finite or not a deformation (checked
+    /// for every point before anything is computed); [`BatchError::Integration`] listing every
+    /// point whose update failed. Either way no committed state changes and no trial is
+    /// pending; the output slices are unspecified.
+    ///
+    /// # Panics
+    /// If a slice does not have one entry per point.
+    #[track_caller]
+    pub fn integrate(
+        &mut self,
+        strain: &[Voigt],
+        stress: &mut [Voigt],
+        tangent: Option<&mut [VoigtTangent]>,
+    ) -> Result<(), BatchError> {
+        assert_eq!(strain.len(), self.n, "one strain per point");
+        assert_eq!(stress.len(), self.n, "one stress per point");
+        if let Some(t) = &tangent {
+            assert_eq!(t.len(), self.n, "one tangent per point");
+        }
+        self.pending = false;
+        for (i, (e, slot)) in strain.iter().zip(&mut self.slots).enumerate() {
+            slot.strain = check_strain(i, e)?;
+        }
+        let with_tangent = tangent.is_some();
+        let m = self.m;
+        let parallel_points = self.parallelism == Parallelism::Rayon && self.n > 1;
+        // Directions in parallel only where that pays: a large grid and fewer points than
+        // threads to share out. Both variants compute the same bits.
+        let material: &dyn Material = match self.material.wide() {
+            Some(w)
+                if self.parallelism == Parallelism::Rayon
+                    && self.n < rayon::current_num_threads() =>
+            {
+                w.as_ref()
+            }
+            _ => self.material.material().as_ref(),
+        };
+        let point = |committed: &[PairState], trial: &mut [PairState], slot: &mut Slot| {
+            match material.step(&slot.strain, committed, trial) {
+                Ok(h) => {
+                    slot.stress = h.stress;
+                    slot.energy = h.energy;
+                    if with_tangent {
+                        slot.tangent = material.tangent(&slot.strain, committed, trial);
+                    }
+                    slot.failure = None;
+                }
+                Err(e) => slot.failure = Some(e),
+            }
+        };
+        let (committed, trial, slots) = (&self.committed, &mut self.trial, &mut self.slots);
+        if parallel_points {
+            committed
+                .par_chunks(m)
+                .zip(trial.par_chunks_mut(m))
+                .zip(slots.par_iter_mut())
+                .for_each(|((c, t), s)| point(c, t, s));
+        } else {
+            for ((c, t), s) in committed.chunks(m).zip(trial.chunks_mut(m)).zip(slots.iter_mut()) {
+                point(c, t, s);
+            }
+        }
+        if self.slots.iter().any(|s| s.failure.is_some()) {
+            let failures = self
+                .slots
+                .iter_mut()
+                .enumerate()
+                .filter_map(|(point, s)| {
+                    s.failure.take().map(|error| PointFailure { point, error })
+                })
+                .collect();
+            return Err(BatchError::Integration { failures, n_points: self.n });
+        }
+        for (out, s) in stress.iter_mut().zip(&self.slots) {
+            *out = stress_to_voigt(&s.stress);
+        }
+        if let Some(t) = tangent {
+            for (out, s) in t.iter_mut().zip(&self.slots) {
+                *out = tangent_to_voigt(&s.tangent);
+            }
+        }
+        self.pending = true;
+        Ok(())
+    }
+
+    /// Commits the trial states of the last successful [`Batch::integrate`].
+    ///
+    /// # Errors
+    /// [`BatchError::NothingPending`] when there is none (nothing changes).
+    pub fn update(&mut self) -> Result<(), BatchError> {
+        if !self.pending {
+            return Err(BatchError::NothingPending);
+        }
+        std::mem::swap(&mut self.committed, &mut self.trial);
+        for (i, s) in self.slots.iter().enumerate() {
+            self.committed_strain[i] = s.strain;
+            self.committed_stress[i] = s.stress;
+            self.committed_energy[i] = s.energy;
+        }
+        self.pending = false;
+        Ok(())
+    }
+
+    /// Discards the trial states of the last integration (nothing if none is pending).
+    pub fn revert(&mut self) {
+        self.pending = false;
+    }
+
+    /// The committed states of every point, point after point (`n × n_directions`).
+    pub fn committed_states(&self) -> &[PairState] {
+        &self.committed
+    }
+
+    /// The committed states of point `i`.
+    ///
+    /// # Panics
+    /// If `i` is not a point of the batch.
+    #[track_caller]
+    pub fn point_states(&self, i: usize) -> &[PairState] {
+        assert!(i < self.n, "point {i} of a batch of {}", self.n);
+        &self.committed[i * self.m..(i + 1) * self.m]
+    }
+
+    /// The committed strains (Voigt) of every point.
+    pub fn strains(&self) -> impl ExactSizeIterator<Item = Voigt> + '_ {
+        self.committed_strain.iter().map(strain_to_voigt)
+    }
+
+    /// The committed stresses (Voigt, N/m) of every point.
+    pub fn stresses(&self) -> impl ExactSizeIterator<Item = Voigt> + '_ {
+        self.committed_stress.iter().map(stress_to_voigt)
+    }
+
+    /// The stored elastic energy density `Σ w U` (J/m²) of every point's committed state.
+    pub fn energy(&self) -> &[f64] {
+        &self.committed_energy
+    }
+
+    /// A per-direction field of every point's committed state into `out` (`n ×
+    /// n_directions`, point after point): `U` at the committed strain (J/m², before the
+    /// quadrature weight), `D_eta`, `D_tau`, `lambda_c` (m), `lambda_t` (m).
+    ///
+    /// # Panics
+    /// If `out` does not have `n × n_directions` entries.
+    #[track_caller]
+    pub fn field_into(&self, field: Field, out: &mut [f64]) {
+        assert_eq!(out.len(), self.n * self.m, "one value per point and direction");
+        let material = self.material.material().as_ref();
+        let m = self.m;
+        let one = |i: usize, states: &[PairState], out: &mut [f64]| match field {
+            Field::U => {
+                for (o, f) in out.iter_mut().zip(material.fields(&self.committed_strain[i], states))
+                {
+                    *o = f.response.energy;
+                }
+            }
+            _ => {
+                for (o, s) in out.iter_mut().zip(states) {
+                    *o = match field {
+                        Field::DEta => s.d_eta(),
+                        Field::DTau => s.d_tau(),
+                        Field::LambdaC => s.lambda_c,
+                        _ => s.lambda_t,
+                    };
+                }
+            }
+        };
+        if self.parallelism == Parallelism::Rayon {
+            self.committed
+                .par_chunks(m)
+                .zip(out.par_chunks_mut(m))
+                .enumerate()
+                .for_each(|(i, (s, o))| one(i, s, o));
+        } else {
+            for (i, (s, o)) in self.committed.chunks(m).zip(out.chunks_mut(m)).enumerate() {
+                one(i, s, o);
+            }
+        }
+    }
+
+    /// A per-direction field (see [`Batch::field_into`]) as a new vector.
+    pub fn field(&self, field: Field) -> Vec<f64> {
+        let mut out = vec![0.0; self.n * self.m];
+        self.field_into(field, &mut out);
+        out
+    }
+
+    /// The committed strains, stresses, energies and states, for the checkpoint.
+    pub(crate) fn committed_parts(&self) -> (&[Sym2], &[Sym2], &[f64], &[PairState]) {
+        (&self.committed_strain, &self.committed_stress, &self.committed_energy, &self.committed)
+    }
+
+    /// Replaces the committed side (already checked by the checkpoint reader); discards any
+    /// pending trial.
+    pub(crate) fn set_committed(
+        &mut self,
+        strain: Vec<Sym2>,
+        stress: Vec<Sym2>,
+        energy: Vec<f64>,
+        states: Vec<PairState>,
+    ) {
+        debug_assert!(strain.len() == self.n && states.len() == self.n * self.m);
+        self.committed_strain = strain;
+        self.committed_stress = stress;
+        self.committed_energy = energy;
+        self.committed = states;
+        self.pending = false;
+    }
+}
