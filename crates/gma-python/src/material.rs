@@ -1,0 +1,230 @@
+//! `gma.Material`: one material (parameters, effects, N_θ, iteration cap) on the antipodal
+//! grid, immutable, picklable by its constructor arguments.
+
+use gma_batch::{BatchMaterial, BatchSpec, SceneSource, effect_flags, load_scene};
+use gma_law::{Param, Specimen};
+use numpy::PyArray1;
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyTuple, PyType};
+
+use crate::convert::{integer, number, pairs, to_py};
+use crate::scene_source;
+
+/// A material of gma: the grain-pair law's parameters, which effects are on, and the
+/// orientation grid (``n_theta`` directions over the circle; the batch computes the
+/// ``n_theta // 2`` directions of ``[0, π)`` — a pair's direction ``c`` and ``-c`` are the
+/// same — so shear is allowed).
+///
+/// ``Material(preset="toyoura", n_theta=360, effects=None, max_iterations=100,
+/// params=None, **overrides)``
+///
+/// - ``preset``: ``"glass_beads"``, ``"toyoura"`` or ``"masado"`` (Table 1 of the paper), or
+///   None, in which case ``params`` must give every parameter.
+/// - ``effects``: a dict of ``duffing``, ``tension_compression``, ``normal_damage``,
+///   ``tangential_damage``, ``plasticity`` → bool; effects not named stay on (as in scene
+///   files).
+/// - ``params`` and keyword ``overrides``: parameter values in SI units (see
+///   ``gma.parameters()``), overriding the preset's.
+///
+/// Raises ValueError for an unknown preset, parameter or effect (naming the nearest valid
+/// one), a missing parameter, or a value out of range.
+#[pyclass(module = "gma", name = "Material", frozen)]
+#[derive(Debug)]
+pub struct PyMaterial {
+    pub(crate) material: BatchMaterial,
+    preset: Option<&'static str>,
+}
+
+impl PyMaterial {
+    pub(crate) fn from_spec(
+        py: Python<'_>,
+        spec: BatchSpec,
+        preset: Option<&'static str>,
+    ) -> PyResult<Self> {
+        let material = BatchMaterial::new(spec).map_err(|e| to_py(py, e))?;
+        Ok(Self { material, preset })
+    }
+
+    fn params_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let d = PyDict::new(py);
+        for (name, value) in self.material.spec().params.named() {
+            d.set_item(name, value)?;
+        }
+        Ok(d)
+    }
+
+    fn effects_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let d = PyDict::new(py);
+        for (name, on) in effect_flags(&self.material.spec().effects) {
+            d.set_item(name, on)?;
+        }
+        Ok(d)
+    }
+}
+
+#[pymethods]
+impl PyMaterial {
+    #[new]
+    #[pyo3(signature = (preset=Some("toyoura"), n_theta=None, effects=None, max_iterations=None, params=None, **overrides))]
+    fn new(
+        py: Python<'_>,
+        preset: Option<&str>,
+        n_theta: Option<&Bound<'_, PyAny>>,
+        effects: Option<&Bound<'_, PyDict>>,
+        max_iterations: Option<&Bound<'_, PyAny>>,
+        params: Option<&Bound<'_, PyDict>>,
+        overrides: Option<&Bound<'_, PyDict>>,
+    ) -> PyResult<Self> {
+        let n_theta = match n_theta {
+            Some(v) => integer("n_theta", v, 4, "an even number of directions ≥ 4")?,
+            None => gma_scene::DEFAULT_N_THETA,
+        };
+        let max_iterations = match max_iterations {
+            Some(v) => integer("max_iterations", v, 1, "at least 1 iteration per KKT solve")?,
+            None => gma_law::DEFAULT_MAX_ITERATIONS,
+        };
+        let unit = |name: &str| {
+            Param::from_name(name)
+                .map_or("SI units".to_owned(), |p| format!("a number in {}", p.unit()))
+        };
+        let mut values = pairs("params", params, |k, v| number(k, v, &unit(k)))?;
+        values.extend(pairs("overrides", overrides, |k, v| number(k, v, &unit(k)))?);
+        let flags = pairs("effects", effects, |k, v| {
+            v.extract::<bool>().map_err(|_| {
+                crate::convert::invalid(
+                    &format!("effects[\"{k}\"]"),
+                    crate::convert::describe(v),
+                    "True or False",
+                )
+            })
+        })?;
+        let values: Vec<(&str, f64)> = values.iter().map(|(k, v)| (k.as_str(), *v)).collect();
+        let flags: Vec<(&str, bool)> = flags.iter().map(|(k, v)| (k.as_str(), *v)).collect();
+        let spec = BatchSpec::from_names(preset, &values, &flags, n_theta, max_iterations)
+            .map_err(|e| to_py(py, e))?;
+        let preset = preset.and_then(Specimen::from_name).map(Specimen::name);
+        Self::from_spec(py, spec, preset)
+    }
+
+    /// The material of a scene (a path, or TOML text if the string has a newline): its
+    /// parameters after ``overrides``, its effects, ``n_theta`` and ``solver.max_iterations``.
+    #[classmethod]
+    #[pyo3(signature = (scene, overrides=None))]
+    fn from_scene(
+        _cls: &Bound<'_, PyType>,
+        py: Python<'_>,
+        scene: &Bound<'_, PyAny>,
+        overrides: Option<&Bound<'_, PyDict>>,
+    ) -> PyResult<Self> {
+        let (text, path) = scene_source(scene)?;
+        let over = crate::overrides(overrides)?;
+        let over: Vec<(&str, f64)> = over.iter().map(|(k, v)| (k.as_str(), *v)).collect();
+        let source = match &path {
+            Some(p) => SceneSource::Path(p),
+            None => SceneSource::Toml(&text),
+        };
+        let scene = load_scene(source, &over).map_err(|e| to_py(py, e))?;
+        Self::from_spec(py, BatchSpec::from_scene(&scene), scene.preset.map(Specimen::name))
+    }
+
+    /// The parameters (dict: name → value in SI units).
+    #[getter]
+    fn params<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        self.params_dict(py)
+    }
+
+    /// The effects (dict: name → bool).
+    #[getter]
+    fn effects<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        self.effects_dict(py)
+    }
+
+    /// The preset the material started from, or None.
+    #[getter]
+    fn preset(&self) -> Option<&'static str> {
+        self.preset
+    }
+
+    /// The number of directions over the full circle, N_θ.
+    #[getter]
+    fn n_theta(&self) -> usize {
+        self.material.spec().n_theta
+    }
+
+    /// The number of computed directions per point, N_θ/2.
+    #[getter]
+    fn n_directions(&self) -> usize {
+        self.material.n_directions()
+    }
+
+    /// The iteration cap of every KKT solve.
+    #[getter]
+    fn max_iterations(&self) -> usize {
+        self.material.spec().max_iterations
+    }
+
+    /// The angles θ (radians, in [0, π)) of the computed directions, shape (n_directions,);
+    /// each stands for θ and θ + π.
+    #[getter]
+    fn directions<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_vec(py, self.material.directions())
+    }
+
+    fn __eq__(&self, other: &Bound<'_, PyAny>) -> bool {
+        other.cast::<PyMaterial>().is_ok_and(|o| o.get().material == self.material)
+    }
+
+    fn __hash__(&self) -> u64 {
+        let s = self.material.spec();
+        let mut h = s.n_theta as u64 ^ ((s.max_iterations as u64) << 20);
+        for (_, v) in s.params.named() {
+            h = h.rotate_left(7) ^ v.to_bits();
+        }
+        for (i, (_, on)) in effect_flags(&s.effects).into_iter().enumerate() {
+            h ^= u64::from(on) << (50 + i);
+        }
+        h
+    }
+
+    fn __repr__(&self) -> String {
+        let s = self.material.spec();
+        let base = self.preset.and_then(Specimen::from_name).map(Specimen::params);
+        let changed: Vec<String> = Param::ALL
+            .iter()
+            .filter(|p| base.is_none_or(|b| p.get(&b) != p.get(&s.params)))
+            .map(|p| format!("{}={:e}", p.name(), p.get(&s.params)))
+            .collect();
+        let off: Vec<String> = effect_flags(&s.effects)
+            .iter()
+            .filter(|(_, on)| !on)
+            .map(|(n, _)| format!("\"{n}\": False"))
+            .collect();
+        let mut parts = vec![match self.preset {
+            Some(p) => format!("preset=\"{p}\""),
+            None => "preset=None".to_owned(),
+        }];
+        parts.push(format!("n_theta={}", s.n_theta));
+        if !off.is_empty() {
+            parts.push(format!("effects={{{}}}", off.join(", ")));
+        }
+        if s.max_iterations != gma_law::DEFAULT_MAX_ITERATIONS {
+            parts.push(format!("max_iterations={}", s.max_iterations));
+        }
+        parts.extend(changed);
+        format!("gma.Material({})", parts.join(", "))
+    }
+
+    /// Pickling: the constructor with every parameter given.
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyTuple>> {
+        let py = slf.py();
+        let this = slf.get();
+        let args = (
+            this.preset,
+            this.n_theta(),
+            this.effects_dict(py)?,
+            this.max_iterations(),
+            this.params_dict(py)?,
+        );
+        (slf.get_type(), args).into_pyobject(py)
+    }
+}
