@@ -1,0 +1,84 @@
+"""run_scene returns exactly what `gma run` writes to history.csv (same columns, same
+values), and overrides act as an edited scene file would."""
+
+import csv
+import os
+import shutil
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pytest
+from conftest import REPO, SCENES
+
+import gma
+
+
+def gma_binary() -> Path:
+    """The `gma` command: $GMA_BIN (set by `cargo xtask test`), else the release build."""
+    env = os.environ.get("GMA_BIN")
+    if env:
+        path = Path(env)
+        assert path.is_file(), f"GMA_BIN = {env} does not exist"
+        return path
+    path = REPO / "target" / "release" / "gma"
+    if not path.is_file():
+        pytest.skip("no gma binary: run `cargo build --release -p gma-cli` or `cargo xtask test`")
+    return path
+
+
+def read_csv(path: Path) -> dict[str, np.ndarray]:
+    with open(path, newline="") as f:
+        rows = list(csv.reader(f))
+    header, body = rows[0], rows[1:]
+    return {
+        name: np.array([float(r[k]) if r[k] else np.nan for r in body])
+        for k, name in enumerate(header)
+    }
+
+
+@pytest.mark.parametrize("scene", ["fig3-toyoura.toml", "simple-shear.toml"])
+def test_run_scene_is_the_history_csv_of_gma_run(tmp_path, scene):
+    out = tmp_path / "out"
+    subprocess.run(
+        [gma_binary(), "run", SCENES / scene, "--out", out],
+        check=True,
+        capture_output=True,
+    )
+    csv_columns = read_csv(out / "history.csv")
+    h = gma.run_scene(SCENES / scene)
+    assert list(h) == list(csv_columns) == list(gma.HISTORY_COLUMNS)
+    for name, values in csv_columns.items():
+        # The CSV writes the shortest text that parses back to the same bits.
+        assert np.array_equal(h[name], values, equal_nan=True), name
+    shutil.rmtree(out)
+
+
+def test_overrides_are_the_scene_file_edited(tmp_path, short_scene):
+    edited = short_scene.replace(
+        'preset = "toyoura"', 'preset = "toyoura"\nk_c = 4.0e8\nb_c = 0.05'
+    )
+    a = gma.run_scene(short_scene, {"k_c": 4.0e8, "b_c": 0.05})
+    b = gma.run_scene(edited)
+    path = tmp_path / "edited.toml"
+    path.write_text(edited)
+    c = gma.run_scene(str(path))
+    base = gma.run_scene(short_scene)
+    for name in gma.HISTORY_COLUMNS:
+        assert np.array_equal(a[name], b[name], equal_nan=True), name
+        assert np.array_equal(a[name], c[name], equal_nan=True), name
+    assert a["void_ratio"][0] != base["void_ratio"][0], "e0 follows k_c"
+    assert a["sigma22_MPa"].max() == pytest.approx(10.0, rel=1e-9) or a["G"].max() == 0.09
+
+
+def test_presets_and_parameters_are_table_1():
+    p = gma.presets()
+    assert list(p) == ["glass_beads", "toyoura", "masado"]
+    t = p["toyoura"]
+    assert t["k_c"] == 2.93e8 and t["l"] == 0.01
+    assert p["glass_beads"]["k_c"] == 1.6 * 2.93e8 and p["masado"]["k_c"] == 0.6 * 2.93e8
+    assert t["sigma_c"] == 0.34 * 2.93e8 * 0.01
+    assert list(gma.parameters()) == list(t)
+    assert gma.parameters()["b_c"] == "m" and gma.parameters()["k_nn"] == "1"
+    m = gma.Material("toyoura")
+    assert m.params == t and all(m.effects.values())
