@@ -5,6 +5,7 @@ use clap::{Parser, Subcommand};
 
 mod accuracy;
 mod paper;
+mod test;
 
 /// Project automation for gma.
 #[derive(Debug, Parser)]
@@ -20,11 +21,14 @@ enum Command {
     ReproducePaper(paper::Args),
     /// Measure what accuracy costs in time (N_theta and step) and write docs/accuracy.md.
     Accuracy(accuracy::Args),
+    /// Run the whole test suite: cargo test, then the Python package in target/venv.
+    Test(test::Args),
 }
 
 fn main() -> anyhow::Result<()> {
     match Cli::parse().command {
         Command::ReproducePaper(args) => paper::run(&args),
         Command::Accuracy(args) => accuracy::run_study(&args),
+        Command::Test(args) => test::run(&args),
     }
 }

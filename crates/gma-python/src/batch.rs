@@ -37,6 +37,9 @@ pub struct PyBatch {
     tangent: Vec<VoigtTangent>,
 }
 
+/// What `integrate` returns: the stresses and, if asked for, the tangents.
+type StressAndTangent<'py> = (Bound<'py, PyArray2<f64>>, Option<Bound<'py, PyArray3<f64>>>);
+
 fn field_of(name: &str) -> PyResult<Field> {
     Field::ALL.into_iter().find(|f| f.name() == name).ok_or_else(|| {
         let names: Vec<&str> = Field::ALL.iter().map(|f| f.name()).collect();
@@ -123,7 +126,7 @@ impl PyBatch {
         py: Python<'py>,
         strain: &Bound<'py, PyAny>,
         tangent: bool,
-    ) -> PyResult<(Bound<'py, PyArray2<f64>>, Option<Bound<'py, PyArray3<f64>>>)> {
+    ) -> PyResult<StressAndTangent<'py>> {
         self.batch.revert();
         self.read_strain(strain)?;
         self.integrate_scratch(py, tangent)?;

@@ -1,0 +1,143 @@
+"""Type stubs of gma's Rust extension module (re-exported by ``gma``)."""
+
+import os
+from collections.abc import Mapping
+
+import numpy as np
+import numpy.typing as npt
+
+__version__: str
+
+#: The columns ``run_scene`` returns, in the order of ``gma run``'s ``history.csv``.
+HISTORY_COLUMNS: tuple[str, ...]
+
+_Scene = str | os.PathLike[str]
+_F64 = npt.NDArray[np.float64]
+
+class IntegrationError(RuntimeError):
+    """Some points of a batch could not be integrated; no committed state changed.
+
+    ``points``: the failed points' indices (ascending). ``failures``: one dict per failed
+    point with ``point``, ``direction`` (index of the computed direction or None),
+    ``theta_deg``, ``residual`` (non-dimensional KKT residual or None) and ``message``.
+    """
+
+    points: list[int]
+    failures: list[dict[str, int | float | str | None]]
+
+class RunError(RuntimeError):
+    """A scene's run failed in the solver."""
+
+class Material:
+    """A material: parameters, effects and the orientation grid (N_θ directions; a batch
+    computes the N_θ/2 of ``[0, π)``). Immutable and picklable.
+
+    ``effects`` overrides "all on" by name (``duffing``, ``tension_compression``,
+    ``normal_damage``, ``tangential_damage``, ``plasticity``); ``params`` and keyword
+    ``overrides`` override the preset's parameters (SI units, see ``gma.parameters()``).
+    Without a preset every parameter must be given. Raises ValueError for unknown names (with
+    the nearest valid one) and out-of-range values.
+    """
+
+    def __init__(
+        self,
+        preset: str | None = "toyoura",
+        n_theta: int | None = 360,
+        effects: Mapping[str, bool] | None = None,
+        max_iterations: int | None = 100,
+        params: Mapping[str, float] | None = None,
+        **overrides: float,
+    ) -> None: ...
+    @classmethod
+    def from_scene(cls, scene: _Scene, overrides: Mapping[str, float] | None = None) -> Material:
+        """The material of a scene file or TOML text (parameters, effects, n_theta,
+        solver.max_iterations)."""
+    @property
+    def params(self) -> dict[str, float]:
+        """Parameter name → value (SI units)."""
+    @property
+    def effects(self) -> dict[str, bool]:
+        """Effect name → on."""
+    @property
+    def preset(self) -> str | None:
+        """The preset the material started from."""
+    @property
+    def n_theta(self) -> int:
+        """Directions over the full circle."""
+    @property
+    def n_directions(self) -> int:
+        """Computed directions per point, n_theta // 2."""
+    @property
+    def max_iterations(self) -> int:
+        """Iteration cap of each KKT solve."""
+    @property
+    def directions(self) -> _F64:
+        """Angles θ (rad, in [0, π)) of the computed directions, shape (n_directions,)."""
+    def __eq__(self, other: object) -> bool: ...
+    def __hash__(self) -> int: ...
+
+class Batch:
+    """``n_points`` material points of one material, integrated together.
+
+    Strains in Voigt order (ε11, ε22, γ12) with γ12 = 2 G12; stresses (S11, S22, S12) in
+    N/m; tangents K[p, i, j] = ∂S_i/∂ε_j. Compression is negative.
+    """
+
+    def __init__(self, material: Material, n_points: int, parallel: bool = True) -> None: ...
+    def integrate(self, strain: _F64, tangent: bool = True) -> tuple[_F64, _F64 | None]:
+        """From the committed states to trial states at ``strain`` (shape (n_points, 3)):
+        the stresses (n_points, 3) and the consistent tangents (n_points, 3, 3), or None with
+        ``tangent=False``. Raises ValueError for bad strains, IntegrationError for failed
+        points; no committed state changes either way."""
+    def update(self) -> None:
+        """Commits the trial states (RuntimeError if none is pending)."""
+    def revert(self) -> None:
+        """Discards the trial states."""
+    @property
+    def pending(self) -> bool:
+        """Whether a successful integrate waits for update() or revert()."""
+    @property
+    def n_points(self) -> int: ...
+    @property
+    def n_directions(self) -> int: ...
+    @property
+    def material(self) -> Material: ...
+    @property
+    def parallel(self) -> bool:
+        """Points on rayon's thread pool (same bits either way)."""
+    @parallel.setter
+    def parallel(self, value: bool) -> None: ...
+    def energy(self) -> _F64:
+        """Stored elastic energy density (J/m²) of each committed point, shape (n_points,)."""
+    def strain(self) -> _F64:
+        """Committed strains (Voigt), shape (n_points, 3)."""
+    def stress(self) -> _F64:
+        """Committed stresses (N/m), shape (n_points, 3)."""
+    def field(self, name: str) -> _F64:
+        """``"U"``, ``"D_eta"``, ``"D_tau"``, ``"lambda_c"`` or ``"lambda_t"`` of the
+        committed states, shape (n_points, n_directions)."""
+    def save_state(self) -> bytes:
+        """The committed state as bytes (bit-exact; a pending trial is not saved)."""
+    def load_state(self, state: bytes) -> None:
+        """Restores ``save_state()`` bytes of a batch of the same material and size."""
+    @classmethod
+    def from_state(cls, state: bytes, parallel: bool = True) -> Batch:
+        """A new batch from ``save_state()`` bytes."""
+    def __len__(self) -> int: ...
+
+def run_scene(scene: _Scene, overrides: Mapping[str, float] | None = None) -> dict[str, _F64]:
+    """Runs a scene (a path, or TOML text with a newline) with material overrides; the
+    columns of ``gma run``'s ``history.csv`` as numpy arrays."""
+
+def check_scene(scene: _Scene, overrides: Mapping[str, float] | None = None) -> str:
+    """Validates a scene with overrides without running it; its name."""
+
+def presets() -> dict[str, dict[str, float]]:
+    """Preset name → parameter name → value (Table 1, SI units)."""
+
+def parameters() -> dict[str, str]:
+    """Parameter name → SI unit."""
+
+def _rust_integrate_times(
+    batch: Batch, strain: _F64, repeats: int, tangent: bool = True
+) -> list[float]: ...
