@@ -1,6 +1,7 @@
 """Parameter sweeps: a 2-worker Dask LocalCluster gives exactly the sequential results, in
 the order of the combinations."""
 
+import numpy as np
 import pytest
 
 import gma
@@ -34,6 +35,15 @@ def test_a_local_cluster_sweep_equals_the_sequential_sweep_exactly(short_scene):
         distributed.Client(cluster) as client,
     ):
         parallel = gma.sweep(short_scene, GRID, client=client)
+        # A batch travels to a worker (pickled with its committed state) and integrates
+        # there exactly as here.
+        b = gma.Batch(gma.Material(n_theta=32), 3)
+        e = np.array([[0.0, -0.02, 0.0], [-0.001, -0.03, 0.004], [0.0, -0.01, -0.002]])
+        b.integrate(e)
+        b.update()
+        remote = client.submit(lambda batch, strain: batch.integrate(strain), b, 1.1 * e).result()
+        local = b.integrate(1.1 * e)
+        assert np.array_equal(remote[0], local[0]) and np.array_equal(remote[1], local[1])
     assert parallel == sequential
     assert all(r.error is None for r in parallel)
     # Different parameters, different runs: the sweep does vary them.
