@@ -18,7 +18,7 @@ import numpy as np
 from ._gma import check_scene, run_scene
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class SweepResult:
     """The run of one combination of a sweep.
 
@@ -41,8 +41,6 @@ class SweepResult:
         return list(self.history) == list(other.history) and all(
             np.array_equal(self.history[k], other.history[k], equal_nan=True) for k in self.history
         )
-
-    __hash__ = None  # type: ignore[assignment]
 
 
 def combinations(

@@ -235,3 +235,30 @@ def test_fields_are_per_point_and_direction_and_energy_is_their_weighted_sum():
     assert m.directions.shape == (32,) and m.directions[1] == pytest.approx(np.pi / 32)
     d = b.field("D_eta")
     assert np.all((d >= 0) & (d < 1)) and d[1].max() > d[0].max()
+
+
+def test_the_gil_is_released_while_rust_integrates():
+    # A Python thread keeps running while another one integrates: were the GIL held, the
+    # main thread would stall for the whole integration.
+    import threading
+    import time
+
+    b = gma.Batch(gma.Material("toyoura", n_theta=360), 2000, parallel=False)
+    e = np.tile(lateral(0.03), (2000, 1))
+    durations = []
+
+    def work():
+        for _ in range(3):
+            start = time.perf_counter()
+            b.integrate(e)
+            durations.append(time.perf_counter() - start)
+
+    t = threading.Thread(target=work)
+    stamps = [time.perf_counter()]
+    t.start()
+    while t.is_alive():
+        stamps.append(time.perf_counter())
+    t.join()
+    gap = max(np.diff(stamps))
+    assert min(durations) > 0.02, "the integration must be long enough to tell"
+    assert gap < 0.5 * min(durations), f"main thread stalled {gap:.3f} s of {min(durations):.3f} s"

@@ -16,9 +16,9 @@ def stubbed() -> dict[str, set[str]]:
     out: dict[str, set[str]] = {"": set()}
     for node in tree.body:
         if isinstance(node, ast.ClassDef):
-            out[node.name] = {
-                n.name for n in node.body if isinstance(n, ast.FunctionDef)
-            } | {n.target.id for n in node.body if isinstance(n, ast.AnnAssign)}
+            out[node.name] = {n.name for n in node.body if isinstance(n, ast.FunctionDef)} | {
+                n.target.id for n in node.body if isinstance(n, ast.AnnAssign)
+            }
             out[""].add(node.name)
         elif isinstance(node, ast.FunctionDef):
             out[""].add(node.name)
