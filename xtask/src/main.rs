@@ -6,6 +6,7 @@ use clap::{Parser, Subcommand};
 mod accuracy;
 mod calibration;
 mod paper;
+mod test;
 
 /// Project automation for gma.
 #[derive(Debug, Parser)]
@@ -23,6 +24,8 @@ enum Command {
     Accuracy(accuracy::Args),
     /// Calibrate the model on the five KFS oedometer tests and write docs/calibration.md.
     Calibration(calibration::Args),
+    /// Run the whole test suite: cargo test, then the Python package in target/venv.
+    Test(test::Args),
 }
 
 fn main() -> anyhow::Result<()> {
@@ -30,5 +33,6 @@ fn main() -> anyhow::Result<()> {
         Command::ReproducePaper(args) => paper::run(&args),
         Command::Accuracy(args) => accuracy::run_study(&args),
         Command::Calibration(args) => calibration::run(&args),
+        Command::Test(args) => test::run(&args),
     }
 }
