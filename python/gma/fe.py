@@ -204,17 +204,17 @@ def _variation(f: np.ndarray, d: np.ndarray) -> np.ndarray:
 @LinearForm
 def _internal_form(v: Any, w: Any) -> np.ndarray:
     """The internal virtual work S : δG of the test function v."""
-    e = _variation(w["F"].value, v.grad)
-    s = w["S"].value
+    e = _variation(np.asarray(w["F"]), v.grad)
+    s = np.asarray(w["S"])
     return e[0] * s[0] + e[1] * s[1] + e[2] * s[2]
 
 
 @BilinearForm
 def _tangent_form(u: Any, v: Any, w: Any) -> np.ndarray:
     """The consistent tangent: δG(v) : ∂S/∂G : δG(u) plus the geometric ∇v S ∇uᵀ."""
-    f = w["F"].value
-    c = w["C"].value
-    s = w["S"].value
+    f = np.asarray(w["F"])
+    c = np.asarray(w["C"])
+    s = np.asarray(w["S"])
     eu = _variation(f, u.grad)
     ev = _variation(f, v.grad)
     material = np.einsum("i...,ij...,j...->...", ev, c, eu)
@@ -314,7 +314,7 @@ class _Die:
         """The consistent tangent of the internal forces (N/m), every dof."""
         w = self._fields(f, s, c)
         if not geometric:
-            w["S"] = skfem.element.DiscreteField(np.zeros_like(w["S"].value))
+            w["S"] = skfem.element.DiscreteField(np.zeros_like(np.asarray(w["S"])))
         return _tangent_form.assemble(self.basis, **w)
 
     def element_average(self, q: np.ndarray) -> np.ndarray:
@@ -412,6 +412,10 @@ class DieCompactionResult:
         Per step, the Newton iterations (linear solves) of the step, every contact round.
     unloading
         Per step, whether it belongs to the unloading.
+    wall_contact
+        Per step, how many of the ``n_wall_nodes`` wall nodes touch the walls.
+    step_time
+        Per step, its wall-clock time (s), every attempt and cut included.
     peak
         The fields at the end of loading, per element (area averages of the integration
         points): ``"S"`` (ne, 3) N/m, ``"sigma_mpa"`` (ne, 3) = −S/t in MPa, ``"void_ratio"``,
@@ -438,6 +442,9 @@ class DieCompactionResult:
     newton: list[np.ndarray]
     iterations: np.ndarray
     unloading: np.ndarray
+    wall_contact: np.ndarray
+    n_wall_nodes: int
+    step_time: np.ndarray
     peak: dict[str, np.ndarray]
     final: dict[str, np.ndarray]
     cuts: int
@@ -553,6 +560,7 @@ def die_compaction(
     steps: int = 100,
     unload: bool = True,
     *,
+    punch: str = "smooth",
     element: str = "quad",
     distortion: float = 0.0,
     e0: float | None = None,
@@ -584,6 +592,10 @@ def die_compaction(
         Load steps to the peak (equal increments of ū); unloading uses the same increment.
     unload
         Whether to unload to zero punch force after the peak.
+    punch
+        ``"smooth"``: the powder slides freely along the punch face (and along the die's
+        bottom, always); ``"rough"``: the powder under the punch does not slide (no horizontal
+        displacement of the top surface during pressing).
     element
         ``"quad"`` (bilinear quadrilaterals, 2×2 Gauss points) or ``"tri"`` (linear triangles,
         one point).
@@ -645,6 +657,8 @@ def die_compaction(
     tol = _positive("tol", tol)
     max_iterations = _count("max_iterations", max_iterations, 1, 1000)
     max_cuts = _count("max_cuts", max_cuts, 0, 40)
+    if punch not in ("smooth", "rough"):
+        raise ValueError(f'punch = {punch!r}: expected "smooth" or "rough"')
     if wall != "coulomb":
         mu = 0.0
     e0_value = _initial_void_ratio(mat, e0)
@@ -661,7 +675,18 @@ def die_compaction(
     u = np.zeros(die.n_dofs)
     closed = np.ones(die.wall.size, dtype=bool)
     record: dict[str, list[Any]] = {
-        k: [] for k in ("ubar", "P", "B", "W", "newton", "iterations", "unloading", "step_time")
+        k: []
+        for k in (
+            "ubar",
+            "P",
+            "B",
+            "W",
+            "newton",
+            "iterations",
+            "unloading",
+            "step_time",
+            "contact",
+        )
     }
     fields: dict[str, dict[str, np.ndarray]] = {}
     cuts = 0
@@ -680,7 +705,10 @@ def die_compaction(
             yd = die.ydof[die.wall[sl]]
             dofs.append(yd)
             vals.append(u_ref[yd])
-        if not cl.any():
+        if punch == "rough":
+            dofs.append(die.xdof[die.top])
+            vals.append(u_ref[die.xdof[die.top]])
+        if not cl.any() and punch == "smooth":
             dofs.append(np.array([die.pin]))
             vals.append(np.array([u_ref[die.pin]]))
         d = np.concatenate(dofs)
@@ -880,6 +908,9 @@ def die_compaction(
             newton=record["newton"],
             iterations=np.array(record["iterations"], dtype=int),
             unloading=np.array(record["unloading"], dtype=bool),
+            wall_contact=np.array(record["contact"], dtype=int),
+            n_wall_nodes=int(die.wall.size),
+            step_time=np.array(record["step_time"], dtype=float),
             peak=peak,
             final=final,
             cuts=cuts,
@@ -933,6 +964,7 @@ def die_compaction(
         record["iterations"].append(sol["iterations"])
         record["unloading"].append(unloading)
         record["step_time"].append(time.perf_counter() - t0)
+        record["contact"].append(int(np.sum(sol["closed"])))
         if progress is not None:
             progress(
                 f"{'unload' if unloading else 'load'} ū = {target:.6e} m  P = {p_force:.6e} N  "

@@ -22,7 +22,8 @@ def material_point_die(
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The homogeneous die at the punch displacements ``punch`` (m, compression positive).
 
-    Returns the punch force −F22 S22 · width (N), S (n, 3) and F11 at every step. Each step
+    Returns the punch force −F22 S22 · width (N, the first Piola traction on the reference
+    width), S (n, 3) and F11 at every step. Each step
     is one ``integrate`` from the committed state with G11 = 0; if that leaves S11 > 0 (the
     walls would pull), G11 is solved for S11 = 0 by Newton's method on the point's tangent.
     """
@@ -49,7 +50,7 @@ def material_point_die(
                 raise AssertionError("the point's lateral Newton iteration did not converge")
             f11 = math.sqrt(1.0 + 2.0 * g11)
         point.update()
-        forces.append(-f22 * s[0, 1] * width * f11)
+        forces.append(-f22 * s[0, 1] * width)  # the first Piola traction F22 S22 on width
         stresses.append(s[0].copy())
         f11s.append(f11)
     return np.array(forces), np.array(stresses), np.array(f11s)

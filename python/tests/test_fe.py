@@ -1,0 +1,463 @@
+"""Tests of gma.fe, the die-compaction finite-element problem with the GMA law.
+
+Every check compares with an independent expectation: the closed-form St-Venant–Kirchhoff
+die (the stand-in of ``standin.py``), one gma material point driven along the homogeneous
+die's history, central differences of the discrete internal forces, Newton's quadratic rate,
+the force balance of the die and the ordering that friction must produce. Meshes and N_θ are
+small where the point is the algorithm; docs/fe.md has the larger runs.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+
+import numpy as np
+import pytest
+
+pytest.importorskip("skfem", reason="gma.fe needs the fe extra: scikit-fem, meshio, matplotlib")
+
+from fe_helpers import FlakyBatch, material_point_die, observed_order
+from standin import StVKBatch, StVKMaterial, stvk_factory
+
+import gma
+from gma import fe
+
+W, H = 0.05, 0.1
+
+
+@pytest.fixture(scope="module")
+def mat16() -> gma.Material:
+    """Toyoura (mid-dense) on a coarse grid: the algorithm's tests do not need accuracy in θ."""
+    return gma.Material(preset="toyoura", n_theta=16)
+
+
+@pytest.fixture(scope="module")
+def friction_runs(mat16: gma.Material) -> dict[str, fe.DieCompactionResult]:
+    """The same die loaded to ū/H = 0.06 with every wall condition (4 × 8 quads, 12 steps)."""
+    common = dict(width=W, height=H, nx=4, ny=8, punch_strain=0.06, steps=12, unload=False)
+    runs = {
+        f"mu={mu}": fe.die_compaction(mat16, wall="coulomb", mu=mu, **common)
+        for mu in (0.0, 0.1, 0.2, 0.4)
+    }
+    runs["frictionless"] = fe.die_compaction(mat16, wall="frictionless", **common)
+    runs["sticking"] = fe.die_compaction(mat16, wall="sticking", **common)
+    return runs
+
+
+def point_void_ratios(res: fe.DieCompactionResult, state: str = "peak") -> np.ndarray:
+    """The void ratio at every integration point of a run's state, from its displacements."""
+    die = fe._Die(res.mesh, res.width, res.height)
+    u = (res.peak if state == "peak" else res.final)["u"]
+    vec = np.zeros(die.n_dofs)
+    vec[die.xdof], vec[die.ydof] = u[:, 0], u[:, 1]
+    _, _, det = die.deformation(vec)
+    return (1.0 + res.e0) * det - 1.0
+
+
+# --------------------------------------------------------------------------------------------
+# Patch-type checks
+
+
+@pytest.mark.parametrize("element", ["quad", "tri"])
+def test_zero_displacement_and_rigid_motions_give_zero_strain_stress_and_force(
+    mat16: gma.Material, element: str
+) -> None:
+    die = fe._Die(fe.die_mesh(W, H, 3, 4, element=element, distortion=0.2), W, H)
+    batch = gma.Batch(mat16, n_points=die.n_points)
+    p = die.mesh.p
+    zero = np.zeros(die.n_dofs)
+    translation = zero.copy()
+    translation[die.xdof], translation[die.ydof] = 0.013, -0.021
+    angle = 0.3  # a finite rotation: G = ½(RᵀR − I) = 0
+    c, s = math.cos(angle), math.sin(angle)
+    rotation = zero.copy()
+    rotation[die.xdof] = (c - 1.0) * p[0] - s * p[1]
+    rotation[die.ydof] = s * p[0] + (c - 1.0) * p[1]
+    k_scale = None
+    for name, u in (("zero", zero), ("translation", translation), ("rotation", rotation)):
+        f, strain, _ = die.deformation(u)
+        stress, tangent = batch.integrate(strain)
+        fint = die.internal_force(f, stress)
+        batch.revert()
+        if k_scale is None:
+            k_scale = float(np.max(np.abs(tangent)))  # the virgin stiffness, N/m
+        if name == "zero":  # exactly
+            assert np.all(strain == 0.0) and np.all(stress == 0.0) and np.all(fint == 0.0)
+        else:  # to the round-off of Σ ∇N_a = 0 and cos² + sin² = 1
+            assert np.max(np.abs(strain)) <= 1e-15, name
+            assert np.max(np.abs(stress)) <= 1e-14 * k_scale, name
+            assert np.max(np.abs(fint)) <= 1e-14 * k_scale * W, name
+
+
+# --------------------------------------------------------------------------------------------
+# The homogeneous die
+
+
+def test_frictionless_stvk_die_matches_the_closed_form_on_a_distorted_mesh() -> None:
+    m = StVKMaterial()
+    res = fe.die_compaction(
+        m,
+        nx=3,
+        ny=5,
+        wall="frictionless",
+        punch_strain=0.2,
+        steps=5,
+        unload=False,
+        distortion=0.25,
+        batch_factory=stvk_factory,
+    )
+    f22 = 1.0 - res.punch_displacement / H
+    g22 = 0.5 * (f22**2 - 1.0)
+    expected = -f22 * (m.lam + 2.0 * m.mu) * g22 * W
+    np.testing.assert_allclose(res.punch_force, expected, rtol=1e-12)
+
+
+@pytest.mark.parametrize(("nx", "ny", "distortion"), [(1, 1, 0.0), (3, 5, 0.25)])
+def test_frictionless_gma_die_is_the_material_point(
+    mat16: gma.Material, nx: int, ny: int, distortion: float
+) -> None:
+    res = fe.die_compaction(
+        mat16, nx=nx, ny=ny, wall="frictionless", punch_strain=0.1, steps=20, distortion=distortion
+    )
+    assert res.unloaded_to_zero and res.unloading.any()
+    expected, _, f11 = material_point_die(mat16, res.punch_displacement, H, W)
+    peak = np.max(expected)
+    big = np.abs(expected) >= 1e-6 * peak  # every step but the landing on P = 0
+    assert big.sum() >= res.n_steps - 1
+    rel = np.abs(res.punch_force - expected)[big] / np.abs(expected[big])
+    assert np.max(rel) <= 1e-9
+    assert np.max(np.abs(res.punch_force - expected)) <= 1e-12 * peak
+    # the unloading's tail leaves the walls (S11 > 0 under G11 = 0), in the die and the point
+    separated = res.wall_contact == 0
+    np.testing.assert_array_equal(separated, f11 != 1.0)
+    for state in ("peak", "final"):
+        e = point_void_ratios(res, state)
+        assert np.ptp(e) <= 1e-12, state
+
+
+# --------------------------------------------------------------------------------------------
+# Newton and the tangent
+
+
+def _quadratic_ratios(res: fe.DieCompactionResult) -> list[float]:
+    """ρ_{k+1}/ρ_k² of every step's Newton residuals ρ = r/P_peak, inside the region of
+    convergence (ρ_k < 1e-2) and above round-off (ρ_{k+1} > 1e-13)."""
+    scale = float(np.max(res.punch_force))
+    out = []
+    for norms in res.newton:
+        rho = np.asarray(norms) / scale
+        out += [b / a**2 for a, b in itertools.pairwise(rho) if a < 1e-2 and b > 1e-13]
+    return out
+
+
+def test_newton_converges_quadratically_on_the_sticking_die(monkeypatch) -> None:
+    mat = gma.Material(preset="toyoura", n_theta=32)
+    kwargs = dict(nx=4, ny=8, wall="sticking", punch_strain=0.08, steps=8)
+    res = fe.die_compaction(mat, **kwargs)
+    ratios = _quadratic_ratios(res)
+    assert len(ratios) >= res.n_steps
+    # measured: 0.3 to 2e2; linear convergence at rate c would give c/ρ_k, 1e4 and more here
+    assert max(ratios) <= 1e3, sorted(ratios)[-5:]
+    assert res.mean_iterations <= 6.0  # measured 4.6, contact rounds included
+    scale = float(np.max(res.punch_force))
+    assert all(n[-1] / scale <= 1e-10 for n in res.newton)
+
+    # The same criterion sees a tangent without its geometric part
+    stiffness = fe._Die.stiffness
+    monkeypatch.setattr(
+        fe._Die, "stiffness", lambda self, f, s, c, geometric=True: stiffness(self, f, s, c, False)
+    )
+    try:
+        broken = fe.die_compaction(mat, **kwargs, max_cuts=2)
+    except fe.ConvergenceError as exc:
+        broken = exc.result
+    assert broken.n_steps == 0 or max(_quadratic_ratios(broken)) > 1e4
+
+
+def _loaded_state(
+    mat: gma.Material, wall: str
+) -> tuple[fe._Die, gma.Batch, np.ndarray, np.ndarray]:
+    """A die loaded into damage and plasticity, its batch (committed at the peak) and a
+    displacement a little further along the loading, where every point keeps loading."""
+    box: dict[str, gma.Batch] = {}
+
+    def factory(m: gma.Material, n: int) -> gma.Batch:
+        box["b"] = gma.Batch(m, n_points=n)
+        return box["b"]
+
+    res = fe.die_compaction(
+        mat,
+        nx=3,
+        ny=4,
+        wall=wall,
+        mu=0.3,
+        punch_strain=0.08,
+        steps=4,
+        unload=False,
+        batch_factory=factory,
+    )
+    die = fe._Die(res.mesh, W, H)
+    u = np.zeros(die.n_dofs)
+    u[die.xdof], u[die.ydof] = res.peak["u"][:, 0], res.peak["u"][:, 1]
+    # A compressive increment in both directions (ΔG negative definite) loads every direction
+    # further; a direction with no increment would sit on the kink of its KKT conditions.
+    ahead = u.copy()
+    ahead[die.xdof] -= 6e-4 * res.mesh.p[0]
+    ahead[die.ydof] -= 1e-3 * res.mesh.p[1]
+    damage = box["b"].field("D_eta")
+    plastic = box["b"].field("lambda_c")
+    assert damage.max() > 0.05 and plastic.max() > 0.0
+    return die, box["b"], u, ahead
+
+
+@pytest.mark.parametrize("wall", ["frictionless", "coulomb"])
+def test_discrete_tangent_matches_central_differences_in_a_damaged_plastic_state(
+    mat16: gma.Material, wall: str
+) -> None:
+    die, batch, u_ref, u = _loaded_state(mat16, wall)
+    walls = fe._Walls(
+        wall,
+        0.3 if wall == "coulomb" else 0.0,
+        np.ones(die.wall.size, bool),
+        np.ones(die.wall.size, bool),
+        u_ref,
+        1e-6,
+    )
+
+    def residual(v: np.ndarray, with_k: bool = False):
+        f, strain, _ = die.deformation(v)
+        s, c = batch.integrate(strain)
+        fint = die.internal_force(f, s)
+        k = die.stiffness(f, s, c) if with_k else None
+        knog = die.stiffness(f, s, c, geometric=False) if with_k else None
+        r, _, kt = fe._wall_terms(die, walls, v, fint, k)
+        return r, kt, knog
+
+    _, kt, knog = residual(u, True)
+    rng = np.random.default_rng(7)
+    direction = rng.standard_normal(die.n_dofs) * 1e-6  # m: 1 % of the step's increment
+    h = 1e-3
+    fd = (residual(u + h * direction)[0] - residual(u - h * direction)[0]) / (2 * h)
+    err = np.linalg.norm(kt @ direction - fd) / np.linalg.norm(fd)
+    err_no_geometry = np.linalg.norm(knog @ direction - fd) / np.linalg.norm(fd)
+    batch.revert()
+    assert err <= 1e-6
+    assert err_no_geometry >= 1e3 * err  # the geometric part is there and is checked
+
+
+# --------------------------------------------------------------------------------------------
+# Step cutting
+
+
+@pytest.mark.parametrize("mode", ["raise", "nan"])
+def test_a_failed_integration_is_reverted_and_the_step_cut(mode: str) -> None:
+    m = StVKMaterial()
+    clean = fe.die_compaction(
+        m,
+        nx=2,
+        ny=3,
+        wall="coulomb",
+        mu=0.2,
+        punch_strain=0.05,
+        steps=4,
+        unload=False,
+        batch_factory=stvk_factory,
+    )
+
+    flaky: list[FlakyBatch] = []
+
+    def factory(mat: StVKMaterial, n: int) -> FlakyBatch:
+        flaky.append(FlakyBatch(StVKBatch(mat, n), fail_calls={1, 2, 9}, mode=mode))
+        return flaky[0]
+
+    res = fe.die_compaction(
+        m,
+        nx=2,
+        ny=3,
+        wall="coulomb",
+        mu=0.2,
+        punch_strain=0.05,
+        steps=4,
+        unload=False,
+        batch_factory=factory,
+    )
+    assert flaky[0].failed == 3 and res.cuts >= 2
+    assert np.all(np.isfinite(res.punch_force)) and np.all(np.isfinite(res.void_ratio))
+    # the cut steps reach the same load levels; the elastic stand-in's path barely matters
+    np.testing.assert_allclose(
+        res.punch_displacement[-1], clean.punch_displacement[-1], rtol=0, atol=1e-15
+    )
+    np.testing.assert_allclose(res.punch_force[-1], clean.punch_force[-1], rtol=2e-3)
+
+
+def test_a_step_that_cannot_converge_raises_with_the_converged_part(mat16: gma.Material) -> None:
+    with pytest.raises(fe.ConvergenceError) as info:
+        fe.die_compaction(
+            mat16,
+            nx=2,
+            ny=3,
+            punch_strain=0.05,
+            steps=2,
+            max_iterations=1,
+            max_cuts=1,
+            wall="sticking",
+        )
+    part = info.value.result
+    assert np.all(np.isfinite(part.punch_force))
+    assert part.n_steps < 2
+
+
+# --------------------------------------------------------------------------------------------
+# Friction
+
+
+def test_zero_friction_is_the_frictionless_die(
+    friction_runs: dict[str, fe.DieCompactionResult],
+) -> None:
+    a, b = friction_runs["mu=0.0"], friction_runs["frictionless"]
+    np.testing.assert_array_equal(a.punch_force, b.punch_force)
+    np.testing.assert_array_equal(a.void_ratio, b.void_ratio)
+    assert np.ptp(b.void_ratio) <= 1e-12
+
+
+def test_the_punch_force_grows_with_friction_towards_the_sticking_die(
+    friction_runs: dict[str, fe.DieCompactionResult],
+) -> None:
+    forces = [friction_runs[f"mu={mu}"].punch_force[-1] for mu in (0.0, 0.1, 0.2, 0.4)]
+    stick = friction_runs["sticking"].punch_force[-1]
+    assert np.all(np.diff(forces) > 1e-3 * forces[0]), forces
+    assert forces[-1] < stick
+    gaps = stick - np.array(forces)
+    assert np.all(np.diff(gaps) < 0.0)
+    # at every step, not only the last
+    for lo, hi in ((0.0, 0.1), (0.1, 0.2), (0.2, 0.4)):
+        assert np.all(friction_runs[f"mu={hi}"].punch_force > friction_runs[f"mu={lo}"].punch_force)
+
+
+def test_friction_makes_the_density_non_uniform(
+    friction_runs: dict[str, fe.DieCompactionResult],
+) -> None:
+    spreads = [np.ptp(friction_runs[f"mu={mu}"].void_ratio) for mu in (0.1, 0.2, 0.4)]
+    assert spreads[0] > 1e-4
+    assert np.all(np.diff(spreads) > 0.0)
+
+
+@pytest.mark.parametrize("name", ["mu=0.1", "mu=0.4", "sticking", "frictionless"])
+def test_the_bottom_takes_the_punch_force_less_the_wall_friction(
+    friction_runs: dict[str, fe.DieCompactionResult], name: str
+) -> None:
+    res = friction_runs[name]
+    gap = np.abs(res.punch_force - res.bottom_force - res.wall_force)
+    assert np.max(gap / res.punch_force) <= 1e-8
+    if name == "frictionless":
+        assert np.all(res.wall_force == 0.0)
+    else:
+        assert np.all(res.wall_force > 0.0) and np.all(res.bottom_force < res.punch_force)
+
+
+def test_the_density_pattern_of_single_action_pressing(
+    mat16: gma.Material, friction_runs: dict[str, fe.DieCompactionResult]
+) -> None:
+    nx, ny = 4, 8
+    rough = fe.die_compaction(
+        mat16,
+        nx=nx,
+        ny=ny,
+        wall="coulomb",
+        mu=0.4,
+        punch="rough",
+        punch_strain=0.06,
+        steps=12,
+        unload=False,
+    )
+    for res in (rough, friction_runs["mu=0.4"]):
+        e = _grid(res, nx, ny)
+        # the density falls with depth, and the loosest element sits on the die's bottom
+        assert np.all(np.diff(e.mean(axis=1)) < 0.0)  # layer averages, bottom to top
+        assert np.unravel_index(np.argmax(e), e.shape)[0] == 0
+    # a rough punch: the densest element is under the punch at the wall (as in the literature)
+    e = _grid(rough, nx, ny)
+    assert np.unravel_index(np.argmin(e), e.shape) in ((ny - 1, 0), (ny - 1, nx - 1))
+    # a smooth punch lets the top corner flow away from the wall: looser there than inside
+    e = _grid(friction_runs["mu=0.4"], nx, ny)
+    assert e[-1, 0] > e[-1, nx // 2 - 1]
+
+
+def _grid(res: fe.DieCompactionResult, nx: int, ny: int) -> np.ndarray:
+    """Element values on an (ny, nx) grid, row 0 at the bottom, column 0 at the left wall."""
+    centres = res.mesh.p[:, res.mesh.t].mean(axis=1)
+    i = np.floor(centres[0] / (res.width / nx)).astype(int)
+    j = np.floor(centres[1] / (res.height / ny)).astype(int)
+    out = np.full((ny, nx), np.nan)
+    out[j, i] = res.void_ratio
+    return out
+
+
+def test_mesh_refinement_converges_the_punch_force(mat16: gma.Material) -> None:
+    forces = []
+    for n in (2, 4, 8):
+        res = fe.die_compaction(
+            mat16, nx=n, ny=2 * n, wall="coulomb", mu=0.2, punch_strain=0.05, steps=5, unload=False
+        )
+        forces.append(res.punch_force[-1])
+    d1, d2 = abs(forces[0] - forces[1]), abs(forces[1] - forces[2])
+    assert d2 < d1
+    p = observed_order(*forces)
+    assert p > 0.5, (forces, p)
+    assert d2 / forces[2] < 1e-2
+
+
+# --------------------------------------------------------------------------------------------
+# Arguments and outputs
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "words"),
+    [
+        ({"nx": 0}, ["nx", "0", "integer"]),
+        ({"ny": 2.5}, ["ny", "2.5", "integer"]),
+        ({"mu": -0.1}, ["mu", "-0.1", "≥ 0"]),
+        ({"wall": "glued"}, ["wall", "glued", "coulomb"]),
+        ({"punch_strain": 1.0}, ["punch_strain", "1.0", "(0, 1)"]),
+        ({"punch_strain": 0.0}, ["punch_strain", "0.0", "(0, 1)"]),
+        ({"width": -1.0}, ["width", "-1.0", "positive"]),
+        ({"steps": 0}, ["steps", "0", "integer"]),
+        ({"distortion": 0.5}, ["distortion", "0.5", "[0, 0.3]"]),
+        ({"element": "hex"}, ["element", "hex", "quad"]),
+    ],
+)
+def test_bad_arguments_raise_value_errors_naming_them(kwargs: dict, words: list[str]) -> None:
+    with pytest.raises(ValueError, match=words[0]) as info:
+        fe.die_compaction(StVKMaterial(), batch_factory=stvk_factory, **kwargs)
+    for w in words:
+        assert w in str(info.value), (w, str(info.value))
+
+
+def test_outputs_vtk_and_pictures(
+    tmp_path, friction_runs: dict[str, fe.DieCompactionResult]
+) -> None:
+    import meshio
+
+    res = friction_runs["mu=0.2"]
+    path = res.write_vtk(tmp_path / "die.vtu")
+    back = meshio.read(path)
+    assert back.points.shape == (res.mesh.p.shape[1], 3)
+    for name in (
+        "void_ratio",
+        "D_eta_max",
+        "D_eta_mean",
+        "lambda_c_max",
+        "lambda_c_mean",
+        "S",
+        "sigma_mpa",
+    ):
+        np.testing.assert_allclose(back.cell_data[name][0], res.peak[name], rtol=1e-15)
+    np.testing.assert_allclose(back.point_data["displacement"][:, :2], res.peak["u"], rtol=1e-15)
+    np.testing.assert_allclose(
+        res.punch_pressure_mpa, res.punch_force / (W * fe.PSEUDO_THICKNESS) / 1e6
+    )
+    curve = fe.plot_force_displacement([res, friction_runs["frictionless"]], tmp_path / "curve.png")
+    fields = fe.plot_fields(res, tmp_path / "fields.png")
+    for p in (curve, fields):
+        assert p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and p.stat().st_size > 10_000
