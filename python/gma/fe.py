@@ -243,11 +243,13 @@ class _Die:
         self.height = height
         if isinstance(mesh, skfem.MeshQuad):
             elem = skfem.ElementVector(skfem.ElementQuad1())
-            self.basis = skfem.Basis(mesh, elem)
+            self.basis = skfem.Basis(mesh, elem, intorder=2)  # 2 × 2 Gauss points
             self.cell_type = "quad"
         else:
             elem = skfem.ElementVector(skfem.ElementTriP1())
-            self.basis = skfem.Basis(mesh, elem, intorder=1)
+            # the centroid: P1 strains are constant in an element
+            centroid = (np.array([[1.0 / 3.0], [1.0 / 3.0]]), np.array([0.5]))
+            self.basis = skfem.Basis(mesh, elem, quadrature=centroid)
             self.cell_type = "triangle"
         if np.any(self.basis.dx <= 0.0):
             raise ValueError("mesh: an element has a non-positive Jacobian; expected a valid mesh")
