@@ -1085,11 +1085,30 @@ def plot_force_displacement(
     import matplotlib.pyplot as plt
 
     fig, ax = plt.subplots(figsize=(7.0, 4.8), dpi=120)
+    styles = ["-", "--", ":", "-.", (0, (5, 1, 1, 1))]
     for i, res in enumerate(results):
         label = labels[i] if labels else _wall_label(res)
         x = np.concatenate([[0.0], res.punch_displacement]) * 1e3
         y = np.concatenate([[0.0], res.punch_pressure_mpa])
-        ax.plot(x, y, label=label, lw=1.6)
+        ax.plot(x, y, label=label, lw=1.6, ls=styles[i % len(styles)])
+        if i == 0 and res.unloading.any():
+            k = int(np.argmax(res.unloading))  # the first unloading step
+            j = max(k // 2, 1)
+            ax.annotate(
+                "loading",
+                (x[j], y[j]),
+                (x[j] - 0.25 * x[k], y[j] + 0.25 * y[k]),
+                arrowprops={"arrowstyle": "->"},
+                fontsize=9,
+            )
+            m = k + (res.n_steps - k) // 2
+            ax.annotate(
+                "unloading",
+                (x[m], y[m]),
+                (x[m] + 0.02 * x[k], y[m] - 0.05 * y[k]),
+                arrowprops={"arrowstyle": "->"},
+                fontsize=9,
+            )
     ax.set_xlabel("punch displacement ū (mm)")
     ax.set_ylabel("punch pressure P / (width · t) (MPa)")
     ax.set_title(title, fontsize=10)
@@ -1097,14 +1116,11 @@ def plot_force_displacement(
     ax.legend()
     if results:
         res = results[0]
+        area = res.width * PSEUDO_THICKNESS  # m²: MPa · m² = MN
         sec = ax.secondary_yaxis(
-            "right",
-            functions=(
-                lambda p: p * res.width * PSEUDO_THICKNESS,  # MPa → MN, then kN below
-                lambda f: f / (res.width * PSEUDO_THICKNESS),
-            ),
+            "right", functions=(lambda p: p * area * 1e3, lambda f: f / (area * 1e3))
         )
-        sec.set_ylabel("punch force of the plane model P (MN)")
+        sec.set_ylabel("punch force P of the plane model (kN)")
     fig.tight_layout()
     path = Path(path)
     fig.savefig(path)
@@ -1155,16 +1171,16 @@ def plot_fields(
     f = res.peak if state == "peak" else res.final
     names = [n for n in names if n in f]
     titles = {
-        "void_ratio": "void ratio e",
-        "D_eta_max": "largest D_η over directions",
-        "D_eta_mean": "mean D_η over directions",
-        "lambda_c_max": "largest λ_c over directions (mm)",
-        "lambda_c_mean": "mean λ_c over directions (mm)",
+        "void_ratio": "void ratio e (dark: dense)",
+        "D_eta_max": "D_η, largest over θ",
+        "D_eta_mean": "D_η, mean over θ",
+        "lambda_c_max": "λ_c (mm), largest over θ",
+        "lambda_c_mean": "λ_c (mm), mean over θ",
     }
     scale = {"lambda_c_max": 1e3, "lambda_c_mean": 1e3}
     xy = res.mesh.p.T + (f["u"] if deformed else 0.0)
     polys = xy[res.mesh.t.T] * 1e3
-    fig, axes = plt.subplots(1, len(names), figsize=(3.2 * len(names), 5.2), dpi=120)
+    fig, axes = plt.subplots(1, len(names), figsize=(3.0 * len(names), 4.6), dpi=120)
     axes = np.atleast_1d(axes)
     for ax, name in zip(axes, names, strict=True):
         vals = np.asarray(f[name]) * scale.get(name, 1.0)
