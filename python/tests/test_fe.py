@@ -335,6 +335,17 @@ def test_the_punch_force_grows_with_friction_towards_the_sticking_die(
         assert np.all(friction_runs[f"mu={hi}"].punch_force > friction_runs[f"mu={lo}"].punch_force)
 
 
+def test_a_large_friction_coefficient_approaches_the_sticking_die(
+    mat16: gma.Material, friction_runs: dict[str, fe.DieCompactionResult]
+) -> None:
+    common = dict(width=W, height=H, nx=4, ny=8, punch_strain=0.06, steps=12, unload=False)
+    high = fe.die_compaction(mat16, wall="coulomb", mu=5.0, **common)
+    stick = friction_runs["sticking"].punch_force[-1]
+    # measured: μ = 0.4 reaches 35 % of the sticking force, μ = 5 102 %
+    assert abs(high.punch_force[-1] / stick - 1.0) < 0.05
+    assert friction_runs["mu=0.4"].punch_force[-1] / stick < 0.5
+
+
 def test_friction_makes_the_density_non_uniform(
     friction_runs: dict[str, fe.DieCompactionResult],
 ) -> None:
