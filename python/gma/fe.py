@@ -431,6 +431,7 @@ class DieCompactionResult:
     height: float
     wall: str
     mu: float
+    punch: str
     e0: float
     mesh: skfem.Mesh
     cell_type: str
@@ -897,6 +898,7 @@ def die_compaction(
             height=height,
             wall=wall,
             mu=mu,
+            punch=punch,
             e0=e0_value,
             mesh=die.mesh,
             cell_type=die.cell_type,
@@ -1129,9 +1131,8 @@ def plot_force_displacement(
 
 
 def _wall_label(res: DieCompactionResult) -> str:
-    if res.wall == "coulomb":
-        return f"Coulomb wall, μ = {res.mu:g}"
-    return f"{res.wall} wall"
+    label = f"Coulomb wall, μ = {res.mu:g}" if res.wall == "coulomb" else f"{res.wall} wall"
+    return label + (", rough punch" if res.punch == "rough" else "")
 
 
 def plot_fields(
@@ -1186,12 +1187,20 @@ def plot_fields(
         vals = np.asarray(f[name]) * scale.get(name, 1.0)
         coll = PolyCollection(polys, array=vals, cmap="viridis", edgecolors="face")
         ax.add_collection(coll)
+        title = titles.get(name, name)
+        mid = float(np.mean(vals))
+        if np.ptp(vals) <= 1e-9 * max(abs(mid), 1e-300):  # uniform to round-off
+            half = max(abs(mid), 1e-300) * 1e-3
+            coll.set_clim(mid - half, mid + half)
+            title += f"\nuniform: {mid:.5g}"
         ax.set_xlim(-0.05 * res.width * 1e3, 1.05 * res.width * 1e3)
         ax.set_ylim(-0.02 * res.height * 1e3, 1.02 * res.height * 1e3)
         ax.set_aspect("equal")
-        ax.set_title(titles.get(name, name), fontsize=9)
+        ax.set_title(title, fontsize=9)
         ax.set_xlabel("x (mm)")
-        fig.colorbar(coll, ax=ax, shrink=0.8)
+        bar = fig.colorbar(coll, ax=ax, shrink=0.8)
+        bar.formatter.set_useOffset(False)
+        bar.update_ticks()
     axes[0].set_ylabel("height (mm)")
     where = "at the peak" if state == "peak" else "after unloading"
     fig.suptitle(f"{_wall_label(res)}, {where} (ū = {_state_ubar(res, state) * 1e3:.2f} mm)")
