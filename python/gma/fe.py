@@ -665,162 +665,199 @@ def die_compaction(
     if wall != "coulomb":
         mu = 0.0
     e0_value = _initial_void_ratio(mat, e0)
-
     die = _Die(
         die_mesh(width, height, nx, ny, element=element, distortion=distortion), width, height
     )
-    factory = batch_factory or _default_batch
-    batch = factory(mat, die.n_points)
-    failures = _failure_types()
-    clock = {"integrate": 0.0, "assemble": 0.0, "solve": 0.0}
-    t_start = time.perf_counter()
+    run = _Run(
+        die=die,
+        batch=(batch_factory or _default_batch)(mat, die.n_points),
+        wall=wall,
+        mu=mu,
+        punch=punch,
+        e0=e0_value,
+        regularisation=regularisation,
+        tol=tol,
+        max_iterations=max_iterations,
+        max_cuts=max_cuts,
+        progress=progress,
+    )
+    return run.program(punch_strain * height, steps, unload)
 
-    u = np.zeros(die.n_dofs)
-    closed = np.ones(die.wall.size, dtype=bool)
-    record: dict[str, list[Any]] = {
-        k: []
-        for k in (
-            "ubar",
-            "P",
-            "B",
-            "W",
-            "newton",
-            "iterations",
-            "unloading",
-            "step_time",
-            "contact",
-        )
-    }
-    fields: dict[str, dict[str, np.ndarray]] = {}
-    cuts = 0
-    # The largest internal nodal force of the committed steps: Newton's tolerance is relative
-    # to it, so that steps where every force is small (the end of an unloading) still converge
-    # to the run's accuracy.
-    force_scale = [0.0]
 
-    def dirichlet(ubar: float, walls: _Walls) -> tuple[np.ndarray, np.ndarray]:
+class _Run:
+    """One die-compaction run: the committed state, the step solver and the load program."""
+
+    def __init__(
+        self,
+        die: _Die,
+        batch: BatchLike,
+        wall: str,
+        mu: float,
+        punch: str,
+        e0: float,
+        regularisation: float,
+        tol: float,
+        max_iterations: int,
+        max_cuts: int,
+        progress: Callable[[str], None] | None,
+    ) -> None:
+        self.die = die
+        self.batch = batch
+        self.wall = wall
+        self.mu = mu
+        self.punch = punch
+        self.e0 = e0
+        self.regularisation = regularisation
+        self.tol = tol
+        self.max_iterations = max_iterations
+        self.max_cuts = max_cuts
+        self.progress = progress
+        self.failures = _failure_types()
+        self.clock = {"integrate": 0.0, "assemble": 0.0, "solve": 0.0}
+        self.t_start = time.perf_counter()
+        # the committed state
+        self.u = np.zeros(die.n_dofs)
+        self.closed = np.ones(die.wall.size, dtype=bool)
+        self.ubar = 0.0
+        self.last_du: np.ndarray | None = None
+        self.last_dubar = 0.0
+        self.last_sol: dict[str, Any] | None = None
+        # The largest internal nodal force of the committed steps: Newton's tolerance is
+        # relative to it, so that steps where every force is small (the end of an unloading)
+        # still converge to the run's accuracy.
+        self.force_scale = 0.0
+        self.increment = 0.0
+        self.cuts = 0
+        self.record: dict[str, list[Any]] = {k: [] for k in _RECORD}
+        self.fields: dict[str, dict[str, np.ndarray]] = {}
+
+    # -- one state ------------------------------------------------------------------------
+    def dirichlet(self, ubar: float, walls: _Walls) -> tuple[np.ndarray, np.ndarray]:
         """The constrained dofs and their values for punch displacement ū and contact set."""
+        die = self.die
         cl, u_ref = walls.closed, walls.u_ref
         dofs = [die.ydof[die.bottom], die.ydof[die.top], die.xdof[die.wall[cl]]]
         vals = [np.zeros(die.bottom.size), np.full(die.top.size, -ubar), np.zeros(int(cl.sum()))]
-        if wall == "sticking":
-            sl = die.slide[(cl & walls.stuck)[die.slide]]
-            yd = die.ydof[die.wall[sl]]
+        if self.wall == "sticking":
+            yd = die.ydof[die.wall[die.slide[(cl & walls.stuck)[die.slide]]]]
             dofs.append(yd)
             vals.append(u_ref[yd])
-        if punch == "rough":
+        if self.punch == "rough":
             dofs.append(die.xdof[die.top])
             vals.append(u_ref[die.xdof[die.top]])
-        if not cl.any() and punch == "smooth":
+        elif not cl.any():  # nothing holds the column sideways: pin the bottom's middle
             dofs.append(np.array([die.pin]))
             vals.append(np.array([u_ref[die.pin]]))
-        d = np.concatenate(dofs)
-        v = np.concatenate(vals)
-        d, first = np.unique(d, return_index=True)
-        return d, v[first]
+        d, first = np.unique(np.concatenate(dofs), return_index=True)
+        return d, np.concatenate(vals)[first]
 
-    def evaluate(uu: np.ndarray, walls: _Walls) -> dict[str, Any]:
+    def evaluate(self, uu: np.ndarray, walls: _Walls) -> dict[str, Any]:
         """Integrate the batch at u (its trial states) and form the residual."""
-        f, strain, det = die.deformation(uu)
+        f, strain, det = self.die.deformation(uu)
         if not np.all(np.isfinite(strain)) or np.any(det <= 0.0):
             raise _StepFailed("an element inverted (det F ≤ 0)")
         t0 = time.perf_counter()
         try:
-            s, c = batch.integrate(strain)
-        except failures as exc:
+            s, c = self.batch.integrate(strain)
+        except self.failures as exc:
             raise _StepFailed(f"the batch failed: {exc}") from exc
         finally:
-            clock["integrate"] += time.perf_counter() - t0
+            self.clock["integrate"] += time.perf_counter() - t0
         s = np.asarray(s, dtype=float)
         c = np.asarray(c, dtype=float)
         if not (np.all(np.isfinite(s)) and np.all(np.isfinite(c))):
             raise _StepFailed("the batch returned non-finite stresses or tangents")
         t0 = time.perf_counter()
-        fint = die.internal_force(f, s)
-        r, t_wall, _ = _wall_terms(die, walls, uu, fint, None)
-        clock["assemble"] += time.perf_counter() - t0
+        fint = self.die.internal_force(f, s)
+        r, t_wall, _ = _wall_terms(self.die, walls, uu, fint, None)
+        self.clock["assemble"] += time.perf_counter() - t0
         return {"u": uu, "f": f, "s": s, "c": c, "fint": fint, "r": r, "t_wall": t_wall}
 
-    def tangent(ev: dict[str, Any], walls: _Walls) -> sp.csr_matrix:
+    def tangent(self, ev: dict[str, Any], walls: _Walls) -> sp.csr_matrix:
         """The tangent ∂r/∂u at an evaluated state."""
         t0 = time.perf_counter()
-        k = die.stiffness(ev["f"], ev["s"], ev["c"])
-        _, _, kt = _wall_terms(die, walls, ev["u"], ev["fint"], k)
-        clock["assemble"] += time.perf_counter() - t0
+        k = self.die.stiffness(ev["f"], ev["s"], ev["c"])
+        _, _, kt = _wall_terms(self.die, walls, ev["u"], ev["fint"], k)
+        self.clock["assemble"] += time.perf_counter() - t0
         assert kt is not None
         return kt
 
+    # -- one step -------------------------------------------------------------------------
     def newton(
-        ubar: float, u0: np.ndarray, walls: _Walls
+        self, ubar: float, u0: np.ndarray, walls: _Walls
     ) -> tuple[dict[str, Any], list[float], int]:
         """Newton's method with backtracking on the residual norm, for one contact set.
 
         The batch's last integration is always at the returned state, so that update()
         commits exactly it.
         """
-        d, vals = dirichlet(ubar, walls)
-        free = np.setdiff1d(np.arange(die.n_dofs), d)
+        d, vals = self.dirichlet(ubar, walls)
+        free = np.setdiff1d(np.arange(self.die.n_dofs), d)
         uu = u0.copy()
         uu[d] = vals
-        ev = evaluate(uu, walls)
+        ev = self.evaluate(uu, walls)
         norms: list[float] = []
-        for it in range(max_iterations + 1):
+        for it in range(self.max_iterations + 1):
             rf = ev["r"][free]
             norm = float(np.linalg.norm(rf))
             norms.append(norm)
             if not math.isfinite(norm):
                 raise _StepFailed("non-finite residual")
-            scale = max(float(np.max(np.abs(ev["fint"]), initial=0.0)), force_scale[0])
-            if np.max(np.abs(rf), initial=0.0) <= tol * scale:
+            scale = max(float(np.max(np.abs(ev["fint"]), initial=0.0)), self.force_scale)
+            if np.max(np.abs(rf), initial=0.0) <= self.tol * scale:
                 return ev, norms, it
-            if it == max_iterations:
+            if it == self.max_iterations:
                 break
-            kt = tangent(ev, walls)
+            kt = self.tangent(ev, walls)
             t0 = time.perf_counter()
             try:
                 du = spla.spsolve(kt[free][:, free].tocsc(), -rf)
             except RuntimeError as exc:  # a singular factor
                 raise _StepFailed(f"singular tangent: {exc}") from exc
             finally:
-                clock["solve"] += time.perf_counter() - t0
+                self.clock["solve"] += time.perf_counter() - t0
             if not np.all(np.isfinite(du)):
                 raise _StepFailed("singular tangent")
             alpha = 1.0
-            for _ls in range(8):
+            cand: dict[str, Any] | None = None
+            for _ in range(8):
                 trial = ev["u"].copy()
                 trial[free] += alpha * du
                 try:
-                    cand = evaluate(trial, walls)
-                    cand_norm = float(np.linalg.norm(cand["r"][free]))
+                    cand = self.evaluate(trial, walls)
                 except _StepFailed:
-                    cand, cand_norm = None, math.inf
-                if cand is not None and cand_norm < (1.0 - 1e-4 * alpha) * norm:
+                    cand = None
+                if (
+                    cand is not None
+                    and np.linalg.norm(cand["r"][free]) < (1.0 - 1e-4 * alpha) * norm
+                ):
                     break
                 alpha *= 0.5
             if cand is None:
                 raise _StepFailed("every line-search point failed")
             ev = cand
         raise _StepFailed(
-            f"no convergence in {max_iterations} iterations (residual {norms[-1]:.3e} N)"
+            f"no convergence in {self.max_iterations} iterations (residual {norms[-1]:.3e} N)"
         )
 
-    def solve_step(ubar: float, u_guess: np.ndarray, delta: float) -> dict[str, Any]:
+    def solve_step(self, ubar: float, u_guess: np.ndarray, delta: float) -> dict[str, Any]:
         """Equilibrium at ū from the committed states, with the contact set iterated."""
-        cl = closed.copy()
-        st = closed.copy()  # every node in contact starts the step stuck (sticking walls)
+        die = self.die
+        cl = self.closed.copy()
+        st = self.closed.copy()  # every node in contact starts the step stuck (sticking)
         uu = u_guess.copy()
         its = 0
         for _round in range(20):
-            walls = _Walls(wall, mu, cl, st, u, delta)
-            ev, norms, n_it = newton(ubar, uu, walls)
+            walls = _Walls(self.wall, self.mu, cl, st, self.u, delta)
+            ev, norms, n_it = self.newton(ubar, uu, walls)
             uu, fint = ev["u"], ev["fint"]
             its += n_it
             side = die.wall_side
             p = -side * fint[die.xdof[die.wall]]
             gap = -side * uu[die.xdof[die.wall]]  # ≥ 0: inside the die
-            scale = max(float(np.max(np.abs(fint), initial=0.0)), force_scale[0], 1e-300)
+            scale = max(float(np.max(np.abs(fint), initial=0.0)), self.force_scale, 1e-300)
             pulled = cl & (p < -1e-9 * scale)
-            touch = ~cl & (gap < -1e-12 * height)
+            touch = ~cl & (gap < -1e-12 * die.height)
             if not pulled.any() and not touch.any():
                 return {
                     "u": uu,
@@ -832,7 +869,7 @@ def die_compaction(
                     "t_wall": ev["t_wall"],
                     "s": ev["s"],
                 }
-            if wall == "sticking":
+            if self.wall == "sticking":
                 # A stuck node the wall would have to pull first slides (at zero normal force
                 # no friction holds it), and only a sliding one the wall pulls leaves the wall.
                 release = pulled & ~st
@@ -844,214 +881,237 @@ def die_compaction(
             uu[die.xdof[die.wall[touch]]] = 0.0
         raise _StepFailed("the wall contact set does not settle")
 
-    def punch_forces(sol: dict[str, Any]) -> tuple[float, float, float]:
+    def attempt(self, target: float) -> dict[str, Any]:
+        """One step from the committed state to ū = target; the batch is reverted on failure.
+
+        Raises
+        ------
+        _StepFailed
+        """
+        die = self.die
+        dub = target - self.ubar
+        if self.last_du is not None and (
+            self.last_dubar * dub > 0.0 or self.wall == "frictionless"
+        ):
+            # the last increment, scaled (and reversed at a frictionless reversal)
+            guess = self.u + (dub / self.last_dubar) * self.last_du
+        elif self.last_du is None:  # the first step: the homogeneous (frictionless) solution
+            guess = self.u.copy()
+            guess[die.ydof] -= dub * die.y_over_h
+        else:  # a load reversal with friction: from the committed state, no slip at the walls
+            guess = self.u.copy()
+        delta = self.regularisation * (abs(dub) if dub != 0.0 else self.increment)
+        try:
+            return self.solve_step(target, guess, delta)
+        except _StepFailed:
+            self.batch.revert()  # harmless when a failed integrate left nothing pending
+            raise
+
+    def punch_forces(self, sol: dict[str, Any]) -> tuple[float, float, float]:
+        """The punch force, the bottom's and the walls' (N) of a solved step."""
+        die = self.die
         fint = sol["fint"]
         p_force = -float(np.sum(fint[die.ydof[die.top]]))
         b_force = float(np.sum(fint[die.ydof[die.bottom]]))
-        if wall == "sticking":
+        if self.wall == "sticking":
             idx = die.slide[sol["stuck"][die.slide]]
             w_force = float(np.sum(fint[die.ydof[die.wall[idx]]]))
         else:
             w_force = float(np.sum(sol["t_wall"]))
         return p_force, b_force, w_force
 
-    def snapshot(sol: dict[str, Any]) -> dict[str, np.ndarray]:
-        uu = sol["u"]
-        _, _, det = die.deformation(uu)
-        ne, nq = die.n_elements, die.n_qp
-        s = sol["s"].reshape(ne, nq, 3)
-        out: dict[str, np.ndarray] = {
-            "u": np.column_stack([uu[die.xdof], uu[die.ydof]]),
-            "void_ratio": die.element_average((1.0 + e0_value) * det - 1.0),
-            "S": np.column_stack([die.element_average(s[:, :, i]) for i in range(3)]),
-        }
-        out["sigma_mpa"] = -out["S"] / PSEUDO_THICKNESS / 1e6
-        for name in ("D_eta", "lambda_c"):
-            try:
-                v = np.asarray(batch.field(name), dtype=float).reshape(die.n_points, -1)
-            except (AttributeError, KeyError, ValueError, NotImplementedError):
-                continue
-            out[f"{name}_max"] = die.element_average(v.max(axis=1).reshape(ne, nq))
-            out[f"{name}_mean"] = die.element_average(v.mean(axis=1).reshape(ne, nq))
-        return out
-
-    def result(unloaded: bool) -> DieCompactionResult:
-        ub = np.array(record["ubar"], dtype=float)
-        pf = np.array(record["P"], dtype=float)
-        empty = {"u": np.zeros((die.mesh.p.shape[1], 2))}
-        peak = fields.get("peak", empty)
-        final = fields.get("final", peak)
-        total = time.perf_counter() - t_start
-        n = max(len(ub), 1)
-        timings = {
-            "total": total,
-            "integrate": clock["integrate"],
-            "assemble": clock["assemble"],
-            "solve": clock["solve"],
-            "per_step": total / n,
-            "integrate_per_step": clock["integrate"] / n,
-            "assemble_per_step": clock["assemble"] / n,
-            "solve_per_step": clock["solve"] / n,
-        }
-        return DieCompactionResult(
-            width=width,
-            height=height,
-            wall=wall,
-            mu=mu,
-            punch=punch,
-            e0=e0_value,
-            mesh=die.mesh,
-            cell_type=die.cell_type,
-            punch_displacement=ub,
-            punch_force=pf,
-            punch_pressure_mpa=pf / (width * PSEUDO_THICKNESS) / 1e6,
-            bottom_force=np.array(record["B"], dtype=float),
-            wall_force=np.array(record["W"], dtype=float),
-            void_ratio=peak.get("void_ratio", np.full(die.n_elements, e0_value)),
-            void_ratio_final=final.get("void_ratio", np.full(die.n_elements, e0_value)),
-            newton=record["newton"],
-            iterations=np.array(record["iterations"], dtype=int),
-            unloading=np.array(record["unloading"], dtype=bool),
-            wall_contact=np.array(record["contact"], dtype=int),
-            n_wall_nodes=int(die.wall.size),
-            step_time=np.array(record["step_time"], dtype=float),
-            peak=peak,
-            final=final,
-            cuts=cuts,
-            unloaded_to_zero=unloaded,
-            n_points=die.n_points,
-            timings=timings,
-        )
-
-    # ---- the load program --------------------------------------------------------------
-    ubar_peak = punch_strain * height
-    increment = ubar_peak / steps
-    ubar = 0.0
-    last_du: np.ndarray | None = None
-    last_dubar = 0.0
-    last_sol: dict[str, Any] | None = None
-
-    def attempt(target: float) -> dict[str, Any]:
-        """One step from the committed state to ū = target (raises _StepFailed)."""
-        dub = target - ubar
-        if last_du is not None and (last_dubar * dub > 0.0 or wall == "frictionless"):
-            # the last increment, scaled (and reversed at a frictionless reversal)
-            guess = u + (dub / last_dubar) * last_du
-        elif last_du is None:  # the first step: the homogeneous (frictionless) solution
-            guess = u.copy()
-            guess[die.ydof] -= dub * die.y_over_h
-        else:  # a load reversal with friction: from the committed state, no slip at the walls
-            guess = u.copy()
-        delta = regularisation * abs(dub) if dub != 0.0 else regularisation * increment
-        try:
-            return solve_step(target, guess, delta)
-        except _StepFailed:
-            batch.revert()  # harmless when a failed integrate left nothing pending
-            raise
-
-    def commit(sol: dict[str, Any], target: float, unloading: bool, t0: float) -> None:
-        nonlocal u, closed, ubar, last_du, last_dubar, last_sol
-        batch.update()
-        last_du = sol["u"] - u
-        last_dubar = target - ubar
-        u = sol["u"]
-        closed = sol["closed"]
-        ubar = target
-        last_sol = sol
-        force_scale[0] = max(force_scale[0], float(np.max(np.abs(sol["fint"]), initial=0.0)))
-        p_force, b_force, w_force = punch_forces(sol)
-        record["ubar"].append(target)
-        record["P"].append(p_force)
-        record["B"].append(b_force)
-        record["W"].append(w_force)
-        record["newton"].append(np.array(sol["norms"]))
-        record["iterations"].append(sol["iterations"])
-        record["unloading"].append(unloading)
-        record["step_time"].append(time.perf_counter() - t0)
-        record["contact"].append(int(np.sum(sol["closed"])))
-        if progress is not None:
-            progress(
+    def commit(self, sol: dict[str, Any], target: float, unloading: bool, t0: float) -> None:
+        """Commit a solved step: the batch's states, the displacements and the record."""
+        self.batch.update()
+        self.last_du = sol["u"] - self.u
+        self.last_dubar = target - self.ubar
+        self.u = sol["u"]
+        self.closed = sol["closed"]
+        self.ubar = target
+        self.last_sol = sol
+        self.force_scale = max(self.force_scale, float(np.max(np.abs(sol["fint"]), initial=0.0)))
+        p_force, b_force, w_force = self.punch_forces(sol)
+        rec = self.record
+        rec["ubar"].append(target)
+        rec["P"].append(p_force)
+        rec["B"].append(b_force)
+        rec["W"].append(w_force)
+        rec["newton"].append(np.array(sol["norms"]))
+        rec["iterations"].append(sol["iterations"])
+        rec["unloading"].append(unloading)
+        rec["step_time"].append(time.perf_counter() - t0)
+        rec["contact"].append(int(np.sum(sol["closed"])))
+        if self.progress is not None:
+            self.progress(
                 f"{'unload' if unloading else 'load'} ū = {target:.6e} m  P = {p_force:.6e} N  "
                 f"iterations {sol['iterations']}"
             )
 
-    def advance(target: float, unloading: bool) -> dict[str, Any]:
-        """Reach ū = target from the committed state, cutting the step on failure."""
-        nonlocal cuts
+    def cut(self, goal: float, level: int, exc: _StepFailed) -> None:
+        """Count a cut; past ``max_cuts`` raise :class:`ConvergenceError`."""
+        self.cuts += 1
+        if level > self.max_cuts:
+            raise ConvergenceError(
+                f"the step to ū = {goal:.6e} m failed after {self.max_cuts} cuts: {exc}",
+                self.result(False),
+            ) from exc
+
+    def advance(self, target: float) -> None:
+        """Load to ū = target from the committed state, halving the step on failure."""
         pending = [target]
         level = 0
-        sol: dict[str, Any] = {}
         while pending:
             goal = pending[-1]
             t0 = time.perf_counter()
             try:
-                sol = attempt(goal)
+                sol = self.attempt(goal)
             except _StepFailed as exc:
                 level += 1
-                cuts += 1
-                if level > max_cuts:
-                    raise ConvergenceError(
-                        f"the step to ū = {goal:.6e} m failed after {max_cuts} cuts: {exc}",
-                        result(False),
-                    ) from exc
-                pending.append(ubar + 0.5 * (goal - ubar))
+                self.cut(goal, level, exc)
+                pending.append(self.ubar + 0.5 * (goal - self.ubar))
                 continue
-            commit(sol, goal, unloading, t0)
+            self.commit(sol, goal, False, t0)
             pending.pop()
-        return sol
 
-    for k in range(1, steps + 1):
-        advance(ubar_peak if k == steps else k * increment, False)
-    assert last_sol is not None
-    fields["peak"] = snapshot(last_sol)
-    peak_force = record["P"][-1]
+    def unload(self, peak_force: float) -> bool:
+        """Unload in steps of the loading's increment until the punch force is zero.
 
-    unloaded = False
-    if unload:
-        while ubar > 0.0:
-            target = max(ubar - increment, 0.0)
+        The step whose end would pull the punch (P < 0) is discarded and its zero crossing found
+        by regula falsi (Illinois) on ū, each evaluation a step from the committed state, to
+        1e-9 of the peak force. Returns whether P = 0 was reached (else ū reached 0 first).
+        """
+        floor = 1e-9 * abs(peak_force)
+        inc = self.increment
+        level = 0
+        while self.ubar > 0.0:
+            target = max(self.ubar - inc, 0.0)
             t0 = time.perf_counter()
             try:
-                sol = attempt(target)
-            except _StepFailed:
-                advance(0.5 * (ubar + target), True)
+                sol = self.attempt(target)
+            except _StepFailed as exc:
+                level += 1
+                self.cut(target, level, exc)
+                inc *= 0.5
                 continue
-            p_force = punch_forces(sol)[0]
-            if p_force > 0.0 or (target == 0.0 and p_force >= -1e-9 * abs(peak_force)):
-                commit(sol, target, True, t0)
+            level = 0
+            p_force = self.punch_forces(sol)[0]
+            if p_force > 0.0 or (target == 0.0 and p_force >= -floor):
+                self.commit(sol, target, True, t0)
+                inc = min(self.increment, 2.0 * inc)
                 if target == 0.0:  # the punch is back at its start
-                    unloaded = abs(p_force) <= 1e-9 * abs(peak_force)
-                    break
+                    return abs(p_force) <= floor
                 continue
-            batch.revert()
-            # The punch force crosses zero inside this step: regula falsi (Illinois) on ū,
-            # each evaluation a step from the committed state.
+            self.batch.revert()
             lo, p_lo = target, p_force
-            hi, p_hi = ubar, record["P"][-1]
-            best = sol
-            best_target = target
+            hi, p_hi = self.ubar, self.record["P"][-1]
+            mid = hi - p_hi * (hi - lo) / (p_hi - p_lo)
             for _ in range(60):
-                mid = hi - p_hi * (hi - lo) / (p_hi - p_lo)
-                if not (lo < mid < hi):
-                    mid = 0.5 * (lo + hi)
-                best = attempt(mid)
-                best_target = mid
-                p_mid = punch_forces(best)[0]
-                if abs(p_mid) <= 1e-9 * abs(peak_force) or hi - lo <= 1e-13 * height:
+                try:
+                    sol = self.attempt(mid)
+                except _StepFailed as exc:  # retry nearer the committed end
+                    level += 1
+                    self.cut(mid, level, exc)
+                    mid = 0.5 * (mid + hi)
+                    continue
+                p_mid = self.punch_forces(sol)[0]
+                if abs(p_mid) <= floor or hi - lo <= 1e-13 * self.die.height:
                     break
-                batch.revert()
+                self.batch.revert()
                 if p_mid > 0.0:
                     hi, p_hi = mid, p_mid
                     p_lo *= 0.5
                 else:
                     lo, p_lo = mid, p_mid
                     p_hi *= 0.5
-            commit(best, best_target, True, t0)
-            unloaded = True
-            break
-        assert last_sol is not None
-        fields["final"] = snapshot(last_sol)
-    return result(unloaded)
+                mid = hi - p_hi * (hi - lo) / (p_hi - p_lo)
+                if not (lo < mid < hi):
+                    mid = 0.5 * (lo + hi)
+            self.commit(sol, mid, True, t0)
+            return True
+        return False
+
+    # -- the program and its result ---------------------------------------------------------
+    def program(self, ubar_peak: float, steps: int, unload: bool) -> DieCompactionResult:
+        """Load to ū = ubar_peak in ``steps`` equal increments, then unload if asked."""
+        self.increment = ubar_peak / steps
+        for k in range(1, steps + 1):
+            self.advance(ubar_peak if k == steps else k * self.increment)
+        assert self.last_sol is not None
+        self.fields["peak"] = self.snapshot(self.last_sol)
+        unloaded = False
+        if unload:
+            unloaded = self.unload(self.record["P"][-1])
+            self.fields["final"] = self.snapshot(self.last_sol)
+        return self.result(unloaded)
+
+    def snapshot(self, sol: dict[str, Any]) -> dict[str, np.ndarray]:
+        """The element fields of a committed step (the batch's committed states)."""
+        die = self.die
+        uu = sol["u"]
+        _, _, det = die.deformation(uu)
+        ne, nq = die.n_elements, die.n_qp
+        s = sol["s"].reshape(ne, nq, 3)
+        out: dict[str, np.ndarray] = {
+            "u": np.column_stack([uu[die.xdof], uu[die.ydof]]),
+            "void_ratio": die.element_average((1.0 + self.e0) * det - 1.0),
+            "S": np.column_stack([die.element_average(s[:, :, i]) for i in range(3)]),
+        }
+        out["sigma_mpa"] = -out["S"] / PSEUDO_THICKNESS / 1e6
+        for name in ("D_eta", "lambda_c"):
+            try:
+                v = np.asarray(self.batch.field(name), dtype=float).reshape(die.n_points, -1)
+            except (AttributeError, KeyError, ValueError, NotImplementedError):
+                continue
+            out[f"{name}_max"] = die.element_average(v.max(axis=1).reshape(ne, nq))
+            out[f"{name}_mean"] = die.element_average(v.mean(axis=1).reshape(ne, nq))
+        return out
+
+    def result(self, unloaded: bool) -> DieCompactionResult:
+        """The result of the steps committed so far."""
+        die, rec = self.die, self.record
+        ub = np.array(rec["ubar"], dtype=float)
+        pf = np.array(rec["P"], dtype=float)
+        peak = self.fields.get("peak", {"u": np.zeros((die.mesh.p.shape[1], 2))})
+        final = self.fields.get("final", peak)
+        total = time.perf_counter() - self.t_start
+        n = max(len(ub), 1)
+        timings = {"total": total, "per_step": total / n}
+        for k, v in self.clock.items():
+            timings[k] = v
+            timings[f"{k}_per_step"] = v / n
+        return DieCompactionResult(
+            width=die.width,
+            height=die.height,
+            wall=self.wall,
+            mu=self.mu,
+            punch=self.punch,
+            e0=self.e0,
+            mesh=die.mesh,
+            cell_type=die.cell_type,
+            punch_displacement=ub,
+            punch_force=pf,
+            punch_pressure_mpa=pf / (die.width * PSEUDO_THICKNESS) / 1e6,
+            bottom_force=np.array(rec["B"], dtype=float),
+            wall_force=np.array(rec["W"], dtype=float),
+            void_ratio=peak.get("void_ratio", np.full(die.n_elements, self.e0)),
+            void_ratio_final=final.get("void_ratio", np.full(die.n_elements, self.e0)),
+            newton=rec["newton"],
+            iterations=np.array(rec["iterations"], dtype=int),
+            unloading=np.array(rec["unloading"], dtype=bool),
+            wall_contact=np.array(rec["contact"], dtype=int),
+            n_wall_nodes=int(die.wall.size),
+            step_time=np.array(rec["step_time"], dtype=float),
+            peak=peak,
+            final=final,
+            cuts=self.cuts,
+            unloaded_to_zero=unloaded,
+            n_points=die.n_points,
+            timings=timings,
+        )
+
+
+#: What a run records per committed step.
+_RECORD = ("ubar", "P", "B", "W", "newton", "iterations", "unloading", "step_time", "contact")
 
 
 # --------------------------------------------------------------------------------------------
