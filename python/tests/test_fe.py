@@ -11,9 +11,11 @@ from __future__ import annotations
 
 import itertools
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
+import scipy.sparse as sp
 
 pytest.importorskip("skfem", reason="gma.fe needs the fe extra: scikit-fem, meshio, matplotlib")
 
@@ -151,7 +153,9 @@ def _quadratic_ratios(res: fe.DieCompactionResult) -> list[float]:
     return out
 
 
-def test_newton_converges_quadratically_on_the_sticking_die(monkeypatch) -> None:
+def test_newton_converges_quadratically_on_the_sticking_die(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
     mat = gma.Material(preset="toyoura", n_theta=32)
     kwargs = dict(nx=4, ny=8, wall="sticking", punch_strain=0.08, steps=8)
     res = fe.die_compaction(mat, **kwargs)
@@ -225,7 +229,9 @@ def test_discrete_tangent_matches_central_differences_in_a_damaged_plastic_state
         1e-6,
     )
 
-    def residual(v: np.ndarray, with_k: bool = False):
+    def residual(
+        v: np.ndarray, with_k: bool = False
+    ) -> tuple[np.ndarray, sp.csr_matrix | None, sp.csr_matrix | None]:
         f, strain, _ = die.deformation(v)
         s, c = batch.integrate(strain)
         fint = die.internal_force(f, s)
@@ -438,7 +444,9 @@ def test_mesh_refinement_converges_the_punch_force(mat16: gma.Material) -> None:
         ({"element": "hex"}, ["element", "hex", "quad"]),
     ],
 )
-def test_bad_arguments_raise_value_errors_naming_them(kwargs: dict, words: list[str]) -> None:
+def test_bad_arguments_raise_value_errors_naming_them(
+    kwargs: dict[str, object], words: list[str]
+) -> None:
     with pytest.raises(ValueError, match=words[0]) as info:
         fe.die_compaction(StVKMaterial(), batch_factory=stvk_factory, **kwargs)
     for w in words:
@@ -446,7 +454,7 @@ def test_bad_arguments_raise_value_errors_naming_them(kwargs: dict, words: list[
 
 
 def test_outputs_vtk_and_pictures(
-    tmp_path, friction_runs: dict[str, fe.DieCompactionResult]
+    tmp_path: Path, friction_runs: dict[str, fe.DieCompactionResult]
 ) -> None:
     import meshio
 
