@@ -158,6 +158,8 @@ def friction(out: Path, n_theta: int, nx: int) -> None:
     """The punch force for μ = 0, 0.1, 0.2, 0.4 and sticking walls, to ū/H = 0.05."""
     mat = material(n_theta)
     runs, labels = [], []
+    print("| wall | punch force (N) | bottom force (N) | wall force (N) | void-ratio range |")
+    print("| --- | ---: | ---: | ---: | ---: |")
     for label, kw in (
         ("μ = 0", {"wall": "coulomb", "mu": 0.0}),
         ("μ = 0.1", {"wall": "coulomb", "mu": 0.1}),
