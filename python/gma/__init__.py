@@ -12,6 +12,8 @@ does the work (with the GIL released); this package gives it numpy arrays:
   ``history.csv``.
 - ``sweep(scene, grid, client=None)``: one run per parameter combination, on a Dask cluster
   or locally.
+- ``fit(data, config)``: calibration on a measured oedometer test, as ``gma fit``;
+  ``FitProblem`` is its residual function, for comparing other optimisers on it.
 - ``presets()``, ``parameters()``, ``IntegrationError``, ``RunError``.
 
 Conventions: strains in Voigt order ``(ε11, ε22, γ12)`` with ``γ12 = 2 G12`` (Green–St-Venant
@@ -22,11 +24,13 @@ negative. See docs/python.md.
 from ._gma import (
     HISTORY_COLUMNS,
     Batch,
+    FitProblem,
     IntegrationError,
     Material,
     RunError,
     __version__,
     check_scene,
+    fit,
     parameters,
     presets,
     run_scene,
@@ -36,6 +40,7 @@ from ._sweep import SweepResult, combinations, sweep
 __all__ = [
     "HISTORY_COLUMNS",
     "Batch",
+    "FitProblem",
     "IntegrationError",
     "Material",
     "RunError",
@@ -43,6 +48,7 @@ __all__ = [
     "__version__",
     "check_scene",
     "combinations",
+    "fit",
     "parameters",
     "presets",
     "run_scene",

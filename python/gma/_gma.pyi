@@ -141,3 +141,40 @@ def parameters() -> dict[str, str]:
 def _rust_integrate_times(
     batch: Batch, strain: _F64, repeats: int, tangent: bool = True
 ) -> list[float]: ...
+def fit(data: str | os.PathLike[str], config: _Scene | None = None) -> dict[str, object]:
+    """Fits the model to a measured oedometer test as ``gma fit`` does; returns what
+    ``fit.json`` holds (``rms_void_ratio``, ``parameters``, ``correlation``,
+    ``singular_values``, ``not_identifiable``, ``outliers``, ``n_simulations``, ``wall_s``, …)
+    plus ``fitted_scene`` (TOML text that ``run_scene`` reproduces the fit with).
+
+    ``config``: None (preset toyoura, the default free set), a FIT.toml path or its TOML text.
+    Raises FileNotFoundError, ValueError (bad data or configuration) or RunError.
+    """
+
+class FitProblem:
+    """One test's least-squares problem as ``fit`` solves it: the residual function
+    ``e_model(σᵢ) − eᵢ`` of the free parameters, their coordinates and the fit's start
+    points, for driving the same problem with another optimiser."""
+
+    def __init__(self, data: str | os.PathLike[str], config: _Scene | None = None) -> None: ...
+    @property
+    def free(self) -> list[str]:
+        """The free parameters' names, in the order of every vector."""
+    @property
+    def n_residuals(self) -> int:
+        """The number of fitted measured points."""
+    @property
+    def simulations(self) -> int:
+        """Simulations run so far (one per residual evaluation)."""
+    @property
+    def loss(self) -> tuple[str, float]:
+        """The loss name and its ``f_scale``."""
+    def coordinates(self) -> list[dict[str, str | float]]:
+        """Per free parameter: ``name``, ``space`` (``log`` or ``linear``), ``scale``,
+        ``lower``, ``upper``, ``start`` (SI)."""
+    def start_points(self) -> list[_F64]:
+        """The fit's seeded start points in the coordinates (the first: the start values)."""
+    def residuals(self, values: _F64) -> _F64:
+        """The residuals at the free parameters' values (SI): one simulation."""
+    def cost(self, residuals: _F64) -> float:
+        """``½ f² Σ ρ((rᵢ/f)²)`` under the problem's loss."""

@@ -36,7 +36,7 @@ def test_every_public_name_has_a_stub_and_every_stub_exists():
     module_names = public(_gma) | {"__version__", "_rust_integrate_times"}
     assert stubs[""] - {"_Scene", "_F64"} <= module_names
     assert public(_gma) <= stubs[""]
-    for cls in (gma.Material, gma.Batch):
+    for cls in (gma.Material, gma.Batch, gma.FitProblem):
         assert public(cls) <= stubs[cls.__name__], cls
         assert {n for n in stubs[cls.__name__] if not n.startswith("_")} <= public(cls), cls
     assert {"points", "failures"} <= stubs["IntegrationError"]
@@ -47,7 +47,7 @@ def test_help_shows_a_docstring_for_everything_public():
         obj = getattr(_gma, name)
         if callable(obj):
             assert obj.__doc__ and len(obj.__doc__) > 20, name
-    for cls in (gma.Material, gma.Batch):
+    for cls in (gma.Material, gma.Batch, gma.FitProblem):
         assert "``" in cls.__doc__
         for name in sorted(public(cls)):
             assert getattr(cls, name).__doc__, f"{cls.__name__}.{name}"

@@ -233,8 +233,9 @@ impl SplitMix64 {
 const START_SPREAD_LOG: f64 = 1.0986122886681098; // ln 3
 const START_SPREAD_LINEAR: f64 = 0.5;
 
-/// The start points of the multi-start, in the fitted coordinates.
-fn start_points(coords: &[Coordinate], starts: usize, seed: u64) -> Vec<Vec<f64>> {
+/// The start points of the multi-start, in the fitted coordinates (the first is the
+/// material's values; public so that an outside optimiser can start from the same points).
+pub fn start_points(coords: &[Coordinate], starts: usize, seed: u64) -> Vec<Vec<f64>> {
     let mut rng = SplitMix64::new(seed);
     (0..starts)
         .map(|k| {

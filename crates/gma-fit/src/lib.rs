@@ -51,7 +51,7 @@ pub use data::{
 };
 pub use fit::{
     FitOutcome, FitReport, NotIdentifiable, Outlier, ParameterReport, PointReport, SplitMix64,
-    StartReport, fit,
+    StartReport, fit, start_points,
 };
 pub use lm::Status;
 pub use problem::{Coordinate, Problem, Space, TiedParam};

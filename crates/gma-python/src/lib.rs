@@ -16,6 +16,7 @@ use pyo3::types::{PyDict, PyString};
 
 mod batch;
 mod convert;
+mod fit;
 mod material;
 
 use convert::{describe, integer, invalid, number, pairs, to_py};
@@ -161,6 +162,8 @@ fn _gma(m: &Bound<'_, PyModule>) -> PyResult<()> {
     let py = m.py();
     m.add_class::<material::PyMaterial>()?;
     m.add_class::<batch::PyBatch>()?;
+    m.add_class::<fit::PyFitProblem>()?;
+    m.add_function(wrap_pyfunction!(fit::fit, m)?)?;
     m.add("IntegrationError", py.get_type::<convert::IntegrationError>())?;
     m.add("RunError", py.get_type::<convert::RunError>())?;
     m.add_function(wrap_pyfunction!(run_scene, m)?)?;

@@ -1,0 +1,207 @@
+//! `gma.fit` and `gma.FitProblem`: calibration on measured oedometer curves from Python, the
+//! same fit as `gma fit` (`docs/calibration.md`), and the residual function itself so that an
+//! outside optimiser (SciPy's `least_squares`) can drive exactly the same problem.
+
+use std::path::PathBuf;
+
+use gma_fit::{FitConfig, FitError, Measurements, Problem, Space};
+use numpy::{PyArray1, PyReadonlyArray1};
+use pyo3::exceptions::{PyFileNotFoundError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyList, PyString};
+
+use crate::convert::{RunError, describe, invalid};
+
+/// The configuration argument: None (preset toyoura, the default free set), a path, or TOML
+/// text (a str with a newline).
+fn config_of(config: Option<&Bound<'_, PyAny>>) -> PyResult<FitConfig> {
+    let text = match config {
+        None => return Ok(default_config()),
+        Some(c) => c,
+    };
+    if let Ok(s) = text.cast::<PyString>() {
+        let s = s.to_str()?;
+        if s.contains('\n') {
+            return FitConfig::from_toml(s)
+                .map_err(|e| PyValueError::new_err(format!("config: {e}")));
+        }
+        return config_path(PathBuf::from(s));
+    }
+    match text.extract::<PathBuf>() {
+        Ok(p) => config_path(p),
+        Err(_) => Err(invalid(
+            "config",
+            describe(text),
+            "None, a FIT.toml path (str or os.PathLike) or its TOML text (a str with newlines)",
+        )),
+    }
+}
+
+fn default_config() -> FitConfig {
+    FitConfig::from_toml("[material]\npreset = \"toyoura\"\n").expect("the default is valid")
+}
+
+fn config_path(path: PathBuf) -> PyResult<FitConfig> {
+    if !path.is_file() {
+        return Err(PyFileNotFoundError::new_err(format!("{}: no such file", path.display())));
+    }
+    FitConfig::from_path(&path)
+        .map_err(|e| PyValueError::new_err(format!("{}: {e}", path.display())))
+}
+
+fn data_of(data: &Bound<'_, PyAny>, config: &FitConfig) -> PyResult<Measurements> {
+    let path: PathBuf = data.extract().map_err(|_| {
+        invalid("data", describe(data), "the measured test's CSV file (str or os.PathLike)")
+    })?;
+    if !path.is_file() {
+        return Err(PyFileNotFoundError::new_err(format!("{}: no such file", path.display())));
+    }
+    Measurements::from_path(&path, config.initial_void_ratio)
+        .map_err(|e| PyValueError::new_err(format!("{}: {e}", path.display())))
+}
+
+fn fit_error(e: FitError) -> PyErr {
+    if e.is_input() {
+        PyValueError::new_err(e.to_string())
+    } else {
+        RunError::new_err(e.to_string())
+    }
+}
+
+/// Python's ``json.loads`` of a serialisable value: plain dicts, lists and floats.
+fn to_python<'py>(py: Python<'py>, value: &impl serde::Serialize) -> PyResult<Bound<'py, PyAny>> {
+    let text = serde_json::to_string(value).map_err(|e| PyValueError::new_err(e.to_string()))?;
+    py.import("json")?.call_method1("loads", (text,))
+}
+
+/// Fits the model to a measured oedometer test, as ``gma fit DATA --config CONFIG`` does,
+/// and returns what its ``fit.json`` holds as a dict (``rms_void_ratio``, ``parameters`` with
+/// start, final value and standard error, ``correlation``, ``singular_values``,
+/// ``not_identifiable``, ``outliers``, ``n_simulations``, ``wall_s``, …), plus
+/// ``fitted_scene``: the TOML text of a scene that ``gma.run_scene`` runs to reproduce the
+/// fitted curve. The GIL is released while the fit runs.
+///
+/// ``data``: the CSV file (see docs/calibration.md). ``config``: None (preset toyoura, the
+/// default free parameters), a FIT.toml path, or its TOML text.
+///
+/// Raises FileNotFoundError, ValueError (bad data or configuration, naming the line, column
+/// or key) or gma.RunError (every start failed in the solver).
+#[pyfunction]
+#[pyo3(signature = (data, config=None))]
+pub fn fit<'py>(
+    py: Python<'py>,
+    data: &Bound<'py, PyAny>,
+    config: Option<&Bound<'py, PyAny>>,
+) -> PyResult<Bound<'py, PyAny>> {
+    let config = config_of(config)?;
+    let data = data_of(data, &config)?;
+    let outcome = py.detach(|| gma_fit::fit(data, &config)).map_err(fit_error)?;
+    let out = to_python(py, &outcome.report)?;
+    let comments = vec![format!("Fitted by gma.fit to {}", outcome.report.test)];
+    let scene = gma_fit::scene_toml(&outcome.scene, &comments, &|_| None);
+    out.set_item("fitted_scene", scene)?;
+    Ok(out)
+}
+
+/// One test's least-squares problem, as ``gma.fit`` solves it: the residual function
+/// ``e_model(σᵢ) − eᵢ`` of the free parameters, their coordinates (log for positive
+/// parameters) with bounds, and the fit's own start points, so that another optimiser can be
+/// compared with ``gma.fit`` on exactly the same problem (``python/benchmarks``).
+#[pyclass(name = "FitProblem", module = "gma", frozen)]
+#[derive(Debug)]
+pub struct PyFitProblem {
+    problem: Problem,
+}
+
+#[pymethods]
+impl PyFitProblem {
+    /// The problem of ``data`` (a CSV path) under ``config`` (None, a path or TOML text).
+    #[new]
+    #[pyo3(signature = (data, config=None))]
+    fn new(data: &Bound<'_, PyAny>, config: Option<&Bound<'_, PyAny>>) -> PyResult<Self> {
+        let config = config_of(config)?;
+        let data = data_of(data, &config)?;
+        Ok(Self { problem: Problem::new(data, &config).map_err(fit_error)? })
+    }
+
+    /// The free parameters' names, in the order of every vector of this problem.
+    #[getter]
+    fn free(&self) -> Vec<&'static str> {
+        self.problem.free().iter().map(|p| p.name()).collect()
+    }
+
+    /// The number of residuals (measured points that are fitted).
+    #[getter]
+    fn n_residuals(&self) -> usize {
+        self.problem.residual_rows().len()
+    }
+
+    /// Simulations run so far by this problem (one per residual evaluation).
+    #[getter]
+    fn simulations(&self) -> usize {
+        self.problem.simulations()
+    }
+
+    /// The fit's coordinates: a list of dicts with ``name``, ``space`` (``"log"``: x = ln p,
+    /// or ``"linear"``: x = p / scale), ``scale``, ``lower``, ``upper`` and ``start`` (SI).
+    fn coordinates<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
+        let out = PyList::empty(py);
+        for c in self.problem.coordinates() {
+            let d = PyDict::new(py);
+            d.set_item("name", c.param.name())?;
+            d.set_item("space", if c.space == Space::Log { "log" } else { "linear" })?;
+            d.set_item("scale", c.scale)?;
+            d.set_item("lower", c.lower)?;
+            d.set_item("upper", c.upper)?;
+            d.set_item("start", c.start)?;
+            out.append(d)?;
+        }
+        Ok(out)
+    }
+
+    /// The start points of the fit's seeded multi-start in the coordinates (``(starts, n)``;
+    /// the first is the material's values).
+    fn start_points<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
+        let config = self.problem.config();
+        let points = gma_fit::start_points(self.problem.coordinates(), config.starts, config.seed);
+        let out = PyList::empty(py);
+        for p in points {
+            out.append(PyArray1::from_vec(py, p))?;
+        }
+        Ok(out)
+    }
+
+    /// The residuals at the free parameters' ``values`` (SI, in the order of ``free``): one
+    /// simulation, the GIL released. Raises ValueError for a wrong length, a non-finite or an
+    /// invalid value, gma.RunError when the simulation fails.
+    fn residuals<'py>(
+        &self,
+        py: Python<'py>,
+        values: PyReadonlyArray1<'py, f64>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let values = values.as_slice()?.to_vec();
+        let r = py.detach(|| self.problem.residuals(&values)).map_err(fit_error)?;
+        Ok(PyArray1::from_vec(py, r))
+    }
+
+    /// The cost ``½ f² Σ ρ((rᵢ/f)²)`` of residuals under the problem's loss.
+    fn cost(&self, residuals: PyReadonlyArray1<'_, f64>) -> PyResult<f64> {
+        Ok(self.problem.cost(residuals.as_slice()?))
+    }
+
+    /// The loss of the configuration (``"linear"``, ``"soft_l1"`` or ``"huber"``) and its
+    /// ``f_scale``.
+    #[getter]
+    fn loss(&self) -> (&'static str, f64) {
+        (self.problem.config().loss.name(), self.problem.config().f_scale)
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "FitProblem(test={:?}, free={:?}, n_residuals={})",
+            self.problem.data().name,
+            self.free(),
+            self.n_residuals()
+        )
+    }
+}

@@ -1,0 +1,77 @@
+"""gma.fit and gma.FitProblem: the fit from Python is the fit of ``gma fit``, its reported RMS
+is the RMS of the residual function at the reported parameters, the fitted scene reproduces
+the fit, and bad input raises the documented exceptions."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import gma
+
+ROOT = Path(__file__).resolve().parents[2]
+OE6 = ROOT / "fixtures" / "kfs" / "OE6.csv"
+
+# A small, fast problem: two free parameters on a coarse grid.
+CONFIG = """
+[material]
+preset = "toyoura"
+[grid]
+n_theta = 36
+[fit]
+free = ["k_c", "sigma_cc"]
+starts = 2
+max_step = 1e-3
+"""
+
+
+@pytest.fixture(scope="module")
+def fitted():
+    return gma.fit(OE6, CONFIG)
+
+
+def test_the_reported_rms_is_the_residual_functions_rms_at_the_reported_values(fitted):
+    problem = gma.FitProblem(OE6, CONFIG)
+    assert problem.free == ["k_c", "sigma_cc"]
+    by_name = {p["name"]: p for p in fitted["parameters"]}
+    values = np.array([by_name[n]["value"] for n in problem.free])
+    assert all(by_name[n]["fitted"] for n in problem.free)
+    r = problem.residuals(values)
+    assert r.shape == (problem.n_residuals,) == (fitted["n_points"],)
+    rms = float(np.sqrt(np.mean(r**2)))
+    assert rms == pytest.approx(fitted["rms_void_ratio"], rel=1e-12)
+    assert problem.simulations == 1
+    # The fit improved on its start: the residuals at the start values are larger.
+    start = np.array([c["start"] for c in problem.coordinates()])
+    assert np.sqrt(np.mean(problem.residuals(start) ** 2)) > rms
+    assert fitted["n_simulations"] > 2
+    assert len(problem.start_points()) == 2
+    np.testing.assert_array_equal(
+        problem.start_points()[0], [np.log(c["start"]) for c in problem.coordinates()]
+    )
+
+
+def test_the_fitted_scene_reproduces_the_fit(fitted):
+    history = gma.run_scene(fitted["fitted_scene"])
+    e = history["void_ratio"]
+    assert np.all(np.isfinite(e))
+    assert e[0] == pytest.approx(fitted["initial_void_ratio"], rel=1e-15)
+    # The test's own program: its loading stops exactly at the measured peak stress.
+    peak_kpa = np.loadtxt(OE6, delimiter=",", skiprows=1, usecols=0).max()
+    assert history["sigma22_MPa"].max() == pytest.approx(peak_kpa / 1e3, rel=1e-9)
+
+
+def test_bad_input_raises_the_documented_exceptions(tmp_path):
+    bad = tmp_path / "bad.csv"
+    bad.write_text("sigma_kPa,strain_percent\n0,0\n1,0.1\n0,0.05\n")
+    with pytest.raises(ValueError, match="sigma_kpa"):
+        gma.fit(bad, CONFIG)
+    with pytest.raises(FileNotFoundError):
+        gma.fit(tmp_path / "missing.csv", CONFIG)
+    with pytest.raises(ValueError, match="unknown"):
+        gma.fit(OE6, CONFIG.replace("starts = 2", "starts = 2\nstart = 3"))
+    problem = gma.FitProblem(OE6, CONFIG)
+    with pytest.raises(ValueError, match="one value per free parameter"):
+        problem.residuals(np.array([1.0]))
+    with pytest.raises(ValueError, match="finite"):
+        problem.residuals(np.array([np.nan, 1.0]))
