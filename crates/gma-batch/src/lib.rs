@@ -30,8 +30,8 @@ mod scene;
 pub use batch::{Batch, PointFailure, Voigt, VoigtTangent, strain_to_voigt, voigt_to_strain};
 pub use gma_homogenizer::Parallelism;
 pub use gma_scene::Field;
+pub use gma_scene::nearest;
 pub use material::{BatchMaterial, BatchSpec, EFFECT_NAMES, effect_flags};
-pub use names::nearest;
 pub use scene::{HISTORY_COLUMNS, HistoryColumn, HistoryTable, SceneSource, load_scene, run_scene};
 
 /// What went wrong in a batch call. Every variant names what it is about; none leaves a

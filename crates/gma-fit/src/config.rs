@@ -9,7 +9,7 @@ use gma_scene::{Scene, SceneError};
 use serde::{Deserialize, Serialize};
 use toml::{Table, Value};
 
-use crate::names::nearest;
+use gma_scene::nearest;
 
 /// The parameters fitted when `fit.free` is not given: those the oedometer sees best (the
 /// compression stiffness, the damage length, the compression plasticity, the Duffing factor

@@ -5,7 +5,7 @@ use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
-use crate::names::nearest;
+use gma_scene::nearest;
 
 /// The stress columns a data file may have (one of them).
 pub const STRESS_COLUMNS: [&str; 2] = ["sigma_kpa", "sigma_mpa"];

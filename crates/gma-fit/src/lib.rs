@@ -34,7 +34,6 @@ mod config;
 mod data;
 mod fit;
 mod lm;
-mod names;
 mod problem;
 mod scene_toml;
 mod stats;

@@ -24,6 +24,7 @@ mod read;
 mod run;
 mod scene;
 
+pub use read::nearest;
 pub use run::{PolarRow, PolarSnapshot, RunError, RunOutput, SavedState, replay, run};
 pub use scene::{
     DEFAULT_MAX_STEP, DEFAULT_N_THETA, Field, MAX_ITERATIONS, MAX_N_THETA, Output, PolarOutput,

@@ -54,6 +54,7 @@ pub(crate) fn number(v: f64) -> String {
     }
 }
 
+/// The Levenshtein distance between two names, over characters.
 pub(crate) fn edit_distance(a: &str, b: &str) -> usize {
     let b: Vec<char> = b.chars().collect();
     let mut row: Vec<usize> = (0..=b.len()).collect();
@@ -69,8 +70,11 @@ pub(crate) fn edit_distance(a: &str, b: &str) -> usize {
     row[b.len()]
 }
 
-/// The valid key nearest to `key`, if it is near enough to be a plausible typo.
-pub(crate) fn nearest<'k>(key: &str, valid: &[&'k str]) -> Option<&'k str> {
+/// The valid name nearest to `key` (compared in lower case), if it is near enough to be a
+/// plausible typo: an edit distance of at most 2, or a third of the valid name's length. The
+/// one rule of every "did you mean" in gma (scene keys, CSV columns, parameter and effect
+/// names).
+pub fn nearest<'k>(key: &str, valid: &[&'k str]) -> Option<&'k str> {
     let lower = key.to_lowercase();
     valid
         .iter()
@@ -285,5 +289,12 @@ mod tests {
         assert_eq!(nearest("dufing", &valid), Some("duffing"));
         assert_eq!(nearest("Plasticty", &valid), Some("plasticity"));
         assert_eq!(nearest("viscosity", &valid), None);
+        // CSV columns and parameter names, as gma-fit and gma-batch use it.
+        let columns = ["sigma_kpa", "sigma_mpa", "strain_percent", "strain", "void_ratio"];
+        assert_eq!(nearest("sigma_kPa", &columns), Some("sigma_kpa"));
+        assert_eq!(nearest("strain_pct", &columns), Some("strain_percent"));
+        assert_eq!(nearest("voidratio", &columns), Some("void_ratio"));
+        assert_eq!(nearest("temperature", &columns), None);
+        assert_eq!(nearest("k_cc", &["k_c", "k_t", "sigma_cc"]), Some("k_c"));
     }
 }
