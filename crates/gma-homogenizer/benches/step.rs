@@ -6,14 +6,23 @@
 //! measured step goes on to `G = 0.0501`: the typical loading step, with damage and plasticity
 //! active in every compressed direction. The rayon variant forces the parallel path
 //! (threshold 0) so that it is measured on small grids too.
+//!
+//! With `GMA_CALLGRIND=1` each sequential step is run once (`run_step`, never inlined) instead
+//! of timed, for instruction counts: `GMA_CALLGRIND=1 valgrind --tool=callgrind
+//! --toggle-collect='*run_step*' <bench binary>` counts every grid's step together, so run it
+//! with `GMA_CALLGRIND=<N_θ>` to count one grid.
 
 use std::hint::black_box;
 use std::time::Duration;
 
-use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
+use criterion::{BenchmarkId, Criterion, Throughput, criterion_group};
 use gma_homogenizer::{Homogenizer, OrientationGrid, Parallelism};
 use gma_kinematics::Sym2;
+use gma_homogenizer::Homogenized;
 use gma_law::{Full, GmaLaw, PairState, Specimen};
+
+/// The grid sizes measured.
+const N_THETA: [usize; 6] = [64, 90, 360, 1024, 4096, 16384];
 
 /// The oedometric strain at vertical strain `g` (`G22 = −G`, no lateral strain).
 fn strain(g: f64) -> Sym2 {
@@ -31,12 +40,23 @@ fn loaded(h: &Homogenizer<'_, GmaLaw<Full>>) -> Vec<PairState> {
     states
 }
 
+/// One step: what is timed, and what callgrind counts.
+#[inline(never)]
+fn run_step(
+    h: &Homogenizer<'_, GmaLaw<Full>>,
+    g: &Sym2,
+    old: &[PairState],
+    new: &mut [PairState],
+) -> Homogenized {
+    h.step(black_box(g), old, new).unwrap()
+}
+
 fn step(c: &mut Criterion) {
     let law = GmaLaw::<Full>::new(Specimen::Toyoura.params()).expect("Table 1 is valid");
     let mut group = c.benchmark_group("step");
     group.sample_size(30).warm_up_time(Duration::from_millis(300));
     group.measurement_time(Duration::from_secs(2));
-    for n_theta in [90, 360, 1024, 4096, 16384] {
+    for n_theta in N_THETA {
         let grid = OrientationGrid::new(n_theta, OrientationGrid::best_reduction(n_theta, true))
             .expect("a valid grid");
         group.throughput(Throughput::Elements(grid.len() as u64));
@@ -50,7 +70,7 @@ fn step(c: &mut Criterion) {
             let mut new = old.clone();
             let g = strain(0.0501);
             group.bench_with_input(BenchmarkId::new(name, n_theta), &n_theta, |b, _| {
-                b.iter(|| black_box(h.step(black_box(&g), &old, &mut new).unwrap()))
+                b.iter(|| black_box(run_step(&h, &g, &old, &mut new)))
             });
         }
     }
@@ -58,4 +78,23 @@ fn step(c: &mut Criterion) {
 }
 
 criterion_group!(benches, step);
-criterion_main!(benches);
+
+fn main() {
+    if let Some(which) = std::env::var_os("GMA_CALLGRIND") {
+        let law = GmaLaw::<Full>::new(Specimen::Toyoura.params()).expect("Table 1 is valid");
+        let which: Option<usize> = which.to_str().and_then(|s| s.parse().ok());
+        for n_theta in N_THETA.into_iter().filter(|&n| which.is_none_or(|w| w == n)) {
+            let grid =
+                OrientationGrid::new(n_theta, OrientationGrid::best_reduction(n_theta, true))
+                    .expect("a valid grid");
+            let h = Homogenizer::new(&law, &grid).with_parallelism(Parallelism::Sequential);
+            let old = loaded(&h);
+            let mut new = old.clone();
+            let s = run_step(&h, &strain(0.0501), &old, &mut new);
+            println!("N_theta = {n_theta} ({} nodes): S22 = {:e}", grid.len(), s.stress.yy);
+        }
+        return;
+    }
+    benches();
+    Criterion::default().configure_from_args().final_summary();
+}

@@ -4,11 +4,17 @@
 //! The inputs are the converged states and next displacements of directions along the
 //! paper's oedometric path (load to `G = 0.1`, unload to `G = 0.02`, steps of 1e-4), with the
 //! directions drawn by a seeded generator, so every run measures the same updates.
+//!
+//! With `GMA_CALLGRIND=1` the bench runs each batch once (`run_batch`, never inlined) instead
+//! of timing it, for an instruction count that does not depend on the machine's load:
+//! `GMA_CALLGRIND=1 valgrind --tool=callgrind --toggle-collect='*run_batch*' <bench binary>`,
+//! divided by the batch size; `GMA_CALLGRIND=<regime>` (`elastic`, `plastic`,
+//! `damage_plastic`) runs that regime alone.
 
 use std::hint::black_box;
 use std::time::Duration;
 
-use criterion::{Criterion, Throughput, criterion_group, criterion_main};
+use criterion::{Criterion, Throughput, criterion_group};
 use gma_law::{Full, GmaLaw, PairLaw, PairState, Specimen};
 
 /// Updates per regime in one measured batch.
@@ -95,6 +101,34 @@ fn samples(law: &GmaLaw<Full>, want: Regime) -> Vec<Sample> {
     out
 }
 
+/// The regimes measured, by name.
+const REGIMES: [(&str, Regime); 3] = [
+    ("elastic", Regime::Elastic),
+    ("plastic", Regime::Plastic),
+    ("damage_plastic", Regime::DamagePlastic),
+];
+
+/// The batch of `want`, checked to fall in its regime when replayed.
+fn checked_batch(law: &GmaLaw<Full>, name: &str, want: Regime) -> Vec<Sample> {
+    let batch = samples(law, want);
+    for s in &batch {
+        let (new, _) = law.update(&s.old, s.u_eta, s.u_tau_sq).expect("replay converges");
+        assert_eq!(regime(&s.old, &new), want, "{name}: {s:?}");
+    }
+    batch
+}
+
+/// One pass over a batch: what is timed, and what callgrind counts.
+#[inline(never)]
+fn run_batch(law: &GmaLaw<Full>, batch: &[Sample]) -> f64 {
+    let mut sum = 0.0;
+    for s in batch {
+        let (_, r) = law.update(black_box(&s.old), s.u_eta, s.u_tau_sq).unwrap();
+        sum += r.normal_force;
+    }
+    sum
+}
+
 fn kernel(c: &mut Criterion) {
     let law = GmaLaw::<Full>::new(Specimen::Toyoura.params()).expect("Table 1 is valid");
     let mut group = c.benchmark_group("kernel");
@@ -103,30 +137,25 @@ fn kernel(c: &mut Criterion) {
         .warm_up_time(Duration::from_millis(500))
         .measurement_time(Duration::from_secs(2))
         .throughput(Throughput::Elements(BATCH as u64));
-    for (name, want) in [
-        ("elastic", Regime::Elastic),
-        ("plastic", Regime::Plastic),
-        ("damage_plastic", Regime::DamagePlastic),
-    ] {
-        let batch = samples(&law, want);
-        // The samples must still fall in their regime when replayed.
-        for s in &batch {
-            let (new, _) = law.update(&s.old, s.u_eta, s.u_tau_sq).expect("replay converges");
-            assert_eq!(regime(&s.old, &new), want, "{name}: {s:?}");
-        }
-        group.bench_function(name, |b| {
-            b.iter(|| {
-                let mut sum = 0.0;
-                for s in &batch {
-                    let (_, r) = law.update(black_box(&s.old), s.u_eta, s.u_tau_sq).unwrap();
-                    sum += r.normal_force;
-                }
-                black_box(sum)
-            })
-        });
+    for (name, want) in REGIMES {
+        let batch = checked_batch(&law, name, want);
+        group.bench_function(name, |b| b.iter(|| black_box(run_batch(&law, &batch))));
     }
     group.finish();
 }
 
 criterion_group!(benches, kernel);
-criterion_main!(benches);
+
+fn main() {
+    if let Some(which) = std::env::var_os("GMA_CALLGRIND") {
+        let law = GmaLaw::<Full>::new(Specimen::Toyoura.params()).expect("Table 1 is valid");
+        let which = which.to_str().unwrap_or("").to_owned();
+        for (name, want) in REGIMES.into_iter().filter(|(n, _)| which == "1" || which == *n) {
+            let batch = checked_batch(&law, name, want);
+            println!("{name}: {} updates, sum {:e}", batch.len(), run_batch(&law, &batch));
+        }
+        return;
+    }
+    benches();
+    Criterion::default().configure_from_args().final_summary();
+}
