@@ -16,9 +16,9 @@ use std::hint::black_box;
 use std::time::Duration;
 
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group};
+use gma_homogenizer::Homogenized;
 use gma_homogenizer::{Homogenizer, OrientationGrid, Parallelism};
 use gma_kinematics::Sym2;
-use gma_homogenizer::Homogenized;
 use gma_law::{Full, GmaLaw, PairState, Specimen};
 
 /// The grid sizes measured.
