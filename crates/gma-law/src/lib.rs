@@ -23,6 +23,11 @@
 //! and `one_minus_d_*` is `1 − D` computed without cancellation.
 #![deny(missing_docs)]
 
+// The crate's own name inside its unit tests, so that test files shared with the integration
+// tests (`tests/common`) resolve `gma_law::` paths in both.
+#[cfg(test)]
+extern crate self as gma_law;
+
 mod coefficients;
 mod coupled;
 mod damage;
@@ -31,6 +36,8 @@ mod kkt;
 mod law;
 mod params;
 mod plastic;
+#[cfg(test)]
+mod reference;
 mod residuals;
 mod roots;
 mod state;
