@@ -4,11 +4,16 @@
 //!
 //! The coefficients are frozen in the force and the energy, but every residual is a function
 //! of `u_el` through them, so their derivatives in `u_el` are carried along for the Newton
-//! iterations and the consistent tangent. Within one update the switch's `atan(u_el/α)` of an
-//! iterate follows from the trial state's by the addition theorem ([`GmaLaw::frozen_near`]),
-//! so an update costs one library `atan`.
+//! iterations and the consistent tangent.
+//!
+//! The update takes the switch's `atan(u_el/α)` from a table of the library's angles instead of
+//! calling the library ([`SwitchTable`]): with `s = u_el/α` and a table point `s₀` near it,
+//! `atan s = atan s₀ + atan((s − s₀)/(1 + s s₀))`, whose second term has an argument below 1/32
+//! and is a short series. The KKT audit, the consistent tangent and `PairLaw::response` keep
+//! the library's `atan`; the two agree to an ulp or two (tested).
 
 use std::f64::consts::FRAC_1_PI;
+use std::sync::OnceLock;
 
 use crate::{Effects, GmaLaw};
 
@@ -31,11 +36,6 @@ pub(crate) struct Frozen {
     pub(crate) b_tau: f64,
     /// `dB_τ/du_el` (used by the consistent tangent only).
     pub(crate) db_tau: f64,
-    /// The `u_el` these are the coefficients of.
-    u_el: f64,
-    /// `atan(u_el/α)` (zero without the switch): the reference for coefficients at a nearby
-    /// `u_el`.
-    angle: f64,
 }
 
 impl Frozen {
@@ -97,67 +97,132 @@ pub(crate) fn atan_small(z: f64) -> f64 {
     z - z * z2 * tail
 }
 
+/// The library's `atan` at the points `s₀` of a table that covers every `s = u/α`: for
+/// `2⁻²⁰ ≤ |s| < 2²⁰`, the midpoints of the intervals that share the exponent and the first four
+/// mantissa bits of `|s|`, and `0` below. Then `|s − s₀| ≤ 2ᵉ/32` for `2ᵉ ≤ |s|`, so the argument
+/// `(|s| − s₀)/(1 + |s| s₀)` of the addition theorem is at most 1/32 (`2ᵉ/32` below 1, `2⁻ᵉ/32`
+/// above, `2⁻²⁰` below the table), where [`atan_small`] is exact to far below one rounding;
+/// beyond `2²⁰`, `atan s = π/2 − atan(1/s)`. One table serves every law (it does not depend on
+/// `α`); it is built on first use, 640 library calls.
+pub(crate) struct SwitchTable {
+    /// `atan s₀` for the interval of key `(bits(|s|) >> 48) − KEY_MIN`.
+    angles: Box<[f64; SwitchTable::LEN]>,
+}
+
+impl SwitchTable {
+    /// The smallest `|s|` looked up in the table: `2⁻²⁰`.
+    const S_MIN: f64 = 1.0 / 1_048_576.0;
+    /// The end of the table, `2²⁰`.
+    const S_MAX: f64 = 1_048_576.0;
+    /// The biased exponent and four mantissa bits of `S_MIN`, the first key.
+    const KEY_MIN: u64 = (1023 - 20) << 4;
+    /// Keys from `2⁻²⁰` up to `2²⁰`: 40 binades of 16 intervals.
+    const LEN: usize = 40 * 16;
+
+    /// The table, built on first use.
+    pub(crate) fn get() -> &'static Self {
+        static TABLE: OnceLock<SwitchTable> = OnceLock::new();
+        TABLE.get_or_init(|| {
+            let mut angles = Box::new([0.0; Self::LEN]);
+            for (key, angle) in angles.iter_mut().enumerate() {
+                *angle = Self::point((Self::KEY_MIN + key as u64) << 48).atan();
+            }
+            Self { angles }
+        })
+    }
+
+    /// The table point of the interval whose bits, beyond the first four of the mantissa, are
+    /// zero in `bits`: its midpoint.
+    #[inline]
+    fn point(bits: u64) -> f64 {
+        f64::from_bits((bits >> 48 << 48) | 1 << 47)
+    }
+
+    /// `atan s`, to an ulp or two of the library's (NaN for NaN).
+    #[inline]
+    pub(crate) fn atan(&self, s: f64) -> f64 {
+        let a = s.abs();
+        if a >= Self::S_MAX {
+            return (std::f64::consts::FRAC_PI_2 - atan_small(1.0 / a)).copysign(s);
+        }
+        let (s0, angle0) = if a >= Self::S_MIN {
+            let bits = a.to_bits();
+            (Self::point(bits), self.angles[((bits >> 48) - Self::KEY_MIN) as usize])
+        } else {
+            (0.0, 0.0)
+        };
+        (angle0 + atan_small((a - s0) / (1.0 + a * s0))).copysign(s)
+    }
+}
+
+impl std::fmt::Debug for SwitchTable {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "SwitchTable({} points)", Self::LEN)
+    }
+}
+
 impl<E: Effects> GmaLaw<E> {
-    /// The frozen coefficients at `u` (one `atan`, or none without the switch).
+    /// The frozen coefficients at `u` with the library's `atan` (or none without the switch):
+    /// for the audit, the tangent and the response.
     #[inline]
     pub(crate) fn frozen(&self, u: f64) -> Frozen {
         let angle = if E::TENSION_COMPRESSION { (u / self.p.alpha).atan() } else { 0.0 };
-        self.frozen_with_angle(u, angle)
+        self.with_slopes(self.frozen_values(angle), u)
     }
 
-    /// The frozen coefficients at `u`, from those at a nearby `u_el` (`near`): the angle
-    /// `atan(u/α)` follows from the addition theorem,
-    /// `atan(u/α) = atan(u₀/α) + atan(α(u − u₀)/(α² + u u₀))` (exact while `α² + u u₀ > 0`),
-    /// whose second term has a small argument within one update and is a short series
-    /// ([`atan_small`]). Falls back to the library `atan` otherwise.
+    /// The frozen coefficients at `u` with the angle from the table ([`SwitchTable`]): what the
+    /// update's solves use.
     #[inline]
-    pub(crate) fn frozen_near(&self, u: f64, near: &Frozen) -> Frozen {
-        if !E::TENSION_COMPRESSION {
-            return self.frozen_with_angle(u, 0.0);
-        }
-        let alpha = self.p.alpha;
-        let den = alpha * alpha + u * near.u_el;
-        let z = alpha * (u - near.u_el) / den;
-        let angle = if den > 0.0 && z.abs() <= ATAN_SMALL_MAX {
-            near.angle + atan_small(z)
-        } else {
-            (u / alpha).atan()
-        };
-        self.frozen_with_angle(u, angle)
+    pub(crate) fn frozen_fast(&self, u: f64) -> Frozen {
+        self.with_slopes(self.frozen_values_fast(u), u)
     }
 
-    /// The frozen coefficients at `u` with `angle = atan(u/α)` already known: the switch
-    /// `H = ½ + angle/π` interpolates between the compression and tension values (Eqns. 21,
-    /// 35, 36); without the switch the compression values hold everywhere.
+    /// The coefficients of [`Self::frozen_fast`] without their slopes (NaN), which the
+    /// thresholds and the response do not need: what an update computes before it knows
+    /// whether anything moves. [`Self::with_slopes`] completes them.
     #[inline]
-    fn frozen_with_angle(&self, u: f64, angle: f64) -> Frozen {
+    pub(crate) fn frozen_values_fast(&self, u: f64) -> Frozen {
+        let angle = if E::TENSION_COMPRESSION { self.switch.atan(u * self.inv_alpha) } else { 0.0 };
+        self.frozen_values(angle)
+    }
+
+    /// The coefficients from `angle = atan(u_el/α)`, their slopes NaN.
+    #[inline]
+    fn frozen_values(&self, angle: f64) -> Frozen {
         let p = &self.p;
-        let (k_eta, dk_eta, b_eta, db_eta, b_tau, db_tau) = if E::TENSION_COMPRESSION {
+        let (k_eta, b_eta, b_tau) = if E::TENSION_COMPRESSION {
             let h = 0.5 + FRAC_1_PI * angle;
-            let dh = FRAC_1_PI * p.alpha / (p.alpha * p.alpha + u * u);
             (
                 p.k_c + (p.k_t - p.k_c) * h,
-                (p.k_t - p.k_c) * dh,
                 p.b_c + (p.b_t - p.b_c) * h,
-                (p.b_t - p.b_c) * dh,
                 p.b_tau0 * (p.alpha1 + (1.0 - p.alpha1) * h),
-                p.b_tau0 * (1.0 - p.alpha1) * dh,
             )
         } else {
-            (p.k_c, 0.0, p.b_c, 0.0, p.alpha1 * p.b_tau0, 0.0)
+            (p.k_c, p.b_c, p.alpha1 * p.b_tau0)
         };
         Frozen {
             k_eta,
-            dk_eta,
+            dk_eta: f64::NAN,
             k_eta_eta: self.knn_over_l2 * k_eta,
-            dk_eta_eta: self.knn_over_l2 * dk_eta,
+            dk_eta_eta: f64::NAN,
             b_eta,
-            db_eta,
+            db_eta: f64::NAN,
             b_tau,
-            db_tau,
-            u_el: u,
-            angle,
+            db_tau: f64::NAN,
         }
+    }
+
+    /// `c` with the slopes of its coefficients in `u_el` at `u`.
+    #[inline]
+    pub(crate) fn with_slopes(&self, c: Frozen, u: f64) -> Frozen {
+        let p = &self.p;
+        let (dk_eta, db_eta, db_tau) = if E::TENSION_COMPRESSION {
+            let dh = FRAC_1_PI * p.alpha / (p.alpha * p.alpha + u * u);
+            ((p.k_t - p.k_c) * dh, (p.b_t - p.b_c) * dh, p.b_tau0 * (1.0 - p.alpha1) * dh)
+        } else {
+            (0.0, 0.0, 0.0)
+        };
+        Frozen { dk_eta, dk_eta_eta: self.knn_over_l2 * dk_eta, db_eta, db_tau, ..c }
     }
 }
 
@@ -175,12 +240,38 @@ mod tests {
     }
 
     #[test]
-    fn coefficients_from_a_nearby_state_match_the_direct_ones() {
+    fn the_table_gives_the_library_arctangent_to_an_ulp_or_two() {
+        let table = SwitchTable::get();
+        let mut s = 1e-9;
+        let mut worst = 0.0f64;
+        while s < 1e9 {
+            for x in [s, -s, s * (1.0 + f64::EPSILON), s * (1.0 + 1.0 / 32.0)] {
+                let (t, l) = (table.atan(x), x.atan());
+                worst = worst.max((t - l).abs() / l.abs());
+            }
+            s *= 1.0 + 1.0 / 37.0;
+        }
+        assert!(worst <= 2.0 * f64::EPSILON, "{worst:e}");
+        for x in [0.0, -0.0, 1e-300, 2f64.powi(20), 2f64.powi(-20), f64::MAX, f64::INFINITY] {
+            assert!((table.atan(x) - x.atan()).abs() <= 2.0 * f64::EPSILON * x.atan().abs());
+            assert_eq!(table.atan(x).to_bits() >> 63, x.to_bits() >> 63);
+        }
+        assert!(table.atan(f64::NAN).is_nan());
+    }
+
+    #[test]
+    fn coefficients_from_the_table_match_the_library_ones() {
         let law = GmaLaw::<Full>::new(Specimen::Toyoura.params()).unwrap();
-        for (u0, u) in [(-3e-4, -2.9e-4), (-1e-5, 1e-5), (2e-5, 2.1e-5), (-1e-3, -1e-3 + 1e-7)] {
-            let (near, direct) = (law.frozen_near(u, &law.frozen(u0)), law.frozen(u));
-            assert!((near.angle - direct.angle).abs() <= 4.0 * f64::EPSILON, "{u0} -> {u}");
-            assert!((near.k_eta - direct.k_eta).abs() <= 1e-14 * direct.k_eta);
+        for u in [-3e-4, -2.9e-4, -1e-5, 1e-5, 2e-5, 2.1e-5, -1e-3, -1e-3 + 1e-7, 0.0, 1e-12] {
+            let (fast, direct) = (law.frozen_fast(u), law.frozen(u));
+            for (a, b) in [
+                (fast.k_eta, direct.k_eta),
+                (fast.b_eta, direct.b_eta),
+                (fast.b_tau, direct.b_tau),
+                (fast.dk_eta, direct.dk_eta),
+            ] {
+                assert!((a - b).abs() <= 1e-14 * b.abs(), "{u}: {a} {b}");
+            }
         }
     }
 }

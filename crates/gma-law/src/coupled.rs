@@ -12,7 +12,6 @@
 
 use std::f64::consts::FRAC_2_PI;
 
-use crate::coefficients::Frozen;
 use crate::damage::one_minus_d_eta;
 use crate::law::TOL;
 use crate::plastic::PlasticBranch;
@@ -47,13 +46,13 @@ struct Coupled {
 impl<E: Effects> GmaLaw<E> {
     /// The damage residual, the moving plastic residual and their Jacobian at `(x, y)`, with
     /// `x` the increment from `old` of the plastic variable of `branch` (none: damage alone,
-    /// at fixed `u_el`) and `y = tan(πD/2)`. The coefficients come from those of `near` and
-    /// `1 − D` from the converged value by addition theorems ([`Self::frozen_near`],
-    /// [`Self::one_minus_d_near`]), so an iterate close to both costs no library call.
+    /// at fixed `u_el`) and `y = tan(πD/2)`. The coefficients come from the table of the
+    /// switch's angles ([`Self::frozen_fast`]) and `1 − D` from the converged value by the
+    /// addition theorem ([`Self::one_minus_d_near`]), so an iterate close to the converged
+    /// damage costs no library call.
     fn coupled_at(
         &self,
         old: &PairState,
-        near: &Frozen,
         u_eta: f64,
         branch: Option<PlasticBranch>,
         x: f64,
@@ -63,7 +62,7 @@ impl<E: Effects> GmaLaw<E> {
             None => (old.lambda_t, old.lambda_c),
             Some(b) => b.moved(old.lambda_t, old.lambda_c, x),
         };
-        let n = self.normal_near(u_eta, lambda_t, lambda_c, near);
+        let n = self.normal_fast(u_eta, lambda_t, lambda_c);
         let (u, c) = (n.u_el, &n.coef);
         let a = self.one_minus_d_near(old, y);
         let row = self.damage_row(y, a, &n);
@@ -122,7 +121,7 @@ impl<E: Effects> GmaLaw<E> {
         }
         let (mut switches, mut clamps) = (0, 0);
         for _ in 0..self.max_iterations.min(COUPLED_MAX_ITERATIONS) {
-            let k = self.coupled_at(old, c, u_eta, branch, x, y);
+            let k = self.coupled_at(old, u_eta, branch, x, y);
             if !(k.damage.is_finite() && k.plastic.is_finite()) {
                 return None;
             }

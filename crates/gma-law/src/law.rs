@@ -23,9 +23,9 @@
 
 use std::marker::PhantomData;
 
-use crate::coefficients::Frozen;
+use crate::coefficients::{Frozen, SwitchTable};
 use crate::plastic::PlasticBranch;
-use crate::residuals::{PlasticThresholds, tangential_damage_history};
+use crate::residuals::{NormalPoint, PlasticThresholds, tangential_damage_history};
 use crate::roots::{Root, RootFailure, Settings, decreasing_root, decreasing_root_from};
 use crate::{Effects, Full, LawError, PairLaw, PairResponse, PairState, Params};
 
@@ -45,6 +45,10 @@ pub struct GmaLaw<E: Effects = Full> {
     pub(crate) p: Params,
     /// `k_nn / L²`, or zero without Duffing stiffening.
     pub(crate) knn_over_l2: f64,
+    /// `1/α` (m⁻¹).
+    pub(crate) inv_alpha: f64,
+    /// The library's angles of the switch at the table points.
+    pub(crate) switch: &'static SwitchTable,
     /// `k_c L`, the scale of forces.
     pub(crate) force_scale: f64,
     /// `k_c L²`, the scale of energies.
@@ -76,6 +80,8 @@ impl<E: Effects> GmaLaw<E> {
         Ok(Self {
             p,
             knn_over_l2: if E::DUFFING { p.k_nn / (p.l * p.l) } else { 0.0 },
+            inv_alpha: 1.0 / p.alpha,
+            switch: SwitchTable::get(),
             force_scale: p.k_c * p.l,
             energy_scale: p.k_c * p.l * p.l,
             max_iterations: DEFAULT_MAX_ITERATIONS,
@@ -185,14 +191,23 @@ impl<E: Effects> PairLaw for GmaLaw<E> {
         if !u_eta.is_finite() {
             return Err(LawError::NonFiniteInput { name: "u_eta", value: u_eta });
         }
-        if !(u_tau_sq.is_finite() && u_tau_sq >= 0.0) {
+        if !(0.0..f64::INFINITY).contains(&u_tau_sq) {
             return Err(LawError::NonFiniteInput { name: "u_tau^2", value: u_tau_sq });
         }
         let step = Step { old, u_eta, u_tau_sq };
         let mut new = *old;
-        // The trial state: the converged variables at the new displacement (the only
-        // library `atan` of an update that stays close to it).
-        let trial = self.normal_at(u_eta, old.lambda_t, old.lambda_c);
+        // The trial state: the converged variables at the new displacement, first without the
+        // coefficients' slopes, which only a solve needs.
+        let u_el = u_eta - old.lambda_t + old.lambda_c;
+        let values = self.frozen_values_fast(u_el);
+        let trial = NormalPoint {
+            u_el,
+            lambda_t: old.lambda_t,
+            lambda_c: old.lambda_c,
+            coef: values,
+            active_t: false,
+            active_c: false,
+        };
         let a0 = old.one_minus_d_eta;
         let tol = TOL * self.force_scale;
         let at_trial = if E::PLASTICITY {
@@ -202,6 +217,13 @@ impl<E: Effects> PairLaw for GmaLaw<E> {
         };
         let damage = if E::NORMAL_DAMAGE { self.damage_exceeded(old, &trial) } else { None };
         let (c, t) = (at_trial.c > tol, at_trial.t > tol);
+        let reach = old.kappa_tau * values.b_tau;
+        let tau = E::TANGENTIAL_DAMAGE && u_tau_sq > reach * reach * (1.0 - 1e-12);
+        if !c && !t && damage.is_none() && !tau {
+            // No threshold is exceeded: the step is elastic.
+            return Ok((new, self.respond(&new, &values, u_el, u_tau_sq)));
+        }
+        let trial = NormalPoint { coef: self.with_slopes(values, u_el), ..trial };
         // Damage grows already at the trial state: damage and the plastic variable the trial
         // state activates are solved together at once, with the general path below as the
         // fallback.
@@ -219,7 +241,7 @@ impl<E: Effects> PairLaw for GmaLaw<E> {
             _ => None,
         };
         let n = if !c && !t && damage.is_none() {
-            // No threshold is exceeded: the step is elastic.
+            // The normal problem is elastic; only tangential damage grows.
             trial
         } else if let Some((y, a, solved)) = direct {
             new.tan_d_eta = y;

@@ -126,7 +126,7 @@ impl<E: Effects> GmaLaw<E> {
         if branch.other().threshold(self.plastic_thresholds(a, &n)) <= tol {
             Ok(n)
         } else {
-            self.solve_both(a, &trial, step)
+            self.solve_both(a, step)
         }
     }
 
@@ -145,10 +145,9 @@ impl<E: Effects> GmaLaw<E> {
         step: &Step,
     ) -> Result<NormalPoint, LawError> {
         let hardening = 2.0 * a * branch.hardening(&self.p);
-        let near = &start.coef;
         let at = |x: f64| {
             let (lambda_t, lambda_c) = branch.moved(start.lambda_t, start.lambda_c, x);
-            self.normal_near(step.u_eta, lambda_t, lambda_c, near)
+            self.normal_fast(step.u_eta, lambda_t, lambda_c)
         };
         let mut last = (0.0, *start);
         let g = |x: f64| -> Result<(f64, f64), LawError> {
@@ -157,7 +156,7 @@ impl<E: Effects> GmaLaw<E> {
             let phi = branch.threshold(self.plastic_thresholds(a, &n));
             Ok((phi, -n.coef.force_slope(n.u_el) - hardening))
         };
-        let d0 = -near.force_slope(start.u_el) - hardening;
+        let d0 = -start.coef.force_slope(start.u_el) - hardening;
         let root =
             self.root_from(g, (phi0, d0), phi0 / hardening, self.force_scale, branch.name(), step)?;
         let mut n = if last.0 == root.x { last.1 } else { at(root.x) };
@@ -168,17 +167,12 @@ impl<E: Effects> GmaLaw<E> {
     /// Both plastic variables: the outer residual `φ_c(Δλ_c, Δλ_t*(Δλ_c))`, with the inner
     /// `Δλ_t*` the solution of the tension problem at that `λ_c`, is strictly decreasing
     /// (its slope is the Schur complement of the negative definite plastic Jacobian).
-    fn solve_both(
-        &self,
-        a: f64,
-        trial: &NormalPoint,
-        step: &Step,
-    ) -> Result<NormalPoint, LawError> {
+    fn solve_both(&self, a: f64, step: &Step) -> Result<NormalPoint, LawError> {
         let old = step.old;
         let tol = TOL * self.force_scale;
         let inner = |x: f64| -> Result<NormalPoint, LawError> {
             let lambda_c = old.lambda_c + x;
-            let n = self.normal_near(step.u_eta, old.lambda_t, lambda_c, &trial.coef);
+            let n = self.normal_fast(step.u_eta, old.lambda_t, lambda_c);
             let phi_t = self.plastic_thresholds(a, &n).t;
             if phi_t > tol {
                 self.solve_one(PlasticBranch::Tension, a, &n, phi_t, step)
