@@ -139,7 +139,7 @@ impl SwitchTable {
     }
 
     /// `atan s`, to an ulp or two of the library's (NaN for NaN).
-    #[inline]
+    #[inline(always)]
     pub(crate) fn atan(&self, s: f64) -> f64 {
         let a = s.abs();
         if a >= Self::S_MAX {
@@ -152,6 +152,31 @@ impl SwitchTable {
             (0.0, 0.0)
         };
         (angle0 + atan_small((a - s0) / (1.0 + a * s0))).copysign(s)
+    }
+}
+
+impl SwitchTable {
+    /// `atan s` as [`Self::atan`], and `1/(1 + s²)` (the switch's slope over `1/(πα)`), with
+    /// one division for both: `q = 1/((1 + |s| s₀)(1 + s²))` gives the argument
+    /// `(|s| − s₀)(1 + s²) q` and `1/(1 + s²) = (1 + |s| s₀) q` (the product is below 2⁸¹ in
+    /// the table's range).
+    #[inline(always)]
+    pub(crate) fn atan_and_slope(&self, s: f64) -> (f64, f64) {
+        let a = s.abs();
+        let one_plus_s2 = 1.0 + s * s;
+        if a >= Self::S_MAX {
+            let angle = std::f64::consts::FRAC_PI_2 - atan_small(1.0 / a);
+            return (angle.copysign(s), 1.0 / one_plus_s2);
+        }
+        let (s0, angle0) = if a >= Self::S_MIN {
+            let bits = a.to_bits();
+            (Self::point(bits), self.angles[((bits >> 48) - Self::KEY_MIN) as usize])
+        } else {
+            (0.0, 0.0)
+        };
+        let den = 1.0 + a * s0;
+        let q = 1.0 / (den * one_plus_s2);
+        ((angle0 + atan_small((a - s0) * one_plus_s2 * q)).copysign(s), den * q)
     }
 }
 
@@ -172,22 +197,26 @@ impl<E: Effects> GmaLaw<E> {
 
     /// The frozen coefficients at `u` with the angle from the table ([`SwitchTable`]): what the
     /// update's solves use.
-    #[inline]
+    #[inline(always)]
     pub(crate) fn frozen_fast(&self, u: f64) -> Frozen {
-        self.with_slopes(self.frozen_values_fast(u), u)
+        if !E::TENSION_COMPRESSION {
+            return self.with_switch_slope(self.frozen_values(0.0), 0.0);
+        }
+        let (angle, inv) = self.switch.atan_and_slope(u * self.inv_alpha);
+        self.with_switch_slope(self.frozen_values(angle), FRAC_1_PI * self.inv_alpha * inv)
     }
 
     /// The coefficients of [`Self::frozen_fast`] without their slopes (NaN), which the
     /// thresholds and the response do not need: what an update computes before it knows
     /// whether anything moves. [`Self::with_slopes`] completes them.
-    #[inline]
+    #[inline(always)]
     pub(crate) fn frozen_values_fast(&self, u: f64) -> Frozen {
         let angle = if E::TENSION_COMPRESSION { self.switch.atan(u * self.inv_alpha) } else { 0.0 };
         self.frozen_values(angle)
     }
 
     /// The coefficients from `angle = atan(u_el/α)`, their slopes NaN.
-    #[inline]
+    #[inline(always)]
     fn frozen_values(&self, angle: f64) -> Frozen {
         let p = &self.p;
         let (k_eta, b_eta, b_tau) = if E::TENSION_COMPRESSION {
@@ -216,8 +245,19 @@ impl<E: Effects> GmaLaw<E> {
     #[inline]
     pub(crate) fn with_slopes(&self, c: Frozen, u: f64) -> Frozen {
         let p = &self.p;
+        let dh = if E::TENSION_COMPRESSION {
+            FRAC_1_PI * p.alpha / (p.alpha * p.alpha + u * u)
+        } else {
+            0.0
+        };
+        self.with_switch_slope(c, dh)
+    }
+
+    /// `c` with the slopes of its coefficients from the switch's `dH/du_el = dh`.
+    #[inline(always)]
+    fn with_switch_slope(&self, c: Frozen, dh: f64) -> Frozen {
+        let p = &self.p;
         let (dk_eta, db_eta, db_tau) = if E::TENSION_COMPRESSION {
-            let dh = FRAC_1_PI * p.alpha / (p.alpha * p.alpha + u * u);
             ((p.k_t - p.k_c) * dh, (p.b_t - p.b_c) * dh, p.b_tau0 * (1.0 - p.alpha1) * dh)
         } else {
             (0.0, 0.0, 0.0)
@@ -257,6 +297,16 @@ mod tests {
             assert_eq!(table.atan(x).to_bits() >> 63, x.to_bits() >> 63);
         }
         assert!(table.atan(f64::NAN).is_nan());
+        let mut s = 1e-9;
+        while s < 1e9 {
+            for x in [s, -s] {
+                let (angle, inv) = table.atan_and_slope(x);
+                assert!((angle - x.atan()).abs() <= 2.0 * f64::EPSILON * x.atan().abs(), "{x}");
+                let exact = 1.0 / (1.0 + x * x);
+                assert!((inv - exact).abs() <= 4.0 * f64::EPSILON * exact, "{x}");
+            }
+            s *= 1.0 + 1.0 / 37.0;
+        }
     }
 
     #[test]

@@ -15,7 +15,10 @@ use std::f64::consts::FRAC_2_PI;
 use crate::damage::one_minus_d_eta;
 use crate::law::TOL;
 use crate::plastic::PlasticBranch;
-use crate::residuals::{NormalPoint, PlasticThresholds};
+use crate::residuals::{
+    NormalPoint, PlasticThresholds, compression_threshold, damage_energy, damage_threshold,
+    tension_threshold,
+};
 use crate::{Effects, GmaLaw, PairState};
 
 /// The most iterations of the coupled damage–plasticity Newton before the nested bracketed
@@ -64,8 +67,8 @@ impl<E: Effects> GmaLaw<E> {
         };
         let n = self.normal_fast(u_eta, lambda_t, lambda_c);
         let (u, c) = (n.u_el, &n.coef);
-        let a = self.one_minus_d_near(old, y);
-        let row = self.damage_row(y, a, &n);
+        let (a, w) = self.one_minus_d_and_weight_near(old, y);
+        let row = self.damage_row_weighted(y, a, w, &n);
         let (w, r) = (row.weight, row.resistance);
         let da = -FRAC_2_PI * w;
         let damage = row.weighted();
@@ -84,6 +87,71 @@ impl<E: Effects> GmaLaw<E> {
             }
         };
         Coupled { n, thresholds, plastic, plastic_x, plastic_y, damage, damage_x, damage_y }
+    }
+
+    /// The coupled Newton iteration of [`Self::damage_coupled`] for one moving plastic
+    /// variable (`λ_t` if `TENSION`, else `λ_c`), written out for that variable alone: the
+    /// same residuals, Jacobian and steps as [`Self::coupled_at`], with nothing but the two
+    /// unknowns carried between iterates. Returns the converged `(x, y)`, or `None` wherever
+    /// the general iteration has a decision to make (a non-finite residual, a singular
+    /// Jacobian, damage that would cross its converged value, the iteration cap), which then
+    /// starts again from the same point.
+    #[inline(always)]
+    fn coupled_one<const TENSION: bool>(
+        &self,
+        old: &PairState,
+        u_eta: f64,
+        mut x: f64,
+        mut y: f64,
+    ) -> Option<(f64, f64)> {
+        let tol_f = TOL * self.force_scale;
+        let tol_e = TOL * self.energy_scale;
+        let y0 = old.tan_d_eta;
+        let branch = if TENSION { PlasticBranch::Tension } else { PlasticBranch::Compression };
+        let hardening = branch.hardening(&self.p);
+        let s = branch.u_el_slope();
+        for _ in 0..self.max_iterations.min(COUPLED_MAX_ITERATIONS) {
+            let (lambda_t, lambda_c) = branch.moved(old.lambda_t, old.lambda_c, x);
+            let u = u_eta - lambda_t + lambda_c;
+            let c = self.frozen_fast(u);
+            let (a, w) = self.one_minus_d_and_weight_near(old, y);
+            let potential = self.plastic_potential(lambda_t, lambda_c);
+            let r = c.damage_resistance();
+            let damage = damage_threshold(damage_energy(c.psi(u), a, potential), r, y) * w;
+            let dphi = branch.potential_slope(self.potential_slopes(lambda_t, lambda_c));
+            let f = c.force(u);
+            let plastic = if TENSION {
+                tension_threshold(f, a, dphi)
+            } else {
+                compression_threshold(f, a, dphi)
+            };
+            if !(damage.is_finite() && plastic.is_finite()) {
+                return None;
+            }
+            if damage.abs() <= tol_e && plastic.abs() <= tol_f {
+                return Some((x, y));
+            }
+            let da = -FRAC_2_PI * w;
+            let damage_y = (2.0 * da * potential - 2.0 * r * y) * w - 2.0 * y * w * damage;
+            let dr = c.damage_resistance_slope();
+            let damage_x = (c.psi_slope(u) * s + 2.0 * a * dphi - dr * s * y * y) * w;
+            let plastic_x = -c.force_slope(u) - 2.0 * a * hardening;
+            let plastic_y = -da * dphi;
+            let det = plastic_x * damage_y - plastic_y * damage_x;
+            if !(det.is_finite() && det != 0.0) {
+                return None;
+            }
+            let inv_det = 1.0 / det;
+            let dx = (damage * plastic_y - plastic * damage_y) * inv_det;
+            let dy = (plastic * damage_x - damage * plastic_x) * inv_det;
+            x += dx;
+            let next = y + dy;
+            if next.is_nan() || next <= y0 {
+                return None;
+            }
+            y = next;
+        }
+        None
     }
 
     /// Normal damage and the plastic variable of `branch` (`x` its starting increment), by
@@ -118,6 +186,26 @@ impl<E: Effects> GmaLaw<E> {
         };
         if !(y > y0 && y.is_finite()) {
             return None;
+        }
+        // The common case first: one plastic variable moving with damage, in the iteration
+        // written for it; the general iteration below decides everything else.
+        let fast = match branch {
+            Some(PlasticBranch::Compression) => self.coupled_one::<false>(old, u_eta, x, y),
+            Some(PlasticBranch::Tension) => self.coupled_one::<true>(old, u_eta, x, y),
+            None => None,
+        };
+        if let (Some((xf, yf)), Some(b)) = (fast, branch) {
+            if xf >= 0.0 {
+                let (lambda_t, lambda_c) = b.moved(old.lambda_t, old.lambda_c, xf);
+                let mut n = self.normal_fast(u_eta, lambda_t, lambda_c);
+                let (a, _) = self.one_minus_d_and_weight_near(old, yf);
+                if b.other().threshold(self.plastic_thresholds(a, &n)) > tol_f {
+                    return None;
+                }
+                b.mark_active(&mut n);
+                // The stored 1 − D is the library's, as everywhere else.
+                return (yf > y0).then(|| (yf, one_minus_d_eta(yf), n));
+            }
         }
         let (mut switches, mut clamps) = (0, 0);
         for _ in 0..self.max_iterations.min(COUPLED_MAX_ITERATIONS) {
@@ -155,8 +243,10 @@ impl<E: Effects> GmaLaw<E> {
             if !(det.is_finite() && det != 0.0) {
                 return None;
             }
-            let dx = (-k.plastic * k.damage_y + k.damage * k.plastic_y) / det;
-            let dy = (-k.damage * k.plastic_x + k.plastic * k.damage_x) / det;
+            // Cramer's rule with one division.
+            let inv_det = 1.0 / det;
+            let dx = (k.damage * k.plastic_y - k.plastic * k.damage_y) * inv_det;
+            let dy = (k.plastic * k.damage_x - k.damage * k.plastic_x) * inv_det;
             x += dx;
             // Damage stays above its converged value: halve the distance to y0 instead of
             // crossing it, a few times at most (a root at y0 means damage is not active,

@@ -144,6 +144,27 @@ impl<E: Effects> GmaLaw<E> {
         (excess > TOL * self.energy_scale * w).then(|| excess / w)
     }
 
+    /// `1 − D` as [`Self::one_minus_d_near`] and the weight `cos²(πD/2) = 1/(1 + y²)`, with one
+    /// division for both: `q = 1/((1 + y y₀)(1 + y²))` gives the argument `(y − y₀)(1 + y²) q`
+    /// and the weight `(1 + y y₀) q` (two divisions where the product is not finite).
+    #[inline(always)]
+    pub(crate) fn one_minus_d_and_weight_near(&self, old: &PairState, y: f64) -> (f64, f64) {
+        let y0 = old.tan_d_eta;
+        let (den, one_plus_y2) = (1.0 + y * y0, 1.0 + y * y);
+        let product = den * one_plus_y2;
+        if !product.is_finite() {
+            return (self.one_minus_d_near(old, y), 1.0 / one_plus_y2);
+        }
+        let q = 1.0 / product;
+        let z = (y - y0) * one_plus_y2 * q;
+        let a = if z.abs() <= ATAN_SMALL_MAX {
+            old.one_minus_d_eta - FRAC_2_PI * atan_small(z)
+        } else {
+            one_minus_d_eta(y)
+        };
+        (a, den * q)
+    }
+
     /// `1 − D = (2/π) atan2(1, y)` from the converged `y₀` and `1 − D₀`:
     /// `atan2(1, y) = atan2(1, y₀) − atan((y − y₀)/(1 + y y₀))` for `y, y₀ ≥ 0`, whose second
     /// term has a small argument within one update ([`atan_small`]).

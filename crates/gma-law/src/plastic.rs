@@ -144,6 +144,9 @@ impl<E: Effects> GmaLaw<E> {
         phi0: f64,
         step: &Step,
     ) -> Result<NormalPoint, LawError> {
+        if let Some(n) = self.solve_one_newton(branch, a, start, phi0, step.u_eta) {
+            return Ok(n);
+        }
         let hardening = 2.0 * a * branch.hardening(&self.p);
         let at = |x: f64| {
             let (lambda_t, lambda_c) = branch.moved(start.lambda_t, start.lambda_c, x);
@@ -162,6 +165,54 @@ impl<E: Effects> GmaLaw<E> {
         let mut n = if last.0 == root.x { last.1 } else { at(root.x) };
         branch.mark_active(&mut n);
         Ok(n)
+    }
+
+    /// The iteration of [`Self::solve_one`] while it takes Newton steps: the same steps under
+    /// the same conditions as the safeguarded iteration of [`crate::roots`] (inside the
+    /// bracket known so far, halving the residual at least), so where it converges it gives
+    /// that iteration's bits, with nothing but the iterate carried between steps. `None`
+    /// where the safeguarded iteration would bisect or search for an upper end; it then
+    /// starts again from `start`.
+    #[inline(always)]
+    fn solve_one_newton(
+        &self,
+        branch: PlasticBranch,
+        a: f64,
+        start: &NormalPoint,
+        phi0: f64,
+        u_eta: f64,
+    ) -> Option<NormalPoint> {
+        let tol = TOL * self.force_scale;
+        let hardening = 2.0 * a * branch.hardening(&self.p);
+        let (mut lo, mut hi) = (0.0, f64::INFINITY);
+        let (mut x, mut g) = (0.0, phi0);
+        let mut slope = -start.coef.force_slope(start.u_el) - hardening;
+        let mut previous = f64::INFINITY;
+        for _ in 0..self.max_iterations {
+            let newton = x - g / slope;
+            if !(slope < 0.0 && newton > lo && newton < hi && g.abs() <= 0.5 * previous) {
+                return None;
+            }
+            previous = g.abs();
+            x = newton;
+            let (lambda_t, lambda_c) = branch.moved(start.lambda_t, start.lambda_c, x);
+            let mut n = self.normal_fast(u_eta, lambda_t, lambda_c);
+            g = branch.threshold(self.plastic_thresholds(a, &n));
+            if !g.is_finite() {
+                return None;
+            }
+            if g.abs() <= tol {
+                branch.mark_active(&mut n);
+                return Some(n);
+            }
+            slope = -n.coef.force_slope(n.u_el) - hardening;
+            if g > 0.0 {
+                lo = x;
+            } else {
+                hi = x;
+            }
+        }
+        None
     }
 
     /// Both plastic variables: the outer residual `φ_c(Δλ_c, Δλ_t*(Δλ_c))`, with the inner

@@ -170,7 +170,18 @@ impl<E: Effects> GmaLaw<E> {
     /// The `D_η` row at `n` with `y = tan(πD_η/2)` and `a = 1 − D_η`.
     #[inline]
     pub(crate) fn damage_row(&self, y: f64, a: f64, n: &NormalPoint) -> DamageRow {
-        let weight = 1.0 / (1.0 + y * y);
+        self.damage_row_weighted(y, a, 1.0 / (1.0 + y * y), n)
+    }
+
+    /// [`Self::damage_row`] with its weight `1/(1 + y²)` already known.
+    #[inline(always)]
+    pub(crate) fn damage_row_weighted(
+        &self,
+        y: f64,
+        a: f64,
+        weight: f64,
+        n: &NormalPoint,
+    ) -> DamageRow {
         let potential = self.plastic_potential(n.lambda_t, n.lambda_c);
         let energy = damage_energy(n.coef.psi(n.u_el), a, potential);
         let resistance = n.coef.damage_resistance();
@@ -188,7 +199,7 @@ impl<E: Effects> GmaLaw<E> {
 
     /// As [`Self::normal_at`], with the coefficients from the table of the switch's angles
     /// ([`Self::frozen_fast`]).
-    #[inline]
+    #[inline(always)]
     pub(crate) fn normal_fast(&self, u_eta: f64, lambda_t: f64, lambda_c: f64) -> NormalPoint {
         let u_el = u_eta - lambda_t + lambda_c;
         let coef = self.frozen_fast(u_el);
