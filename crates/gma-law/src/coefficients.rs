@@ -85,16 +85,19 @@ impl Frozen {
 /// `z¹⁵/15 ≤ 5.6e-23 z`).
 pub(crate) const ATAN_SMALL_MAX: f64 = 1.0 / 32.0;
 
-/// `atan z` for `|z| ≤ ATAN_SMALL_MAX` by its Taylor series, in Horner form.
-#[inline]
+/// `atan z` for `|z| ≤ ATAN_SMALL_MAX` by its Taylor series, `z (1 + w P(w))` with `w = z²`
+/// and `P` of degree 5 in Estrin's form: it lies on the critical path of every iterate, and
+/// Estrin's pairs cut that path from six multiply-adds in a row to three.
+#[inline(always)]
 pub(crate) fn atan_small(z: f64) -> f64 {
-    let z2 = z * z;
-    let tail = 1.0 / 11.0 - z2 * (1.0 / 13.0);
-    let tail = 1.0 / 9.0 - z2 * tail;
-    let tail = 1.0 / 7.0 - z2 * tail;
-    let tail = 1.0 / 5.0 - z2 * tail;
-    let tail = 1.0 / 3.0 - z2 * tail;
-    z - z * z2 * tail
+    let w = z * z;
+    let w2 = w * w;
+    let w4 = w2 * w2;
+    let p01 = -1.0 / 3.0 + w * (1.0 / 5.0);
+    let p23 = -1.0 / 7.0 + w * (1.0 / 9.0);
+    let p45 = -1.0 / 11.0 + w * (1.0 / 13.0);
+    let p = p01 + w2 * p23 + w4 * p45;
+    z + z * w * p
 }
 
 /// The library's `atan` at the points `s₀` of a table that covers every `s = u/α`: for
@@ -106,7 +109,7 @@ pub(crate) fn atan_small(z: f64) -> f64 {
 /// `α`); it is built on first use, 640 library calls.
 pub(crate) struct SwitchTable {
     /// `atan s₀` for the interval of key `(bits(|s|) >> 48) − KEY_MIN`.
-    angles: Box<[f64; SwitchTable::LEN]>,
+    angles: [f64; SwitchTable::LEN],
 }
 
 impl SwitchTable {
@@ -119,11 +122,13 @@ impl SwitchTable {
     /// Keys from `2⁻²⁰` up to `2²⁰`: 40 binades of 16 intervals.
     const LEN: usize = 40 * 16;
 
-    /// The table, built on first use.
+    /// The table, built on first use: a static, so that a look-up is one load at a fixed
+    /// address, not a chain of pointers on the iterations' critical path.
+    #[inline(always)]
     pub(crate) fn get() -> &'static Self {
         static TABLE: OnceLock<SwitchTable> = OnceLock::new();
         TABLE.get_or_init(|| {
-            let mut angles = Box::new([0.0; Self::LEN]);
+            let mut angles = [0.0; Self::LEN];
             for (key, angle) in angles.iter_mut().enumerate() {
                 *angle = Self::point((Self::KEY_MIN + key as u64) << 48).atan();
             }
@@ -174,9 +179,8 @@ impl SwitchTable {
         } else {
             (0.0, 0.0)
         };
-        let den = 1.0 + a * s0;
-        let q = 1.0 / (den * one_plus_s2);
-        ((angle0 + atan_small((a - s0) * one_plus_s2 * q)).copysign(s), den * q)
+        let z = (a - s0) / (1.0 + a * s0);
+        ((angle0 + atan_small(z)).copysign(s), 1.0 / one_plus_s2)
     }
 }
 
@@ -202,7 +206,7 @@ impl<E: Effects> GmaLaw<E> {
         if !E::TENSION_COMPRESSION {
             return self.with_switch_slope(self.frozen_values(0.0), 0.0);
         }
-        let (angle, inv) = self.switch.atan_and_slope(u * self.inv_alpha);
+        let (angle, inv) = SwitchTable::get().atan_and_slope(u * self.inv_alpha);
         self.with_switch_slope(self.frozen_values(angle), FRAC_1_PI * self.inv_alpha * inv)
     }
 
@@ -211,7 +215,8 @@ impl<E: Effects> GmaLaw<E> {
     /// whether anything moves. [`Self::with_slopes`] completes them.
     #[inline(always)]
     pub(crate) fn frozen_values_fast(&self, u: f64) -> Frozen {
-        let angle = if E::TENSION_COMPRESSION { self.switch.atan(u * self.inv_alpha) } else { 0.0 };
+        let angle =
+            if E::TENSION_COMPRESSION { SwitchTable::get().atan(u * self.inv_alpha) } else { 0.0 };
         self.frozen_values(angle)
     }
 

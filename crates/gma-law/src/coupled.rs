@@ -154,6 +154,42 @@ impl<E: Effects> GmaLaw<E> {
         None
     }
 
+    /// The Newton step of the coupled problem from `(x, y₀)`: the point `start` (the plastic
+    /// increment `x` of `branch`) at the converged damage, where the damage residual is
+    /// `residual0`. Its Jacobian needs only the start point's coefficients and slopes, so this
+    /// costs a fraction of an iterate; it is the linearisation of the step about the converged
+    /// state and, unlike the damage guess, accounts for the plastic increment from the start.
+    /// `None` unless it moves damage up and stays finite.
+    #[inline(always)]
+    fn newton_from_start(
+        &self,
+        old: &PairState,
+        start: &NormalPoint,
+        branch: PlasticBranch,
+        x: f64,
+        residual0: f64,
+    ) -> Option<(f64, f64)> {
+        let (u, c) = (start.u_el, &start.coef);
+        let (y, a) = (old.tan_d_eta, old.one_minus_d_eta);
+        let w = 1.0 / (1.0 + y * y);
+        let da = -FRAC_2_PI * w;
+        let potential = self.plastic_potential(start.lambda_t, start.lambda_c);
+        let slopes = self.potential_slopes(start.lambda_t, start.lambda_c);
+        let dphi = branch.potential_slope(slopes);
+        let plastic = branch.threshold(PlasticThresholds::at(c.force(u), a, slopes));
+        let r = c.damage_resistance();
+        let s = branch.u_el_slope();
+        let damage_y = (2.0 * da * potential - 2.0 * r * y) * w - 2.0 * y * w * residual0;
+        let dr = c.damage_resistance_slope();
+        let damage_x = (c.psi_slope(u) * s + 2.0 * a * dphi - dr * s * y * y) * w;
+        let plastic_x = -c.force_slope(u) - 2.0 * a * branch.hardening(&self.p);
+        let plastic_y = -da * dphi;
+        let inv_det = 1.0 / (plastic_x * damage_y - plastic_y * damage_x);
+        let dx = (residual0 * plastic_y - plastic * damage_y) * inv_det;
+        let dy = (plastic * damage_x - residual0 * plastic_x) * inv_det;
+        (dy > 0.0 && dx.is_finite() && dy.is_finite()).then_some((x + dx, y + dy))
+    }
+
     /// Normal damage and the plastic variable of `branch` (`x` its starting increment), by
     /// Newton's method on both residuals at once, from `start` and the damage
     /// [`Self::damage_guess`] calls for there. Returns `None` (and the bracketed nested solve
@@ -188,10 +224,18 @@ impl<E: Effects> GmaLaw<E> {
             return None;
         }
         // The common case first: one plastic variable moving with damage, in the iteration
-        // written for it; the general iteration below decides everything else.
+        // written for it, from the Newton step at the start point with the converged damage
+        // (whose residuals and Jacobian the start point's coefficients already give), else
+        // from the guess; the general iteration below decides everything else.
         let fast = match branch {
-            Some(PlasticBranch::Compression) => self.coupled_one::<false>(old, u_eta, x, y),
-            Some(PlasticBranch::Tension) => self.coupled_one::<true>(old, u_eta, x, y),
+            Some(b @ PlasticBranch::Compression) => self
+                .newton_from_start(old, start, b, x, residual0)
+                .and_then(|(xs, ys)| self.coupled_one::<false>(old, u_eta, xs, ys))
+                .or_else(|| self.coupled_one::<false>(old, u_eta, x, y)),
+            Some(b @ PlasticBranch::Tension) => self
+                .newton_from_start(old, start, b, x, residual0)
+                .and_then(|(xs, ys)| self.coupled_one::<true>(old, u_eta, xs, ys))
+                .or_else(|| self.coupled_one::<true>(old, u_eta, x, y)),
             None => None,
         };
         if let (Some((xf, yf)), Some(b)) = (fast, branch) {

@@ -47,8 +47,6 @@ pub struct GmaLaw<E: Effects = Full> {
     pub(crate) knn_over_l2: f64,
     /// `1/α` (m⁻¹).
     pub(crate) inv_alpha: f64,
-    /// The library's angles of the switch at the table points.
-    pub(crate) switch: &'static SwitchTable,
     /// `k_c L`, the scale of forces.
     pub(crate) force_scale: f64,
     /// `k_c L²`, the scale of energies.
@@ -77,11 +75,12 @@ impl<E: Effects> GmaLaw<E> {
     /// [`LawError::InvalidParameter`] from [`Params::validate`].
     pub fn new(p: Params) -> Result<Self, LawError> {
         p.validate()?;
+        // Built here, once per process, rather than inside the first update.
+        SwitchTable::get();
         Ok(Self {
             p,
             knn_over_l2: if E::DUFFING { p.k_nn / (p.l * p.l) } else { 0.0 },
             inv_alpha: 1.0 / p.alpha,
-            switch: SwitchTable::get(),
             force_scale: p.k_c * p.l,
             energy_scale: p.k_c * p.l * p.l,
             max_iterations: DEFAULT_MAX_ITERATIONS,
