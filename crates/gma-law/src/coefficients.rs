@@ -12,7 +12,7 @@
 //! and is a short series. The KKT audit, the consistent tangent and `PairLaw::response` keep
 //! the library's `atan`; the two agree to an ulp or two (tested).
 
-use std::f64::consts::FRAC_1_PI;
+use std::f64::consts::{FRAC_1_PI, FRAC_2_PI};
 use std::sync::OnceLock;
 
 use crate::{Effects, GmaLaw};
@@ -184,6 +184,15 @@ impl SwitchTable {
     }
 }
 
+/// `(2/π) atan2(1, y)` for `y ≥ 0` from the table: `1 − (2/π) atan y` below 1 (at least ½,
+/// so no digits cancel) and `(2/π) atan(1/y)` from 1 on; within 3 ulp of the library's
+/// (tested: the hard-case suite allows 4).
+#[inline(always)]
+pub(crate) fn two_over_pi_atan2_one(y: f64) -> f64 {
+    let table = SwitchTable::get();
+    if y < 1.0 { 1.0 - FRAC_2_PI * table.atan(y) } else { FRAC_2_PI * table.atan(1.0 / y) }
+}
+
 impl std::fmt::Debug for SwitchTable {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         write!(f, "SwitchTable({} points)", Self::LEN)
@@ -312,6 +321,25 @@ mod tests {
             }
             s *= 1.0 + 1.0 / 37.0;
         }
+    }
+
+    #[test]
+    fn one_minus_damage_from_the_table_is_within_three_ulp_of_the_library() {
+        let mut y = 1e-12;
+        let mut worst = 0.0f64;
+        while y < 1e12 {
+            for x in [y, y * (1.0 + f64::EPSILON), 1.0 / y] {
+                let exact = FRAC_2_PI * 1f64.atan2(x);
+                worst = worst.max((two_over_pi_atan2_one(x) - exact).abs() / exact);
+            }
+            y *= 1.0 + 1.0 / 101.0;
+        }
+        for x in [0.0, 1.0, f64::MAX, f64::INFINITY] {
+            let exact = FRAC_2_PI * 1f64.atan2(x);
+            assert!((two_over_pi_atan2_one(x) - exact).abs() <= 3.0 * f64::EPSILON * exact);
+        }
+        println!("worst relative difference {:.2} eps", worst / f64::EPSILON);
+        assert!(worst <= 3.0 * f64::EPSILON, "{:e}", worst / f64::EPSILON);
     }
 
     #[test]

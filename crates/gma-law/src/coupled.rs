@@ -5,10 +5,9 @@
 //! plastic solution at the old damage) and keeps its result only if it satisfies every KKT
 //! condition; otherwise the bracketed nested solve of [`crate::damage`] takes over. Where the
 //! solution is unique both give the same state to the solver tolerance (the test below
-//! compares them on 8000 seeded steps per effect set). Within an update the frozen
-//! coefficients and `1 − D` of the iterates follow from the trial state's by the addition
-//! theorem of `atan`, so an update costs one library `atan` and one `atan2`
-//! (`docs/performance.md`).
+//! compares them on 8000 seeded steps per effect set). The frozen coefficients of the iterates
+//! come from the switch's table and `1 − D` from the converged value by the addition theorem of
+//! `atan`, so an update calls no library arctangent (`docs/performance.md`).
 
 use std::f64::consts::FRAC_2_PI;
 
@@ -247,7 +246,7 @@ impl<E: Effects> GmaLaw<E> {
                     return None;
                 }
                 b.mark_active(&mut n);
-                // The stored 1 − D is the library's, as everywhere else.
+                // The stored 1 − D is its definition's, as everywhere else.
                 return (yf > y0).then(|| (yf, one_minus_d_eta(yf), n));
             }
         }
@@ -272,7 +271,7 @@ impl<E: Effects> GmaLaw<E> {
                         if let Some(b) = branch {
                             b.mark_active(&mut n);
                         }
-                        // The stored 1 − D is the library's, as everywhere else.
+                        // The stored 1 − D is its definition's, as everywhere else.
                         return (y > y0).then(|| (y, one_minus_d_eta(y), n));
                     }
                 }
@@ -379,7 +378,7 @@ mod tests {
                     "{what}: {st:?} u {u:e} {u_tau_sq:e}: {fast:?} vs {slow:?}"
                 );
                 assert!(close(fast.one_minus_d_eta, slow.one_minus_d_eta, 1.0), "{what}");
-                assert_eq!(fast.one_minus_d_eta, FRAC_2_PI * 1f64.atan2(fast.tan_d_eta));
+                assert_eq!(fast.one_minus_d_eta, one_minus_d_eta(fast.tan_d_eta));
                 assert!(close(fast.lambda_c, slow.lambda_c, l * 1e-3), "{what}: {fast:?} {slow:?}");
                 assert!(close(fast.lambda_t, slow.lambda_t, l * 1e-3), "{what}: {fast:?} {slow:?}");
                 assert!(close(r.normal_force, force, law.force_scale * 1e-2), "{what}");

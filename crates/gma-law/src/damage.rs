@@ -11,16 +11,18 @@
 
 use std::f64::consts::FRAC_2_PI;
 
-use crate::coefficients::{ATAN_SMALL_MAX, atan_small};
+use crate::coefficients::{ATAN_SMALL_MAX, atan_small, two_over_pi_atan2_one};
 use crate::law::{Step, TOL};
 use crate::plastic::PlasticBranch;
 use crate::residuals::{NormalPoint, damage_energy, damage_threshold};
 use crate::{Effects, GmaLaw, LawError, PairState};
 
-/// `1 − D_η = (2/π) atan2(1, y)` from `y = tan(πD_η/2) ≥ 0`, without a subtraction.
+/// `1 − D_η = (2/π) atan2(1, y)` from `y = tan(πD_η/2) ≥ 0`, without a subtraction, by the
+/// switch's table of the library's arctangents (within 2 ulp of the library's `atan2`;
+/// [`two_over_pi_atan2_one`]).
 #[inline]
 pub(crate) fn one_minus_d_eta(y: f64) -> f64 {
-    FRAC_2_PI * 1f64.atan2(y)
+    two_over_pi_atan2_one(y)
 }
 
 impl<E: Effects> GmaLaw<E> {
