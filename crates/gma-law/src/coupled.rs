@@ -91,7 +91,8 @@ impl<E: Effects> GmaLaw<E> {
     /// The coupled Newton iteration of [`Self::damage_coupled`] for one moving plastic
     /// variable (`λ_t` if `TENSION`, else `λ_c`), written out for that variable alone: the
     /// same residuals, Jacobian and steps as [`Self::coupled_at`], with nothing but the two
-    /// unknowns carried between iterates. Returns the converged `(x, y)`, or `None` wherever
+    /// unknowns carried between iterates. Returns the converged `(x, y)` with the normal point
+    /// and the `1 − D` of the last iterate, or `None` wherever
     /// the general iteration has a decision to make (a non-finite residual, a singular
     /// Jacobian, damage that would cross its converged value, the iteration cap), which then
     /// starts again from the same point.
@@ -102,7 +103,7 @@ impl<E: Effects> GmaLaw<E> {
         u_eta: f64,
         mut x: f64,
         mut y: f64,
-    ) -> Option<(f64, f64)> {
+    ) -> Option<(f64, f64, NormalPoint, f64)> {
         let tol_f = TOL * self.force_scale;
         let tol_e = TOL * self.energy_scale;
         let y0 = old.tan_d_eta;
@@ -128,7 +129,15 @@ impl<E: Effects> GmaLaw<E> {
                 return None;
             }
             if damage.abs() <= tol_e && plastic.abs() <= tol_f {
-                return Some((x, y));
+                let n = NormalPoint {
+                    u_el: u,
+                    lambda_t,
+                    lambda_c,
+                    coef: c,
+                    active_t: false,
+                    active_c: false,
+                };
+                return Some((x, y, n, a));
             }
             let da = -FRAC_2_PI * w;
             let damage_y = (2.0 * da * potential - 2.0 * r * y) * w - 2.0 * y * w * damage;
@@ -189,6 +198,29 @@ impl<E: Effects> GmaLaw<E> {
         (dy > 0.0 && dx.is_finite() && dy.is_finite()).then_some((x + dx, y + dy))
     }
 
+    /// The KKT conditions of a converged [`Self::coupled_one`] beyond its two residuals:
+    /// `Some(result)` when they decide (accepted, or refused for the nested solve because the
+    /// other plastic threshold is exceeded or damage did not grow), `None` when the plastic
+    /// increment came out negative, which the general iteration handles (it drops the
+    /// variable).
+    #[inline(always)]
+    fn accept_one(
+        &self,
+        old: &PairState,
+        branch: PlasticBranch,
+        (x, y, mut n, a): (f64, f64, NormalPoint, f64),
+    ) -> Option<Option<(f64, f64, NormalPoint)>> {
+        if x < 0.0 {
+            return None;
+        }
+        if branch.other().threshold(self.plastic_thresholds(a, &n)) > TOL * self.force_scale {
+            return Some(None);
+        }
+        branch.mark_active(&mut n);
+        // The stored 1 − D is its definition's, as everywhere else.
+        Some((y > old.tan_d_eta).then(|| (y, one_minus_d_eta(y), n)))
+    }
+
     /// Normal damage and the plastic variable of `branch` (`x` its starting increment), by
     /// Newton's method on both residuals at once, from `start` and the damage
     /// [`Self::damage_guess`] calls for there. Returns `None` (and the bracketed nested solve
@@ -210,6 +242,24 @@ impl<E: Effects> GmaLaw<E> {
         let tol_f = TOL * self.force_scale;
         let tol_e = TOL * self.energy_scale;
         let y0 = old.tan_d_eta;
+        // The common case first: one plastic variable moving with damage, in the iteration
+        // written for it, from the Newton step at the start point with the converged damage
+        // (whose residuals and Jacobian the start point's coefficients already give).
+        let fast = match branch {
+            Some(b @ PlasticBranch::Compression) => self
+                .newton_from_start(old, start, b, x, residual0)
+                .and_then(|(xs, ys)| self.coupled_one::<false>(old, u_eta, xs, ys)),
+            Some(b @ PlasticBranch::Tension) => self
+                .newton_from_start(old, start, b, x, residual0)
+                .and_then(|(xs, ys)| self.coupled_one::<true>(old, u_eta, xs, ys)),
+            None => None,
+        };
+        if let (Some(solved), Some(b)) = (fast, branch) {
+            if let Some(done) = self.accept_one(old, b, solved) {
+                return done;
+            }
+        }
+        // Otherwise from the damage the start point's energy calls for.
         let c = &start.coef;
         let guess = self.damage_guess(old, start);
         // Without a usable guess (e.g. at y0 by rounding), one Newton-like step from y0
@@ -222,34 +272,17 @@ impl<E: Effects> GmaLaw<E> {
         if !(y > y0 && y.is_finite()) {
             return None;
         }
-        // The common case first: one plastic variable moving with damage, in the iteration
-        // written for it, from the Newton step at the start point with the converged damage
-        // (whose residuals and Jacobian the start point's coefficients already give), else
-        // from the guess; the general iteration below decides everything else.
         let fast = match branch {
-            Some(b @ PlasticBranch::Compression) => self
-                .newton_from_start(old, start, b, x, residual0)
-                .and_then(|(xs, ys)| self.coupled_one::<false>(old, u_eta, xs, ys))
-                .or_else(|| self.coupled_one::<false>(old, u_eta, x, y)),
-            Some(b @ PlasticBranch::Tension) => self
-                .newton_from_start(old, start, b, x, residual0)
-                .and_then(|(xs, ys)| self.coupled_one::<true>(old, u_eta, xs, ys))
-                .or_else(|| self.coupled_one::<true>(old, u_eta, x, y)),
+            Some(PlasticBranch::Compression) => self.coupled_one::<false>(old, u_eta, x, y),
+            Some(PlasticBranch::Tension) => self.coupled_one::<true>(old, u_eta, x, y),
             None => None,
         };
-        if let (Some((xf, yf)), Some(b)) = (fast, branch) {
-            if xf >= 0.0 {
-                let (lambda_t, lambda_c) = b.moved(old.lambda_t, old.lambda_c, xf);
-                let mut n = self.normal_fast(u_eta, lambda_t, lambda_c);
-                let (a, _) = self.one_minus_d_and_weight_near(old, yf);
-                if b.other().threshold(self.plastic_thresholds(a, &n)) > tol_f {
-                    return None;
-                }
-                b.mark_active(&mut n);
-                // The stored 1 − D is its definition's, as everywhere else.
-                return (yf > y0).then(|| (yf, one_minus_d_eta(yf), n));
+        if let (Some(solved), Some(b)) = (fast, branch) {
+            if let Some(done) = self.accept_one(old, b, solved) {
+                return done;
             }
         }
+        // The general iteration decides everything else.
         let (mut switches, mut clamps) = (0, 0);
         for _ in 0..self.max_iterations.min(COUPLED_MAX_ITERATIONS) {
             let k = self.coupled_at(old, u_eta, branch, x, y);
