@@ -161,10 +161,10 @@ impl SwitchTable {
 }
 
 impl SwitchTable {
-    /// `atan s` as [`Self::atan`], and `1/(1 + s²)` (the switch's slope over `1/(πα)`), with
-    /// one division for both: `q = 1/((1 + |s| s₀)(1 + s²))` gives the argument
-    /// `(|s| − s₀)(1 + s²) q` and `1/(1 + s²) = (1 + |s| s₀) q` (the product is below 2⁸¹ in
-    /// the table's range).
+    /// `atan s` as [`Self::atan`], and `1/(1 + s²)` (the switch's slope over `1/(πα)`). The
+    /// two divisions are independent and overlap; sharing one reciprocal between them (one
+    /// division, three more multiplications) was no faster in the kernel bench: it lengthens
+    /// the chain every iterate waits on.
     #[inline(always)]
     pub(crate) fn atan_and_slope(&self, s: f64) -> (f64, f64) {
         let a = s.abs();
