@@ -36,6 +36,18 @@ pub(crate) struct Frozen {
     pub(crate) b_tau: f64,
     /// `dB_τ/du_el` (used by the consistent tangent only).
     pub(crate) db_tau: f64,
+    /// The switch's point at this `u_el`: the reference for coefficients at a nearby one
+    /// ([`GmaLaw::frozen_near`]).
+    pub(crate) point: SwitchPoint,
+}
+
+/// A point `(s, atan s)` of the switch, `s = u_el/α` (`(0, 0)` without the switch).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct SwitchPoint {
+    /// `s = u_el/α`.
+    pub(crate) ratio: f64,
+    /// `atan s`.
+    pub(crate) angle: f64,
 }
 
 impl Frozen {
@@ -193,6 +205,11 @@ pub(crate) fn two_over_pi_atan2_one(y: f64) -> f64 {
     if y < 1.0 { 1.0 - FRAC_2_PI * table.atan(y) } else { FRAC_2_PI * table.atan(1.0 / y) }
 }
 
+impl SwitchPoint {
+    /// `u = 0` (and every point without the switch).
+    pub(crate) const ZERO: Self = Self { ratio: 0.0, angle: 0.0 };
+}
+
 impl std::fmt::Debug for SwitchTable {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         write!(f, "SwitchTable({} points)", Self::LEN)
@@ -204,8 +221,13 @@ impl<E: Effects> GmaLaw<E> {
     /// for the audit, the tangent and the response.
     #[inline]
     pub(crate) fn frozen(&self, u: f64) -> Frozen {
-        let angle = if E::TENSION_COMPRESSION { (u / self.p.alpha).atan() } else { 0.0 };
-        self.with_slopes(self.frozen_values(angle), u)
+        let point = if E::TENSION_COMPRESSION {
+            let ratio = u / self.p.alpha;
+            SwitchPoint { ratio, angle: ratio.atan() }
+        } else {
+            SwitchPoint { ratio: 0.0, angle: 0.0 }
+        };
+        self.with_slopes(self.frozen_values(point), u)
     }
 
     /// The frozen coefficients at `u` with the angle from the table ([`SwitchTable`]): what the
@@ -213,10 +235,32 @@ impl<E: Effects> GmaLaw<E> {
     #[inline(always)]
     pub(crate) fn frozen_fast(&self, u: f64) -> Frozen {
         if !E::TENSION_COMPRESSION {
-            return self.with_switch_slope(self.frozen_values(0.0), 0.0);
+            return self.with_switch_slope(self.frozen_values(SwitchPoint::ZERO), 0.0);
         }
-        let (angle, inv) = SwitchTable::get().atan_and_slope(u * self.inv_alpha);
-        self.with_switch_slope(self.frozen_values(angle), FRAC_1_PI * self.inv_alpha * inv)
+        let ratio = u * self.inv_alpha;
+        let (angle, inv) = SwitchTable::get().atan_and_slope(ratio);
+        let point = SwitchPoint { ratio, angle };
+        self.with_switch_slope(self.frozen_values(point), FRAC_1_PI * self.inv_alpha * inv)
+    }
+
+    /// The frozen coefficients at `u` from those at a nearby `u_el` (`near`, within the same
+    /// update): `atan s = atan s₀ + atan((s − s₀)/(1 + s s₀))` with the point of `near`, one
+    /// division and the short series, without the table's look-up on the iterate's critical
+    /// path. The table's when the argument is not small.
+    #[inline(always)]
+    pub(crate) fn frozen_near(&self, u: f64, near: &Frozen) -> Frozen {
+        if !E::TENSION_COMPRESSION {
+            return self.frozen_fast(u);
+        }
+        let (ratio, r0) = (u * self.inv_alpha, near.point);
+        let den = 1.0 + ratio * r0.ratio;
+        let z = (ratio - r0.ratio) / den;
+        if !(den > 0.0 && z.abs() <= ATAN_SMALL_MAX) {
+            return self.frozen_fast(u);
+        }
+        let point = SwitchPoint { ratio, angle: r0.angle + atan_small(z) };
+        let inv = 1.0 / (1.0 + ratio * ratio);
+        self.with_switch_slope(self.frozen_values(point), FRAC_1_PI * self.inv_alpha * inv)
     }
 
     /// The coefficients of [`Self::frozen_fast`] without their slopes (NaN), which the
@@ -224,15 +268,17 @@ impl<E: Effects> GmaLaw<E> {
     /// whether anything moves. [`Self::with_slopes`] completes them.
     #[inline(always)]
     pub(crate) fn frozen_values_fast(&self, u: f64) -> Frozen {
-        let angle =
-            if E::TENSION_COMPRESSION { SwitchTable::get().atan(u * self.inv_alpha) } else { 0.0 };
-        self.frozen_values(angle)
+        if !E::TENSION_COMPRESSION {
+            return self.frozen_values(SwitchPoint::ZERO);
+        }
+        let ratio = u * self.inv_alpha;
+        self.frozen_values(SwitchPoint { ratio, angle: SwitchTable::get().atan(ratio) })
     }
 
-    /// The coefficients from `angle = atan(u_el/α)`, their slopes NaN.
+    /// The coefficients from the switch's point at `u_el`, their slopes NaN.
     #[inline(always)]
-    fn frozen_values(&self, angle: f64) -> Frozen {
-        let p = &self.p;
+    fn frozen_values(&self, point: SwitchPoint) -> Frozen {
+        let (p, angle) = (&self.p, point.angle);
         let (k_eta, b_eta, b_tau) = if E::TENSION_COMPRESSION {
             let h = 0.5 + FRAC_1_PI * angle;
             (
@@ -252,6 +298,7 @@ impl<E: Effects> GmaLaw<E> {
             db_eta: f64::NAN,
             b_tau,
             db_tau: f64::NAN,
+            point,
         }
     }
 

@@ -11,6 +11,7 @@
 
 use std::f64::consts::FRAC_2_PI;
 
+use crate::coefficients::Frozen;
 use crate::damage::one_minus_d_eta;
 use crate::law::TOL;
 use crate::plastic::PlasticBranch;
@@ -101,6 +102,7 @@ impl<E: Effects> GmaLaw<E> {
         &self,
         old: &PairState,
         u_eta: f64,
+        near: &Frozen,
         mut x: f64,
         mut y: f64,
     ) -> Option<(f64, f64, NormalPoint, f64)> {
@@ -113,7 +115,7 @@ impl<E: Effects> GmaLaw<E> {
         for _ in 0..self.max_iterations.min(COUPLED_MAX_ITERATIONS) {
             let (lambda_t, lambda_c) = branch.moved(old.lambda_t, old.lambda_c, x);
             let u = u_eta - lambda_t + lambda_c;
-            let c = self.frozen_fast(u);
+            let c = self.frozen_near(u, near);
             let (a, w) = self.one_minus_d_and_weight_near(old, y);
             let potential = self.plastic_potential(lambda_t, lambda_c);
             let r = c.damage_resistance();
@@ -248,10 +250,10 @@ impl<E: Effects> GmaLaw<E> {
         let fast = match branch {
             Some(b @ PlasticBranch::Compression) => self
                 .newton_from_start(old, start, b, x, residual0)
-                .and_then(|(xs, ys)| self.coupled_one::<false>(old, u_eta, xs, ys)),
+                .and_then(|(xs, ys)| self.coupled_one::<false>(old, u_eta, &start.coef, xs, ys)),
             Some(b @ PlasticBranch::Tension) => self
                 .newton_from_start(old, start, b, x, residual0)
-                .and_then(|(xs, ys)| self.coupled_one::<true>(old, u_eta, xs, ys)),
+                .and_then(|(xs, ys)| self.coupled_one::<true>(old, u_eta, &start.coef, xs, ys)),
             None => None,
         };
         if let (Some(solved), Some(b)) = (fast, branch) {
@@ -273,8 +275,10 @@ impl<E: Effects> GmaLaw<E> {
             return None;
         }
         let fast = match branch {
-            Some(PlasticBranch::Compression) => self.coupled_one::<false>(old, u_eta, x, y),
-            Some(PlasticBranch::Tension) => self.coupled_one::<true>(old, u_eta, x, y),
+            Some(PlasticBranch::Compression) => {
+                self.coupled_one::<false>(old, u_eta, &start.coef, x, y)
+            }
+            Some(PlasticBranch::Tension) => self.coupled_one::<true>(old, u_eta, &start.coef, x, y),
             None => None,
         };
         if let (Some(solved), Some(b)) = (fast, branch) {

@@ -196,7 +196,7 @@ impl<E: Effects> GmaLaw<E> {
             previous = g.abs();
             x = newton;
             let (lambda_t, lambda_c) = branch.moved(start.lambda_t, start.lambda_c, x);
-            let mut n = self.normal_fast(u_eta, lambda_t, lambda_c);
+            let mut n = self.normal_near(u_eta, lambda_t, lambda_c, &start.coef);
             g = branch.threshold(self.plastic_thresholds(a, &n));
             if !g.is_finite() {
                 return None;

@@ -197,6 +197,21 @@ impl<E: Effects> GmaLaw<E> {
         NormalPoint { u_el, lambda_t, lambda_c, coef, active_t: false, active_c: false }
     }
 
+    /// As [`Self::normal_at`], with the coefficients from those at a nearby `u_el`
+    /// ([`Self::frozen_near`]).
+    #[inline(always)]
+    pub(crate) fn normal_near(
+        &self,
+        u_eta: f64,
+        lambda_t: f64,
+        lambda_c: f64,
+        near: &Frozen,
+    ) -> NormalPoint {
+        let u_el = u_eta - lambda_t + lambda_c;
+        let coef = self.frozen_near(u_el, near);
+        NormalPoint { u_el, lambda_t, lambda_c, coef, active_t: false, active_c: false }
+    }
+
     /// As [`Self::normal_at`], with the coefficients from the table of the switch's angles
     /// ([`Self::frozen_fast`]).
     #[inline(always)]
