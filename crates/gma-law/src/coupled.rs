@@ -5,10 +5,9 @@
 //! plastic solution at the old damage) and keeps its result only if it satisfies every KKT
 //! condition; otherwise the bracketed nested solve of [`crate::damage`] takes over. Where the
 //! solution is unique both give the same state to the solver tolerance (the test below
-//! compares them on 8000 seeded steps per effect set). Within an update the frozen
-//! coefficients and `1 − D` of the iterates follow from the trial state's by the addition
-//! theorem of `atan`, so an update costs one library `atan` and one `atan2`
-//! (`docs/performance.md`).
+//! compares them on 8000 seeded steps per effect set). The frozen coefficients of the iterates
+//! come from the switch's table and `1 − D` from the converged value by the addition theorem of
+//! `atan`, so an update calls no library arctangent (`docs/performance.md`).
 
 use std::f64::consts::FRAC_2_PI;
 
@@ -16,7 +15,10 @@ use crate::coefficients::Frozen;
 use crate::damage::one_minus_d_eta;
 use crate::law::TOL;
 use crate::plastic::PlasticBranch;
-use crate::residuals::{NormalPoint, PlasticThresholds};
+use crate::residuals::{
+    NormalPoint, PlasticThresholds, compression_threshold, damage_energy, damage_threshold,
+    tension_threshold,
+};
 use crate::{Effects, GmaLaw, PairState};
 
 /// The most iterations of the coupled damage–plasticity Newton before the nested bracketed
@@ -47,13 +49,13 @@ struct Coupled {
 impl<E: Effects> GmaLaw<E> {
     /// The damage residual, the moving plastic residual and their Jacobian at `(x, y)`, with
     /// `x` the increment from `old` of the plastic variable of `branch` (none: damage alone,
-    /// at fixed `u_el`) and `y = tan(πD/2)`. The coefficients come from those of `near` and
-    /// `1 − D` from the converged value by addition theorems ([`Self::frozen_near`],
-    /// [`Self::one_minus_d_near`]), so an iterate close to both costs no library call.
+    /// at fixed `u_el`) and `y = tan(πD/2)`. The coefficients come from the table of the
+    /// switch's angles ([`Self::frozen_fast`]) and `1 − D` from the converged value by the
+    /// addition theorem ([`Self::one_minus_d_near`]), so an iterate close to the converged
+    /// damage costs no library call.
     fn coupled_at(
         &self,
         old: &PairState,
-        near: &Frozen,
         u_eta: f64,
         branch: Option<PlasticBranch>,
         x: f64,
@@ -63,10 +65,10 @@ impl<E: Effects> GmaLaw<E> {
             None => (old.lambda_t, old.lambda_c),
             Some(b) => b.moved(old.lambda_t, old.lambda_c, x),
         };
-        let n = self.normal_near(u_eta, lambda_t, lambda_c, near);
+        let n = self.normal_fast(u_eta, lambda_t, lambda_c);
         let (u, c) = (n.u_el, &n.coef);
-        let a = self.one_minus_d_near(old, y);
-        let row = self.damage_row(y, a, &n);
+        let (a, w) = self.one_minus_d_and_weight_near(old, y);
+        let row = self.damage_row_weighted(y, a, w, &n);
         let (w, r) = (row.weight, row.resistance);
         let da = -FRAC_2_PI * w;
         let damage = row.weighted();
@@ -85,6 +87,140 @@ impl<E: Effects> GmaLaw<E> {
             }
         };
         Coupled { n, thresholds, plastic, plastic_x, plastic_y, damage, damage_x, damage_y }
+    }
+
+    /// The coupled Newton iteration of [`Self::damage_coupled`] for one moving plastic
+    /// variable (`λ_t` if `TENSION`, else `λ_c`), written out for that variable alone: the
+    /// same residuals, Jacobian and steps as [`Self::coupled_at`], with nothing but the two
+    /// unknowns carried between iterates. Returns the converged `(x, y)` with the normal point
+    /// and the `1 − D` of the last iterate, or `None` wherever
+    /// the general iteration has a decision to make (a non-finite residual, a singular
+    /// Jacobian, damage that would cross its converged value, the iteration cap), which then
+    /// starts again from the same point.
+    #[inline(always)]
+    fn coupled_one<const TENSION: bool>(
+        &self,
+        old: &PairState,
+        u_eta: f64,
+        near: &Frozen,
+        mut x: f64,
+        mut y: f64,
+    ) -> Option<(f64, f64, NormalPoint, f64)> {
+        let tol_f = TOL * self.force_scale;
+        let tol_e = TOL * self.energy_scale;
+        let y0 = old.tan_d_eta;
+        let branch = if TENSION { PlasticBranch::Tension } else { PlasticBranch::Compression };
+        let hardening = branch.hardening(&self.p);
+        let s = branch.u_el_slope();
+        for _ in 0..self.max_iterations.min(COUPLED_MAX_ITERATIONS) {
+            let (lambda_t, lambda_c) = branch.moved(old.lambda_t, old.lambda_c, x);
+            let u = u_eta - lambda_t + lambda_c;
+            let c = self.frozen_near(u, near);
+            let (a, w) = self.one_minus_d_and_weight_near(old, y);
+            let potential = self.plastic_potential(lambda_t, lambda_c);
+            let r = c.damage_resistance();
+            let damage = damage_threshold(damage_energy(c.psi(u), a, potential), r, y) * w;
+            let dphi = branch.potential_slope(self.potential_slopes(lambda_t, lambda_c));
+            let f = c.force(u);
+            let plastic = if TENSION {
+                tension_threshold(f, a, dphi)
+            } else {
+                compression_threshold(f, a, dphi)
+            };
+            if !(damage.is_finite() && plastic.is_finite()) {
+                return None;
+            }
+            if damage.abs() <= tol_e && plastic.abs() <= tol_f {
+                let n = NormalPoint {
+                    u_el: u,
+                    lambda_t,
+                    lambda_c,
+                    coef: c,
+                    active_t: false,
+                    active_c: false,
+                };
+                return Some((x, y, n, a));
+            }
+            let da = -FRAC_2_PI * w;
+            let damage_y = (2.0 * da * potential - 2.0 * r * y) * w - 2.0 * y * w * damage;
+            let dr = c.damage_resistance_slope();
+            let damage_x = (c.psi_slope(u) * s + 2.0 * a * dphi - dr * s * y * y) * w;
+            let plastic_x = -c.force_slope(u) - 2.0 * a * hardening;
+            let plastic_y = -da * dphi;
+            let det = plastic_x * damage_y - plastic_y * damage_x;
+            if !(det.is_finite() && det != 0.0) {
+                return None;
+            }
+            let inv_det = 1.0 / det;
+            let dx = (damage * plastic_y - plastic * damage_y) * inv_det;
+            let dy = (plastic * damage_x - damage * plastic_x) * inv_det;
+            x += dx;
+            let next = y + dy;
+            if next.is_nan() || next <= y0 {
+                return None;
+            }
+            y = next;
+        }
+        None
+    }
+
+    /// The Newton step of the coupled problem from `(x, y₀)`: the point `start` (the plastic
+    /// increment `x` of `branch`) at the converged damage, where the damage residual is
+    /// `residual0`. Its Jacobian needs only the start point's coefficients and slopes, so this
+    /// costs a fraction of an iterate; it is the linearisation of the step about the converged
+    /// state and, unlike the damage guess, accounts for the plastic increment from the start.
+    /// `None` unless it moves damage up and stays finite.
+    #[inline(always)]
+    fn newton_from_start(
+        &self,
+        old: &PairState,
+        start: &NormalPoint,
+        branch: PlasticBranch,
+        x: f64,
+        residual0: f64,
+    ) -> Option<(f64, f64)> {
+        let (u, c) = (start.u_el, &start.coef);
+        let (y, a) = (old.tan_d_eta, old.one_minus_d_eta);
+        let w = 1.0 / (1.0 + y * y);
+        let da = -FRAC_2_PI * w;
+        let potential = self.plastic_potential(start.lambda_t, start.lambda_c);
+        let slopes = self.potential_slopes(start.lambda_t, start.lambda_c);
+        let dphi = branch.potential_slope(slopes);
+        let plastic = branch.threshold(PlasticThresholds::at(c.force(u), a, slopes));
+        let r = c.damage_resistance();
+        let s = branch.u_el_slope();
+        let damage_y = (2.0 * da * potential - 2.0 * r * y) * w - 2.0 * y * w * residual0;
+        let dr = c.damage_resistance_slope();
+        let damage_x = (c.psi_slope(u) * s + 2.0 * a * dphi - dr * s * y * y) * w;
+        let plastic_x = -c.force_slope(u) - 2.0 * a * branch.hardening(&self.p);
+        let plastic_y = -da * dphi;
+        let inv_det = 1.0 / (plastic_x * damage_y - plastic_y * damage_x);
+        let dx = (residual0 * plastic_y - plastic * damage_y) * inv_det;
+        let dy = (plastic * damage_x - residual0 * plastic_x) * inv_det;
+        (dy > 0.0 && dx.is_finite() && dy.is_finite()).then_some((x + dx, y + dy))
+    }
+
+    /// The KKT conditions of a converged [`Self::coupled_one`] beyond its two residuals:
+    /// `Some(result)` when they decide (accepted, or refused for the nested solve because the
+    /// other plastic threshold is exceeded or damage did not grow), `None` when the plastic
+    /// increment came out negative, which the general iteration handles (it drops the
+    /// variable).
+    #[inline(always)]
+    fn accept_one(
+        &self,
+        old: &PairState,
+        branch: PlasticBranch,
+        (x, y, mut n, a): (f64, f64, NormalPoint, f64),
+    ) -> Option<Option<(f64, f64, NormalPoint)>> {
+        if x < 0.0 {
+            return None;
+        }
+        if branch.other().threshold(self.plastic_thresholds(a, &n)) > TOL * self.force_scale {
+            return Some(None);
+        }
+        branch.mark_active(&mut n);
+        // The stored 1 − D is its definition's, as everywhere else.
+        Some((y > old.tan_d_eta).then(|| (y, one_minus_d_eta(y), n)))
     }
 
     /// Normal damage and the plastic variable of `branch` (`x` its starting increment), by
@@ -108,6 +244,24 @@ impl<E: Effects> GmaLaw<E> {
         let tol_f = TOL * self.force_scale;
         let tol_e = TOL * self.energy_scale;
         let y0 = old.tan_d_eta;
+        // The common case first: one plastic variable moving with damage, in the iteration
+        // written for it, from the Newton step at the start point with the converged damage
+        // (whose residuals and Jacobian the start point's coefficients already give).
+        let fast = match branch {
+            Some(b @ PlasticBranch::Compression) => self
+                .newton_from_start(old, start, b, x, residual0)
+                .and_then(|(xs, ys)| self.coupled_one::<false>(old, u_eta, &start.coef, xs, ys)),
+            Some(b @ PlasticBranch::Tension) => self
+                .newton_from_start(old, start, b, x, residual0)
+                .and_then(|(xs, ys)| self.coupled_one::<true>(old, u_eta, &start.coef, xs, ys)),
+            None => None,
+        };
+        if let (Some(solved), Some(b)) = (fast, branch) {
+            if let Some(done) = self.accept_one(old, b, solved) {
+                return done;
+            }
+        }
+        // Otherwise from the damage the start point's energy calls for.
         let c = &start.coef;
         let guess = self.damage_guess(old, start);
         // Without a usable guess (e.g. at y0 by rounding), one Newton-like step from y0
@@ -120,9 +274,22 @@ impl<E: Effects> GmaLaw<E> {
         if !(y > y0 && y.is_finite()) {
             return None;
         }
+        let fast = match branch {
+            Some(PlasticBranch::Compression) => {
+                self.coupled_one::<false>(old, u_eta, &start.coef, x, y)
+            }
+            Some(PlasticBranch::Tension) => self.coupled_one::<true>(old, u_eta, &start.coef, x, y),
+            None => None,
+        };
+        if let (Some(solved), Some(b)) = (fast, branch) {
+            if let Some(done) = self.accept_one(old, b, solved) {
+                return done;
+            }
+        }
+        // The general iteration decides everything else.
         let (mut switches, mut clamps) = (0, 0);
         for _ in 0..self.max_iterations.min(COUPLED_MAX_ITERATIONS) {
-            let k = self.coupled_at(old, c, u_eta, branch, x, y);
+            let k = self.coupled_at(old, u_eta, branch, x, y);
             if !(k.damage.is_finite() && k.plastic.is_finite()) {
                 return None;
             }
@@ -141,7 +308,7 @@ impl<E: Effects> GmaLaw<E> {
                         if let Some(b) = branch {
                             b.mark_active(&mut n);
                         }
-                        // The stored 1 − D is the library's, as everywhere else.
+                        // The stored 1 − D is its definition's, as everywhere else.
                         return (y > y0).then(|| (y, one_minus_d_eta(y), n));
                     }
                 }
@@ -156,8 +323,10 @@ impl<E: Effects> GmaLaw<E> {
             if !(det.is_finite() && det != 0.0) {
                 return None;
             }
-            let dx = (-k.plastic * k.damage_y + k.damage * k.plastic_y) / det;
-            let dy = (-k.damage * k.plastic_x + k.plastic * k.damage_x) / det;
+            // Cramer's rule with one division.
+            let inv_det = 1.0 / det;
+            let dx = (k.damage * k.plastic_y - k.plastic * k.damage_y) * inv_det;
+            let dy = (k.plastic * k.damage_x - k.damage * k.plastic_x) * inv_det;
             x += dx;
             // Damage stays above its converged value: halve the distance to y0 instead of
             // crossing it, a few times at most (a root at y0 means damage is not active,
@@ -246,7 +415,7 @@ mod tests {
                     "{what}: {st:?} u {u:e} {u_tau_sq:e}: {fast:?} vs {slow:?}"
                 );
                 assert!(close(fast.one_minus_d_eta, slow.one_minus_d_eta, 1.0), "{what}");
-                assert_eq!(fast.one_minus_d_eta, FRAC_2_PI * 1f64.atan2(fast.tan_d_eta));
+                assert_eq!(fast.one_minus_d_eta, one_minus_d_eta(fast.tan_d_eta));
                 assert!(close(fast.lambda_c, slow.lambda_c, l * 1e-3), "{what}: {fast:?} {slow:?}");
                 assert!(close(fast.lambda_t, slow.lambda_t, l * 1e-3), "{what}: {fast:?} {slow:?}");
                 assert!(close(r.normal_force, force, law.force_scale * 1e-2), "{what}");

@@ -11,16 +11,18 @@
 
 use std::f64::consts::FRAC_2_PI;
 
-use crate::coefficients::{ATAN_SMALL_MAX, atan_small};
+use crate::coefficients::{ATAN_SMALL_MAX, atan_small, two_over_pi_atan2_one};
 use crate::law::{Step, TOL};
 use crate::plastic::PlasticBranch;
 use crate::residuals::{NormalPoint, damage_energy, damage_threshold};
 use crate::{Effects, GmaLaw, LawError, PairState};
 
-/// `1 − D_η = (2/π) atan2(1, y)` from `y = tan(πD_η/2) ≥ 0`, without a subtraction.
+/// `1 − D_η = (2/π) atan2(1, y)` from `y = tan(πD_η/2) ≥ 0`, without a subtraction, by the
+/// switch's table of the library's arctangents (within 2 ulp of the library's `atan2`;
+/// [`two_over_pi_atan2_one`]).
 #[inline]
 pub(crate) fn one_minus_d_eta(y: f64) -> f64 {
-    FRAC_2_PI * 1f64.atan2(y)
+    two_over_pi_atan2_one(y)
 }
 
 impl<E: Effects> GmaLaw<E> {
@@ -142,6 +144,27 @@ impl<E: Effects> GmaLaw<E> {
         // `excess / (1 + y²) > tol`, without the division unless it is.
         let w = 1.0 + y * y;
         (excess > TOL * self.energy_scale * w).then(|| excess / w)
+    }
+
+    /// `1 − D` as [`Self::one_minus_d_near`] and the weight `cos²(πD/2) = 1/(1 + y²)`, with one
+    /// division for both: `q = 1/((1 + y y₀)(1 + y²))` gives the argument `(y − y₀)(1 + y²) q`
+    /// and the weight `(1 + y y₀) q` (two divisions where the product is not finite).
+    #[inline(always)]
+    pub(crate) fn one_minus_d_and_weight_near(&self, old: &PairState, y: f64) -> (f64, f64) {
+        let y0 = old.tan_d_eta;
+        let (den, one_plus_y2) = (1.0 + y * y0, 1.0 + y * y);
+        let product = den * one_plus_y2;
+        if !product.is_finite() {
+            return (self.one_minus_d_near(old, y), 1.0 / one_plus_y2);
+        }
+        let q = 1.0 / product;
+        let z = (y - y0) * one_plus_y2 * q;
+        let a = if z.abs() <= ATAN_SMALL_MAX {
+            old.one_minus_d_eta - FRAC_2_PI * atan_small(z)
+        } else {
+            one_minus_d_eta(y)
+        };
+        (a, den * q)
     }
 
     /// `1 − D = (2/π) atan2(1, y)` from the converged `y₀` and `1 − D₀`:
