@@ -1,13 +1,17 @@
 //! The coupled Newton iteration: normal damage (Eqn. 49) and the plastic variable active with
 //! it (Eqn. 51 or 52) solved at once, on both residuals of the KKT table of docs/model.md §3.
 //!
-//! This is the fast path of the damage solve. It starts from the trial state (or from the
-//! plastic solution at the old damage) and keeps its result only if it satisfies every KKT
-//! condition; otherwise the bracketed nested solve of [`crate::damage`] takes over. Where the
-//! solution is unique both give the same state to the solver tolerance (the test below
-//! compares them on 8000 seeded steps per effect set). The frozen coefficients of the iterates
-//! come from the switch's table and `1 − D` from the converged value by the addition theorem of
-//! `atan`, so an update calls no library arctangent (`docs/performance.md`).
+//! This is the fast path of the damage solve. It starts near the trial state (or the plastic
+//! solution at the old damage): first from the Newton step there at the converged damage,
+//! then from the damage the start's energy calls for; for one moving plastic variable the
+//! iteration is written out for it ([`GmaLaw::coupled_one`]), and the general iteration
+//! decides everything else. A result is kept only if it satisfies every KKT condition;
+//! otherwise the bracketed nested solve of [`crate::damage`] takes over. Where the solution is
+//! unique both give the same state to the solver tolerance (the test below compares them on
+//! 8000 seeded steps per effect set). The frozen coefficients of the iterates come from their
+//! start's by the addition theorem of `atan` (or the switch's table) and `1 − D` from the
+//! converged value by the same theorem, so an update calls no library arctangent
+//! (`docs/performance.md`).
 
 use std::f64::consts::FRAC_2_PI;
 
