@@ -1,9 +1,6 @@
 //! An integration allocates nothing: a counting global allocator (dhat's, in testing mode)
-//! around repeated integrations of a loaded batch, sequential and parallel over points.
-//!
-//! Measured for the stress: with the tangent, `gma_law`'s `ConsistentTangent::tangent`
-//! currently collects its active set into a `Vec` (one small allocation per direction); that
-//! is the law's code, not the batch's.
+//! around repeated integrations of a loaded batch, with the stress and with the consistent
+//! tangent, sequential and parallel over points.
 
 use gma_batch::{Batch, BatchMaterial, BatchSpec, Parallelism, Voigt, VoigtTangent};
 use gma_law::Specimen;
@@ -29,8 +26,9 @@ fn allocations(parallelism: Parallelism, n: usize, calls: usize) -> u64 {
     // Warm-up: rayon's pool and its queues exist after the first parallel call.
     b.integrate(&next, &mut s, Some(&mut k)).unwrap();
     let before = blocks();
-    for _ in 0..calls {
-        b.integrate(&next, &mut s, None).unwrap();
+    for call in 0..calls {
+        let tangent = if call % 2 == 0 { Some(&mut k[..]) } else { None };
+        b.integrate(&next, &mut s, tangent).unwrap();
         b.revert();
     }
     blocks() - before
