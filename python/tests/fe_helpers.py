@@ -25,25 +25,30 @@ def material_point_die(
     Returns the punch force −F22 S22 · width (N, the first Piola traction on the reference
     width), S (n, 3) and F11 at every step. Each step
     is one ``integrate`` from the committed state with G11 = 0; if that leaves S11 > 0 (the
-    walls would pull), G11 is solved for S11 = 0 by Newton's method on the point's tangent.
+    walls would pull), G11 is solved for S11 = 0 by Newton's method on the point's tangent, to
+    1e-13 of the largest |S22| so far (the stress scale of the run: near the landing on P = 0,
+    |S22| itself falls to round-off, and a tolerance relative to it would ask for S11 below the
+    KKT solves' own tolerance).
     """
     import gma
 
     point = gma.Batch(mat, n_points=1)
     forces, stresses, f11s = [], [], []
     f11 = 1.0
+    scale = 0.0
     for ub in punch:
         f22 = 1.0 - ub / height
         g22 = 0.5 * (f22 * f22 - 1.0)
         e = np.array([[0.0, g22, 0.0]])
         s, k = point.integrate(e)
+        scale = max(scale, abs(s[0, 1]))
         f11 = 1.0
         if s[0, 0] > 0.0:
             g11 = 0.0
             for _ in range(50):
                 e[0, 0] = g11
                 s, k = point.integrate(e)
-                if abs(s[0, 0]) <= 1e-13 * abs(s[0, 1]):
+                if abs(s[0, 0]) <= 1e-13 * scale:
                     break
                 g11 -= s[0, 0] / k[0, 0, 0]
             else:
