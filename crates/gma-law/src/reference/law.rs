@@ -113,7 +113,7 @@ impl<E: Effects> GmaLaw<E> {
             residual: fail.residual / scale,
             u_eta: step.u_eta,
             u_tau: step.u_tau_sq.sqrt(),
-            state: step.old.to_current(),
+            state: *step.old,
         }
     }
 

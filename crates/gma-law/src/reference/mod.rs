@@ -1,7 +1,7 @@
 //! The update of the law as committed before the speed work (`a1dbff5`): a test-only frozen
-//! copy of `coefficients.rs`, `residuals.rs`, `roots.rs`, `plastic.rs`, `damage.rs`,
-//! `coupled.rs`, `law.rs` and `state.rs` with their tests removed, `crate::` spelled
-//! `super::` and errors reporting the state as the crate's [`crate::PairState`].
+//! copy of `coefficients.rs`, `residuals.rs`, `plastic.rs`, `damage.rs`, `coupled.rs` and
+//! `law.rs` with their tests removed and `crate::` spelled `super::`. `state.rs` and
+//! `roots.rs`, which the speed work left unchanged, are the crate's own.
 //!
 //! `tests.rs` compares the law with it on the seeded histories of `tests/bits.rs`: where the
 //! algorithm changed, the two must agree to the solver tolerance, step by step.
@@ -13,24 +13,9 @@ mod damage;
 mod law;
 mod plastic;
 mod residuals;
-mod roots;
-mod state;
 mod tests;
 
-pub(crate) use crate::{Effects, Full, LawError, PairLaw, PairResponse, Params};
+// The state and the root finder did not change in the speed work: the reference uses the
+// crate's own.
+pub(crate) use crate::{Effects, Full, LawError, PairLaw, PairResponse, PairState, Params, roots};
 pub(crate) use law::GmaLaw;
-pub(crate) use state::PairState;
-
-impl PairState {
-    /// The same variables as the crate's state.
-    pub(crate) fn to_current(self) -> crate::PairState {
-        crate::PairState {
-            tan_d_eta: self.tan_d_eta,
-            one_minus_d_eta: self.one_minus_d_eta,
-            kappa_tau: self.kappa_tau,
-            one_minus_d_tau: self.one_minus_d_tau,
-            lambda_t: self.lambda_t,
-            lambda_c: self.lambda_c,
-        }
-    }
-}

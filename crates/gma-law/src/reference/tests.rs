@@ -69,18 +69,6 @@ impl Worst {
     }
 }
 
-/// The reference's view of a state: the variables both share.
-fn to_reference(s: &PairState) -> super::PairState {
-    super::PairState {
-        tan_d_eta: s.tan_d_eta,
-        one_minus_d_eta: s.one_minus_d_eta,
-        kappa_tau: s.kappa_tau,
-        one_minus_d_tau: s.one_minus_d_tau,
-        lambda_t: s.lambda_t,
-        lambda_c: s.lambda_c,
-    }
-}
-
 fn rel(a: f64, b: f64, scale: f64) -> f64 {
     (a - b).abs() / scale
 }
@@ -94,7 +82,7 @@ fn compare_case<E: Effects>(name: &str, p: Params, max_iterations: usize) -> Wor
         let mut st = PairState::VIRGIN;
         for (u_eta, u_tau_sq) in history {
             let new = law.update(&st, u_eta, u_tau_sq);
-            let old = reference.update(&to_reference(&st), u_eta, u_tau_sq);
+            let old = reference.update(&st, u_eta, u_tau_sq);
             let ((new, r), (old, q)) = match (new, old) {
                 (Ok(new), Ok(old)) => (new, old),
                 (Err(_), Err(_)) => {
@@ -118,7 +106,6 @@ fn compare_case<E: Effects>(name: &str, p: Params, max_iterations: usize) -> Wor
             };
             let at =
                 || format!("{name} {:?}: from {st:?} at ({u_eta:e}, {u_tau_sq:e})", E::flags());
-            let old = old.to_current();
             let bits = |s: &PairState, r: &crate::PairResponse| {
                 [s.tan_d_eta, s.one_minus_d_eta, s.kappa_tau, s.one_minus_d_tau, s.lambda_t]
                     .into_iter()
