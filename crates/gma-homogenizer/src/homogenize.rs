@@ -180,16 +180,36 @@ impl<'a, L: PairLaw> Homogenizer<'a, L> {
                          new: &mut [L::State]|
          -> Result<Homogenized, StepError<L::Error>> {
             let mut sum = Homogenized::default();
-            for (i, ((node, o), n)) in nodes.iter().zip(old).zip(new.iter_mut()).enumerate() {
-                let (u_eta, u_tau_sq) = node.direction.pair_displacements(g, l);
-                let (state, r) =
-                    self.law.update(o, u_eta, u_tau_sq).map_err(|source| StepError::Direction {
-                        index: first + i,
-                        theta_deg: node.direction.theta.to_degrees(),
-                        source: Box::new(source),
-                    })?;
-                *n = state;
-                sum = sum.add(&contribution(node, g, l, &r));
+            let fail = |i: usize, node: &Node, source: Box<L::Error>| StepError::Direction {
+                index: first + i,
+                theta_deg: node.direction.theta.to_degrees(),
+                source,
+            };
+            // The directions in pairs, which the law may interleave (the same bits as one by
+            // one); the contributions are added in grid order either way.
+            let pairs = nodes.len() / 2;
+            for k in 0..pairs {
+                let i = 2 * k;
+                let (d0, d1) = (&nodes[i], &nodes[i + 1]);
+                let (u0, t0) = d0.direction.pair_displacements(g, l);
+                let (u1, t1) = d1.direction.pair_displacements(g, l);
+                let [n0, n1] = &mut new[i..i + 2] else { unreachable!("two nodes") };
+                let [p0, p1] = self
+                    .law
+                    .update_pair([&old[i], &old[i + 1]], [u0, u1], [t0, t1], [n0, n1])
+                    .map_err(|(lane, e)| fail(i + lane, &nodes[i + lane], e))?;
+                sum = sum.add(&contribution(d0, g, l, &p0));
+                sum = sum.add(&contribution(d1, g, l, &p1));
+            }
+            if nodes.len() % 2 == 1 {
+                let i = nodes.len() - 1;
+                let (u_eta, u_tau_sq) = nodes[i].direction.pair_displacements(g, l);
+                let (state, r) = self
+                    .law
+                    .update(&old[i], u_eta, u_tau_sq)
+                    .map_err(|e| fail(i, &nodes[i], Box::new(e)))?;
+                new[i] = state;
+                sum = sum.add(&contribution(&nodes[i], g, l, &r));
             }
             Ok(sum)
         };

@@ -129,6 +129,28 @@ fn run_batch(law: &GmaLaw<Full>, batch: &[Sample]) -> f64 {
     sum
 }
 
+/// One pass over a batch in pairs of updates ([`PairLaw::update_pair`]), as the homogenizer
+/// runs them.
+#[inline(never)]
+fn run_batch_pairs(law: &GmaLaw<Full>, batch: &[Sample]) -> f64 {
+    let mut sum = 0.0;
+    let mut new = [PairState::VIRGIN; 2];
+    for p in batch.chunks_exact(2) {
+        let [n0, n1] = &mut new;
+        let [r0, r1] = law
+            .update_pair(
+                black_box([&p[0].old, &p[1].old]),
+                [p[0].u_eta, p[1].u_eta],
+                [p[0].u_tau_sq, p[1].u_tau_sq],
+                [n0, n1],
+            )
+            .unwrap();
+        sum += r0.normal_force + r1.normal_force;
+    }
+    black_box(&new);
+    sum
+}
+
 fn kernel(c: &mut Criterion) {
     let law = GmaLaw::<Full>::new(Specimen::Toyoura.params()).expect("Table 1 is valid");
     let mut group = c.benchmark_group("kernel");
@@ -140,6 +162,9 @@ fn kernel(c: &mut Criterion) {
     for (name, want) in REGIMES {
         let batch = checked_batch(&law, name, want);
         group.bench_function(name, |b| b.iter(|| black_box(run_batch(&law, &batch))));
+        group.bench_function(format!("{name}_pairs"), |b| {
+            b.iter(|| black_box(run_batch_pairs(&law, &batch)))
+        });
     }
     group.finish();
 }
@@ -152,7 +177,12 @@ fn main() {
         let which = which.to_str().unwrap_or("").to_owned();
         for (name, want) in REGIMES.into_iter().filter(|(n, _)| which == "1" || which == *n) {
             let batch = checked_batch(&law, name, want);
-            println!("{name}: {} updates, sum {:e}", batch.len(), run_batch(&law, &batch));
+            if std::env::var_os("GMA_CALLGRIND_PAIRS").is_some() {
+                let sum = run_batch_pairs(&law, &batch);
+                println!("{name} in pairs: {} updates, sum {sum:e}", batch.len());
+            } else {
+                println!("{name}: {} updates, sum {:e}", batch.len(), run_batch(&law, &batch));
+            }
         }
         return;
     }

@@ -29,6 +29,21 @@ use crate::{Effects, GmaLaw, PairState};
 /// solve takes over.
 const COUPLED_MAX_ITERATIONS: usize = 12;
 
+/// A converged [`GmaLaw::coupled_one`]: the plastic increment `x`, `y = tan(πD/2)`, the
+/// normal point and `1 − D` of the last iterate.
+pub(crate) type OneSolution = (f64, f64, NormalPoint, f64);
+
+/// What one iterate of a Newton iteration written out for its unknowns did.
+#[derive(Debug, Clone, Copy)]
+pub(crate) enum Iterate<T, S = (f64, f64)> {
+    /// The residuals are within tolerance: the solution.
+    Converged(T),
+    /// What the next iterate starts from.
+    Next(S),
+    /// The iteration has a decision to make that it leaves to the general one.
+    GiveUp,
+}
+
 /// The residuals and Jacobian of the coupled damage–plasticity problem at one iterate.
 #[derive(Debug, Clone, Copy)]
 struct Coupled {
@@ -96,76 +111,126 @@ impl<E: Effects> GmaLaw<E> {
     /// The coupled Newton iteration of [`Self::damage_coupled`] for one moving plastic
     /// variable (`λ_t` if `TENSION`, else `λ_c`), written out for that variable alone: the
     /// same residuals, Jacobian and steps as [`Self::coupled_at`], with nothing but the two
-    /// unknowns carried between iterates. Returns the converged `(x, y)` with the normal point
-    /// and the `1 − D` of the last iterate, or `None` wherever
+    /// unknowns carried between iterates ([`Self::coupled_one_iterate`]). Returns the converged
+    /// `(x, y)` with the normal point and the `1 − D` of the last iterate, or `None` wherever
     /// the general iteration has a decision to make (a non-finite residual, a singular
     /// Jacobian, damage that would cross its converged value, the iteration cap), which then
     /// starts again from the same point.
     #[inline(always)]
-    fn coupled_one<const TENSION: bool>(
+    pub(crate) fn coupled_one<const TENSION: bool>(
         &self,
         old: &PairState,
         u_eta: f64,
         near: &Frozen,
         mut x: f64,
         mut y: f64,
-    ) -> Option<(f64, f64, NormalPoint, f64)> {
+    ) -> Option<OneSolution> {
+        for _ in 0..self.max_iterations.min(COUPLED_MAX_ITERATIONS) {
+            match self.coupled_one_iterate::<TENSION>(old, u_eta, near, x, y) {
+                Iterate::Converged(solution) => return Some(solution),
+                Iterate::Next((next_x, next_y)) => (x, y) = (next_x, next_y),
+                Iterate::GiveUp => return None,
+            }
+        }
+        None
+    }
+
+    /// [`Self::coupled_one`] for two directions at once, in lockstep: each lane takes exactly
+    /// the iterates (and so gives exactly the bits) of [`Self::coupled_one`] from its own
+    /// start, and a lane that has converged or given up waits for the other. The two lanes'
+    /// iterates are independent chains of divisions and polynomials next to each other in the
+    /// instruction stream, which the processor overlaps (docs/performance.md).
+    #[inline(always)]
+    pub(crate) fn coupled_one_pair<const TENSION: bool>(
+        &self,
+        lanes: [(&PairState, f64, &Frozen); 2],
+        start: [(f64, f64); 2],
+    ) -> [Option<OneSolution>; 2] {
+        let [(old0, u0, near0), (old1, u1, near1)] = lanes;
+        let [(mut x0, mut y0), (mut x1, mut y1)] = start;
+        let (mut out0, mut out1) = (None, None);
+        let (mut live0, mut live1) = (true, true);
+        for _ in 0..self.max_iterations.min(COUPLED_MAX_ITERATIONS) {
+            if live0 {
+                match self.coupled_one_iterate::<TENSION>(old0, u0, near0, x0, y0) {
+                    Iterate::Converged(solution) => (out0, live0) = (Some(solution), false),
+                    Iterate::Next((x, y)) => (x0, y0) = (x, y),
+                    Iterate::GiveUp => live0 = false,
+                }
+            }
+            if live1 {
+                match self.coupled_one_iterate::<TENSION>(old1, u1, near1, x1, y1) {
+                    Iterate::Converged(solution) => (out1, live1) = (Some(solution), false),
+                    Iterate::Next((x, y)) => (x1, y1) = (x, y),
+                    Iterate::GiveUp => live1 = false,
+                }
+            }
+            if !(live0 || live1) {
+                break;
+            }
+        }
+        [out0, out1]
+    }
+
+    /// One iterate of [`Self::coupled_one`] at `(x, y)`.
+    #[inline(always)]
+    fn coupled_one_iterate<const TENSION: bool>(
+        &self,
+        old: &PairState,
+        u_eta: f64,
+        near: &Frozen,
+        x: f64,
+        y: f64,
+    ) -> Iterate<OneSolution> {
         let tol_f = TOL * self.force_scale;
         let tol_e = TOL * self.energy_scale;
         let y0 = old.tan_d_eta;
         let branch = if TENSION { PlasticBranch::Tension } else { PlasticBranch::Compression };
         let hardening = branch.hardening(&self.p);
         let s = branch.u_el_slope();
-        for _ in 0..self.max_iterations.min(COUPLED_MAX_ITERATIONS) {
-            let (lambda_t, lambda_c) = branch.moved(old.lambda_t, old.lambda_c, x);
-            let u = u_eta - lambda_t + lambda_c;
-            let c = self.frozen_near(u, near);
-            let (a, w) = self.one_minus_d_and_weight_near(old, y);
-            let potential = self.plastic_potential(lambda_t, lambda_c);
-            let r = c.damage_resistance();
-            let damage = damage_threshold(damage_energy(c.psi(u), a, potential), r, y) * w;
-            let dphi = branch.potential_slope(self.potential_slopes(lambda_t, lambda_c));
-            let f = c.force(u);
-            let plastic = if TENSION {
-                tension_threshold(f, a, dphi)
-            } else {
-                compression_threshold(f, a, dphi)
-            };
-            if !(damage.is_finite() && plastic.is_finite()) {
-                return None;
-            }
-            if damage.abs() <= tol_e && plastic.abs() <= tol_f {
-                let n = NormalPoint {
-                    u_el: u,
-                    lambda_t,
-                    lambda_c,
-                    coef: c,
-                    active_t: false,
-                    active_c: false,
-                };
-                return Some((x, y, n, a));
-            }
-            let da = -FRAC_2_PI * w;
-            let damage_y = (2.0 * da * potential - 2.0 * r * y) * w - 2.0 * y * w * damage;
-            let dr = c.damage_resistance_slope();
-            let damage_x = (c.psi_slope(u) * s + 2.0 * a * dphi - dr * s * y * y) * w;
-            let plastic_x = -c.force_slope(u) - 2.0 * a * hardening;
-            let plastic_y = -da * dphi;
-            let det = plastic_x * damage_y - plastic_y * damage_x;
-            if !(det.is_finite() && det != 0.0) {
-                return None;
-            }
-            let inv_det = 1.0 / det;
-            let dx = (damage * plastic_y - plastic * damage_y) * inv_det;
-            let dy = (plastic * damage_x - damage * plastic_x) * inv_det;
-            x += dx;
-            let next = y + dy;
-            if next.is_nan() || next <= y0 {
-                return None;
-            }
-            y = next;
+        let (lambda_t, lambda_c) = branch.moved(old.lambda_t, old.lambda_c, x);
+        let u = u_eta - lambda_t + lambda_c;
+        let c = self.frozen_near(u, near);
+        let (a, w) = self.one_minus_d_and_weight_near(old, y);
+        let potential = self.plastic_potential(lambda_t, lambda_c);
+        let r = c.damage_resistance();
+        let damage = damage_threshold(damage_energy(c.psi(u), a, potential), r, y) * w;
+        let dphi = branch.potential_slope(self.potential_slopes(lambda_t, lambda_c));
+        let f = c.force(u);
+        let plastic =
+            if TENSION { tension_threshold(f, a, dphi) } else { compression_threshold(f, a, dphi) };
+        if !(damage.is_finite() && plastic.is_finite()) {
+            return Iterate::GiveUp;
         }
-        None
+        if damage.abs() <= tol_e && plastic.abs() <= tol_f {
+            let n = NormalPoint {
+                u_el: u,
+                lambda_t,
+                lambda_c,
+                coef: c,
+                active_t: false,
+                active_c: false,
+            };
+            return Iterate::Converged((x, y, n, a));
+        }
+        let da = -FRAC_2_PI * w;
+        let damage_y = (2.0 * da * potential - 2.0 * r * y) * w - 2.0 * y * w * damage;
+        let dr = c.damage_resistance_slope();
+        let damage_x = (c.psi_slope(u) * s + 2.0 * a * dphi - dr * s * y * y) * w;
+        let plastic_x = -c.force_slope(u) - 2.0 * a * hardening;
+        let plastic_y = -da * dphi;
+        let det = plastic_x * damage_y - plastic_y * damage_x;
+        if !(det.is_finite() && det != 0.0) {
+            return Iterate::GiveUp;
+        }
+        let inv_det = 1.0 / det;
+        let dx = (damage * plastic_y - plastic * damage_y) * inv_det;
+        let dy = (plastic * damage_x - damage * plastic_x) * inv_det;
+        let next = y + dy;
+        if next.is_nan() || next <= y0 {
+            return Iterate::GiveUp;
+        }
+        Iterate::Next((x + dx, next))
     }
 
     /// The Newton step of the coupled problem from `(x, y₀)`: the point `start` (the plastic
@@ -175,7 +240,7 @@ impl<E: Effects> GmaLaw<E> {
     /// state and, unlike the damage guess, accounts for the plastic increment from the start.
     /// `None` unless it moves damage up and stays finite.
     #[inline(always)]
-    fn newton_from_start(
+    pub(crate) fn newton_from_start(
         &self,
         old: &PairState,
         start: &NormalPoint,
@@ -214,7 +279,7 @@ impl<E: Effects> GmaLaw<E> {
         &self,
         old: &PairState,
         branch: PlasticBranch,
-        (x, y, mut n, a): (f64, f64, NormalPoint, f64),
+        (x, y, mut n, a): OneSolution,
     ) -> Option<Option<(f64, f64, NormalPoint)>> {
         if x < 0.0 {
             return None;
@@ -241,13 +306,10 @@ impl<E: Effects> GmaLaw<E> {
         old: &PairState,
         u_eta: f64,
         start: &NormalPoint,
-        mut branch: Option<PlasticBranch>,
-        mut x: f64,
+        branch: Option<PlasticBranch>,
+        x: f64,
         residual0: f64,
     ) -> Option<(f64, f64, NormalPoint)> {
-        let tol_f = TOL * self.force_scale;
-        let tol_e = TOL * self.energy_scale;
-        let y0 = old.tan_d_eta;
         // The common case first: one plastic variable moving with damage, in the iteration
         // written for it, from the Newton step at the start point with the converged damage
         // (whose residuals and Jacobian the start point's coefficients already give).
@@ -260,6 +322,25 @@ impl<E: Effects> GmaLaw<E> {
                 .and_then(|(xs, ys)| self.coupled_one::<true>(old, u_eta, &start.coef, xs, ys)),
             None => None,
         };
+        self.damage_coupled_after(old, u_eta, start, branch, x, residual0, fast)
+    }
+
+    /// [`Self::damage_coupled`] after its first attempt, [`Self::coupled_one`] from the Newton
+    /// step at the converged damage, gave `fast`: accepts it or goes on from the damage guess.
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn damage_coupled_after(
+        &self,
+        old: &PairState,
+        u_eta: f64,
+        start: &NormalPoint,
+        mut branch: Option<PlasticBranch>,
+        mut x: f64,
+        residual0: f64,
+        fast: Option<OneSolution>,
+    ) -> Option<(f64, f64, NormalPoint)> {
+        let tol_f = TOL * self.force_scale;
+        let tol_e = TOL * self.energy_scale;
+        let y0 = old.tan_d_eta;
         if let (Some(solved), Some(b)) = (fast, branch) {
             if let Some(done) = self.accept_one(old, b, solved) {
                 return done;

@@ -173,30 +173,70 @@ impl<E: Effects> GmaLaw<E> {
     }
 }
 
-impl<E: Effects> PairLaw for GmaLaw<E> {
-    type State = PairState;
-    type Error = LawError;
+/// The trial state of an update: the converged variables at the new displacement.
+#[derive(Debug, Clone, Copy)]
+enum Trial {
+    /// No threshold is exceeded: the step is elastic (the state stays), with this response.
+    Elastic(PairResponse),
+    /// Something moves.
+    Moving(Moving),
+}
 
-    fn pair_length(&self) -> f64 {
-        self.p.l
+/// A trial state at which something moves, with what the solves need of it.
+#[derive(Debug, Clone, Copy)]
+struct Moving {
+    /// The trial point, with its coefficients' slopes.
+    trial: NormalPoint,
+    /// `φ_c` exceeds the tolerance at the trial point.
+    c: bool,
+    /// `φ_t` exceeds the tolerance at the trial point.
+    t: bool,
+    /// The damage residual at the trial point, if it exceeds the tolerance.
+    damage: Option<f64>,
+}
+
+impl Moving {
+    /// `Some(branch)` if damage grows already at the trial state and the coupled iteration
+    /// is tried first, with the plastic variable the trial state activates (if any).
+    #[inline]
+    fn coupled_branch(&self) -> Option<Option<PlasticBranch>> {
+        match self.damage {
+            Some(_) if !(self.c && self.t) => Some(if self.c {
+                Some(PlasticBranch::Compression)
+            } else if self.t {
+                Some(PlasticBranch::Tension)
+            } else {
+                None
+            }),
+            _ => None,
+        }
     }
 
-    fn update(
-        &self,
-        old: &PairState,
-        u_eta: f64,
-        u_tau_sq: f64,
-    ) -> Result<(PairState, PairResponse), LawError> {
+    /// The damage residual at the trial point (zero if it is not exceeded).
+    #[inline]
+    fn residual(&self) -> f64 {
+        self.damage.unwrap_or(0.0)
+    }
+}
+
+impl<E: Effects> GmaLaw<E> {
+    /// `u_η` finite and `u_τ²` finite and non-negative.
+    #[inline(always)]
+    fn check_input(u_eta: f64, u_tau_sq: f64) -> Result<(), LawError> {
         if !u_eta.is_finite() {
             return Err(LawError::NonFiniteInput { name: "u_eta", value: u_eta });
         }
         if !(0.0..f64::INFINITY).contains(&u_tau_sq) {
             return Err(LawError::NonFiniteInput { name: "u_tau^2", value: u_tau_sq });
         }
-        let step = Step { old, u_eta, u_tau_sq };
-        let mut new = *old;
-        // The trial state: the converged variables at the new displacement, first without the
-        // coefficients' slopes, which only a solve needs.
+        Ok(())
+    }
+
+    /// The trial state of `step` (with checked input), first without the coefficients'
+    /// slopes, which only a solve needs.
+    #[inline(always)]
+    fn trial(&self, step: &Step) -> Trial {
+        let (old, u_eta, u_tau_sq) = (step.old, step.u_eta, step.u_tau_sq);
         let u_el = u_eta - old.lambda_t + old.lambda_c;
         let values = self.frozen_values_fast(u_el);
         let trial = NormalPoint {
@@ -220,44 +260,159 @@ impl<E: Effects> PairLaw for GmaLaw<E> {
         let tau = E::TANGENTIAL_DAMAGE && u_tau_sq > reach * reach * (1.0 - 1e-12);
         if !c && !t && damage.is_none() && !tau {
             // No threshold is exceeded: the step is elastic.
-            return Ok((new, self.respond(&new, &values, u_el, u_tau_sq)));
+            return Trial::Elastic(self.respond(old, &values, u_el, u_tau_sq));
         }
         let trial = NormalPoint { coef: self.with_slopes(values, u_el), ..trial };
+        Trial::Moving(Moving { trial, c, t, damage })
+    }
+
+    /// The update of `step` from its trial state `m`, on its own.
+    #[inline(never)]
+    fn solve_alone(&self, step: &Step, m: &Moving) -> Result<(PairState, PairResponse), LawError> {
         // Damage grows already at the trial state: damage and the plastic variable the trial
         // state activates are solved together at once, with the general path below as the
         // fallback.
-        let direct = match damage {
-            Some(residual) if !(c && t) => {
-                let branch = if c {
-                    Some(PlasticBranch::Compression)
-                } else if t {
-                    Some(PlasticBranch::Tension)
-                } else {
-                    None
-                };
-                self.damage_coupled(old, u_eta, &trial, branch, 0.0, residual)
+        let direct = match m.coupled_branch() {
+            Some(branch) => {
+                self.damage_coupled(step.old, step.u_eta, &m.trial, branch, 0.0, m.residual())
             }
-            _ => None,
+            None => None,
         };
+        self.complete(step, m, direct, None)
+    }
+
+    /// The update of `step` from its trial state, on its own.
+    #[inline(always)]
+    fn finish(&self, step: &Step, trial: &Trial) -> Result<(PairState, PairResponse), LawError> {
+        match trial {
+            Trial::Elastic(response) => Ok((*step.old, *response)),
+            Trial::Moving(m) => self.solve_alone(step, m),
+        }
+    }
+
+    /// Two updates from their trial states `m0`, `m1`, both moving: in lockstep where both
+    /// take the same path ([`PairLaw::update_pair`]).
+    #[inline(never)]
+    fn solve_pair(
+        &self,
+        (step0, m0): (&Step, &Moving),
+        (step1, m1): (&Step, &Moving),
+    ) -> [Result<(PairState, PairResponse), LawError>; 2] {
+        if let (Some(Some(b0)), Some(Some(b1))) = (m0.coupled_branch(), m1.coupled_branch()) {
+            if b0 == b1 {
+                let s0 = self.newton_from_start(step0.old, &m0.trial, b0, 0.0, m0.residual());
+                let s1 = self.newton_from_start(step1.old, &m1.trial, b1, 0.0, m1.residual());
+                let [f0, f1] = match (s0, s1) {
+                    (Some(s0), Some(s1)) => {
+                        let lanes = [
+                            (step0.old, step0.u_eta, &m0.trial.coef),
+                            (step1.old, step1.u_eta, &m1.trial.coef),
+                        ];
+                        match b0 {
+                            PlasticBranch::Compression => {
+                                self.coupled_one_pair::<false>(lanes, [s0, s1])
+                            }
+                            PlasticBranch::Tension => {
+                                self.coupled_one_pair::<true>(lanes, [s0, s1])
+                            }
+                        }
+                    }
+                    (s0, s1) => [
+                        self.coupled_one_from(step0, &m0.trial, b0, s0),
+                        self.coupled_one_from(step1, &m1.trial, b1, s1),
+                    ],
+                };
+                let after = |step: &Step, m: &Moving, b, fast| {
+                    let (old, u_eta) = (step.old, step.u_eta);
+                    self.damage_coupled_after(
+                        old,
+                        u_eta,
+                        &m.trial,
+                        Some(b),
+                        0.0,
+                        m.residual(),
+                        fast,
+                    )
+                };
+                let (d0, d1) = (after(step0, m0, b0, f0), after(step1, m1, b1, f1));
+                return [self.complete(step0, m0, d0, None), self.complete(step1, m1, d1, None)];
+            }
+        }
+        // Plasticity alone at the trial state (no damage yet): the plastic solves in lockstep.
+        let plastic_only = |m: &Moving| m.damage.is_none() && (m.c || m.t);
+        if E::PLASTICITY && plastic_only(m0) && plastic_only(m1) {
+            let a = [step0.old.one_minus_d_eta, step1.old.one_minus_d_eta];
+            let [n0, n1] = self.plastic_pair(a, [&m0.trial, &m1.trial], [step0, step1]);
+            return [
+                self.complete(step0, m0, None, Some(n0)),
+                self.complete(step1, m1, None, Some(n1)),
+            ];
+        }
+        [self.solve_alone(step0, m0), self.solve_alone(step1, m1)]
+    }
+
+    /// The first attempt of [`Self::damage_coupled`] for the plastic variable of `branch`
+    /// from the Newton step `start` at the converged damage (if there is one).
+    #[inline(always)]
+    fn coupled_one_from(
+        &self,
+        step: &Step,
+        trial: &NormalPoint,
+        branch: PlasticBranch,
+        start: Option<(f64, f64)>,
+    ) -> Option<crate::coupled::OneSolution> {
+        let (x, y) = start?;
+        match branch {
+            PlasticBranch::Compression => {
+                self.coupled_one::<false>(step.old, step.u_eta, &trial.coef, x, y)
+            }
+            PlasticBranch::Tension => {
+                self.coupled_one::<true>(step.old, step.u_eta, &trial.coef, x, y)
+            }
+        }
+    }
+
+    /// The update of `step` once the coupled iteration from its trial state gave `direct`
+    /// (`None`: not tried, or not accepted): the general path, with the plastic solution at
+    /// the old damage `plastic` if it is known already, then tangential damage and the
+    /// response.
+    #[inline(always)]
+    fn complete(
+        &self,
+        step: &Step,
+        m: &Moving,
+        direct: Option<(f64, f64, NormalPoint)>,
+        plastic: Option<Result<NormalPoint, LawError>>,
+    ) -> Result<(PairState, PairResponse), LawError> {
+        let (old, u_tau_sq) = (step.old, step.u_tau_sq);
+        let (trial, c, t, damage) = (&m.trial, m.c, m.t, m.damage);
+        let a0 = old.one_minus_d_eta;
+        let mut new = *old;
+        let general;
         let n = if !c && !t && damage.is_none() {
             // The normal problem is elastic; only tangential damage grows.
             trial
-        } else if let Some((y, a, solved)) = direct {
-            new.tan_d_eta = y;
-            new.one_minus_d_eta = a;
+        } else if let Some((y, a, solved)) = &direct {
+            new.tan_d_eta = *y;
+            new.one_minus_d_eta = *a;
             solved
         } else {
             // The general path: plasticity at the old damage decides whether damage grows.
-            let mut n = if c || t { self.plastic_from(a0, &trial, &step)? } else { trial };
+            let mut n = match plastic {
+                Some(solved) => solved?,
+                None if c || t => self.plastic_from(a0, trial, step)?,
+                None => *trial,
+            };
             let residual =
                 if E::NORMAL_DAMAGE && (c || t) { self.damage_exceeded(old, &n) } else { damage };
             if let Some(residual) = residual {
-                let (y, a, solved) = self.damage(&step, &trial, n, residual)?;
+                let (y, a, solved) = self.damage(step, trial, n, residual)?;
                 new.tan_d_eta = y;
                 new.one_minus_d_eta = a;
                 n = solved;
             }
-            n
+            general = n;
+            &general
         };
         new.lambda_t = n.lambda_t;
         new.lambda_c = n.lambda_c;
@@ -273,6 +428,65 @@ impl<E: Effects> PairLaw for GmaLaw<E> {
             }
         }
         Ok((new, self.respond(&new, &n.coef, n.u_el, u_tau_sq)))
+    }
+}
+
+impl<E: Effects> PairLaw for GmaLaw<E> {
+    type State = PairState;
+    type Error = LawError;
+
+    fn pair_length(&self) -> f64 {
+        self.p.l
+    }
+
+    fn update(
+        &self,
+        old: &PairState,
+        u_eta: f64,
+        u_tau_sq: f64,
+    ) -> Result<(PairState, PairResponse), LawError> {
+        Self::check_input(u_eta, u_tau_sq)?;
+        let step = Step { old, u_eta, u_tau_sq };
+        self.finish(&step, &self.trial(&step))
+    }
+
+    /// Two updates with their iterations in lockstep where both take the same path (the
+    /// coupled damage–plasticity iteration for one plastic variable, or the plastic Newton
+    /// iteration): the same bits as two calls of [`PairLaw::update`] (tested), in less time,
+    /// because the processor overlaps the two lanes' chains of divisions
+    /// (docs/performance.md).
+    fn update_pair(
+        &self,
+        old: [&PairState; 2],
+        u_eta: [f64; 2],
+        u_tau_sq: [f64; 2],
+        new: [&mut PairState; 2],
+    ) -> Result<[PairResponse; 2], (usize, Box<LawError>)> {
+        let [new0, new1] = new;
+        let write = |lane: usize, out: &mut PairState, r: Result<(PairState, PairResponse), _>| {
+            let (state, response) = r.map_err(|e| (lane, Box::new(e)))?;
+            *out = state;
+            Ok(response)
+        };
+        Self::check_input(u_eta[0], u_tau_sq[0]).map_err(|e| (0, Box::new(e)))?;
+        Self::check_input(u_eta[1], u_tau_sq[1]).map_err(|e| (1, Box::new(e)))?;
+        let step0 = Step { old: old[0], u_eta: u_eta[0], u_tau_sq: u_tau_sq[0] };
+        let step1 = Step { old: old[1], u_eta: u_eta[1], u_tau_sq: u_tau_sq[1] };
+        match (self.trial(&step0), self.trial(&step1)) {
+            (Trial::Elastic(r0), Trial::Elastic(r1)) => {
+                *new0 = *old[0];
+                *new1 = *old[1];
+                Ok([r0, r1])
+            }
+            (Trial::Moving(m0), Trial::Moving(m1)) => {
+                let [r0, r1] = self.solve_pair((&step0, &m0), (&step1, &m1));
+                Ok([write(0, new0, r0)?, write(1, new1, r1)?])
+            }
+            (t0, t1) => {
+                let r0 = write(0, new0, self.finish(&step0, &t0))?;
+                Ok([r0, write(1, new1, self.finish(&step1, &t1))?])
+            }
+        }
     }
 
     fn response(&self, st: &PairState, u_eta: f64, u_tau_sq: f64) -> PairResponse {

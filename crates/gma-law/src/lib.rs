@@ -89,6 +89,31 @@ pub trait PairLaw: Sync {
         u_tau_sq: f64,
     ) -> Result<(Self::State, PairResponse), Self::Error>;
 
+    /// Two independent updates, as two calls of [`Self::update`] (the default), writing the
+    /// new states into `new` and returning the two responses. A law may override it to
+    /// interleave the two, with the same bits: the homogenizer updates its directions in
+    /// pairs.
+    ///
+    /// # Errors
+    /// The first lane (0 or 1) whose update failed, with its error (boxed: the failure is
+    /// rare and the error large, and the homogenizer boxes it anyway); the lanes before it
+    /// are written, the others are not.
+    #[inline]
+    fn update_pair(
+        &self,
+        old: [&Self::State; 2],
+        u_eta: [f64; 2],
+        u_tau_sq: [f64; 2],
+        new: [&mut Self::State; 2],
+    ) -> Result<[PairResponse; 2], (usize, Box<Self::Error>)> {
+        let [new0, new1] = new;
+        let (s0, r0) = self.update(old[0], u_eta[0], u_tau_sq[0]).map_err(|e| (0, Box::new(e)))?;
+        *new0 = s0;
+        let (s1, r1) = self.update(old[1], u_eta[1], u_tau_sq[1]).map_err(|e| (1, Box::new(e)))?;
+        *new1 = s1;
+        Ok([r0, r1])
+    }
+
     /// The response of a state at given displacements, without any update.
     fn response(&self, state: &Self::State, u_eta: f64, u_tau_sq: f64) -> PairResponse;
 }

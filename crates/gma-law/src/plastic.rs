@@ -10,6 +10,7 @@
 //! the other's threshold violated (possible only when `σ_tc < −2σ_tt` or `σ_tc < −2σ_cc`),
 //! both are solved together by a nested monotone iteration ([`GmaLaw::solve_both`]).
 
+use crate::coupled::Iterate;
 use crate::law::{Step, TOL};
 use crate::residuals::{NormalPoint, PlasticThresholds, PotentialSlopes};
 use crate::{Effects, GmaLaw, LawError, Params};
@@ -96,6 +97,18 @@ impl PlasticBranch {
     }
 }
 
+/// The state of [`GmaLaw::solve_one_newton`] between iterates: the bracket known so far,
+/// the iterate, its residual and slope, and the previous residual's size.
+#[derive(Debug, Clone, Copy)]
+struct NewtonOne {
+    lo: f64,
+    hi: f64,
+    x: f64,
+    g: f64,
+    slope: f64,
+    previous: f64,
+}
+
 impl<E: Effects> GmaLaw<E> {
     /// Solves plasticity at fixed `a = 1 − D_η` from the converged state of `step`, given the
     /// trial point (the converged plastic variables at the new `u_η`), which does not depend
@@ -123,10 +136,70 @@ impl<E: Effects> GmaLaw<E> {
             let branch = PlasticBranch::Tension;
             (branch, self.solve_one(branch, a, &trial, at_trial.t, step)?)
         };
-        if branch.other().threshold(self.plastic_thresholds(a, &n)) <= tol {
+        self.plastic_after(a, step, branch, n)
+    }
+
+    /// [`Self::plastic_from`] once the variable of `branch` is solved for (`n`): done unless
+    /// the other threshold is then exceeded, when both are solved together.
+    #[inline(always)]
+    pub(crate) fn plastic_after(
+        &self,
+        a: f64,
+        step: &Step,
+        branch: PlasticBranch,
+        n: NormalPoint,
+    ) -> Result<NormalPoint, LawError> {
+        if branch.other().threshold(self.plastic_thresholds(a, &n)) <= TOL * self.force_scale {
             Ok(n)
         } else {
             self.solve_both(a, step)
+        }
+    }
+
+    /// The plastic solve of two directions at once, at `a[i] = 1 − D_η` from their trial
+    /// points, when the same variable is active in both: [`Self::plastic_from`] for each,
+    /// with their Newton iterations in lockstep (the same bits).
+    #[inline(always)]
+    pub(crate) fn plastic_pair(
+        &self,
+        a: [f64; 2],
+        trial: [&NormalPoint; 2],
+        step: [&Step; 2],
+    ) -> [Result<NormalPoint, LawError>; 2] {
+        let tol = TOL * self.force_scale;
+        let at0 = self.plastic_thresholds(a[0], trial[0]);
+        let at1 = self.plastic_thresholds(a[1], trial[1]);
+        let active = |at: PlasticThresholds| {
+            if at.c > tol {
+                Some((PlasticBranch::Compression, at.c))
+            } else if at.t > tol {
+                Some((PlasticBranch::Tension, at.t))
+            } else {
+                None
+            }
+        };
+        match (active(at0), active(at1)) {
+            (Some((b0, phi0)), Some((b1, phi1))) if b0 == b1 => {
+                let lanes =
+                    [(a[0], trial[0], phi0, step[0].u_eta), (a[1], trial[1], phi1, step[1].u_eta)];
+                let [n0, n1] = match b0 {
+                    PlasticBranch::Compression => {
+                        self.solve_one_newton_pair(PlasticBranch::Compression, lanes)
+                    }
+                    PlasticBranch::Tension => {
+                        self.solve_one_newton_pair(PlasticBranch::Tension, lanes)
+                    }
+                };
+                let lane = |i: usize, n: Option<NormalPoint>, phi: f64| {
+                    let n = self.solve_one_after(b0, a[i], trial[i], phi, step[i], n)?;
+                    self.plastic_after(a[i], step[i], b0, n)
+                };
+                [lane(0, n0, phi0), lane(1, n1, phi1)]
+            }
+            _ => [
+                self.plastic_from(a[0], trial[0], step[0]),
+                self.plastic_from(a[1], trial[1], step[1]),
+            ],
         }
     }
 
@@ -144,7 +217,23 @@ impl<E: Effects> GmaLaw<E> {
         phi0: f64,
         step: &Step,
     ) -> Result<NormalPoint, LawError> {
-        if let Some(n) = self.solve_one_newton(branch, a, start, phi0, step.u_eta) {
+        let newton = self.solve_one_newton(branch, a, start, phi0, step.u_eta);
+        self.solve_one_after(branch, a, start, phi0, step, newton)
+    }
+
+    /// [`Self::solve_one`] once its Newton iteration gave `newton`: that, or (`None`) the
+    /// safeguarded iteration from `start`.
+    #[inline(always)]
+    fn solve_one_after(
+        &self,
+        branch: PlasticBranch,
+        a: f64,
+        start: &NormalPoint,
+        phi0: f64,
+        step: &Step,
+        newton: Option<NormalPoint>,
+    ) -> Result<NormalPoint, LawError> {
+        if let Some(n) = newton {
             return Ok(n);
         }
         let hardening = 2.0 * a * branch.hardening(&self.p);
@@ -182,37 +271,108 @@ impl<E: Effects> GmaLaw<E> {
         phi0: f64,
         u_eta: f64,
     ) -> Option<NormalPoint> {
-        let tol = TOL * self.force_scale;
-        let hardening = 2.0 * a * branch.hardening(&self.p);
-        let (mut lo, mut hi) = (0.0, f64::INFINITY);
-        let (mut x, mut g) = (0.0, phi0);
-        let mut slope = -start.coef.force_slope(start.u_el) - hardening;
-        let mut previous = f64::INFINITY;
+        let mut at = self.newton_one_start(branch, a, start, phi0);
         for _ in 0..self.max_iterations {
-            let newton = x - g / slope;
-            if !(slope < 0.0 && newton > lo && newton < hi && g.abs() <= 0.5 * previous) {
-                return None;
-            }
-            previous = g.abs();
-            x = newton;
-            let (lambda_t, lambda_c) = branch.moved(start.lambda_t, start.lambda_c, x);
-            let mut n = self.normal_near(u_eta, lambda_t, lambda_c, &start.coef);
-            g = branch.threshold(self.plastic_thresholds(a, &n));
-            if !g.is_finite() {
-                return None;
-            }
-            if g.abs() <= tol {
-                branch.mark_active(&mut n);
-                return Some(n);
-            }
-            slope = -n.coef.force_slope(n.u_el) - hardening;
-            if g > 0.0 {
-                lo = x;
-            } else {
-                hi = x;
+            match self.newton_one_iterate(branch, a, start, u_eta, at) {
+                Iterate::Converged(n) => return Some(n),
+                Iterate::Next(next) => at = next,
+                Iterate::GiveUp => return None,
             }
         }
         None
+    }
+
+    /// [`Self::solve_one_newton`] for two directions (`(a, start, phi0, u_η)` each) in
+    /// lockstep: each lane takes exactly its own iterates, and one that has converged or given
+    /// up waits for the other.
+    #[inline(always)]
+    fn solve_one_newton_pair(
+        &self,
+        branch: PlasticBranch,
+        lanes: [(f64, &NormalPoint, f64, f64); 2],
+    ) -> [Option<NormalPoint>; 2] {
+        let [(a0, start0, phi0, u0), (a1, start1, phi1, u1)] = lanes;
+        let mut at0 = self.newton_one_start(branch, a0, start0, phi0);
+        let mut at1 = self.newton_one_start(branch, a1, start1, phi1);
+        let (mut out0, mut out1) = (None, None);
+        let (mut live0, mut live1) = (true, true);
+        for _ in 0..self.max_iterations {
+            if live0 {
+                match self.newton_one_iterate(branch, a0, start0, u0, at0) {
+                    Iterate::Converged(n) => (out0, live0) = (Some(n), false),
+                    Iterate::Next(next) => at0 = next,
+                    Iterate::GiveUp => live0 = false,
+                }
+            }
+            if live1 {
+                match self.newton_one_iterate(branch, a1, start1, u1, at1) {
+                    Iterate::Converged(n) => (out1, live1) = (Some(n), false),
+                    Iterate::Next(next) => at1 = next,
+                    Iterate::GiveUp => live1 = false,
+                }
+            }
+            if !(live0 || live1) {
+                break;
+            }
+        }
+        [out0, out1]
+    }
+
+    /// The first iterate of [`Self::solve_one_newton`]: the start point.
+    #[inline(always)]
+    fn newton_one_start(
+        &self,
+        branch: PlasticBranch,
+        a: f64,
+        start: &NormalPoint,
+        phi0: f64,
+    ) -> NewtonOne {
+        let hardening = 2.0 * a * branch.hardening(&self.p);
+        NewtonOne {
+            lo: 0.0,
+            hi: f64::INFINITY,
+            x: 0.0,
+            g: phi0,
+            slope: -start.coef.force_slope(start.u_el) - hardening,
+            previous: f64::INFINITY,
+        }
+    }
+
+    /// One step of [`Self::solve_one_newton`] from `at`.
+    #[inline(always)]
+    fn newton_one_iterate(
+        &self,
+        branch: PlasticBranch,
+        a: f64,
+        start: &NormalPoint,
+        u_eta: f64,
+        at: NewtonOne,
+    ) -> Iterate<NormalPoint, NewtonOne> {
+        let tol = TOL * self.force_scale;
+        let hardening = 2.0 * a * branch.hardening(&self.p);
+        let NewtonOne { mut lo, mut hi, x, g, slope, previous } = at;
+        let newton = x - g / slope;
+        if !(slope < 0.0 && newton > lo && newton < hi && g.abs() <= 0.5 * previous) {
+            return Iterate::GiveUp;
+        }
+        let (previous, x) = (g.abs(), newton);
+        let (lambda_t, lambda_c) = branch.moved(start.lambda_t, start.lambda_c, x);
+        let mut n = self.normal_near(u_eta, lambda_t, lambda_c, &start.coef);
+        let g = branch.threshold(self.plastic_thresholds(a, &n));
+        if !g.is_finite() {
+            return Iterate::GiveUp;
+        }
+        if g.abs() <= tol {
+            branch.mark_active(&mut n);
+            return Iterate::Converged(n);
+        }
+        let slope = -n.coef.force_slope(n.u_el) - hardening;
+        if g > 0.0 {
+            lo = x;
+        } else {
+            hi = x;
+        }
+        Iterate::Next(NewtonOne { lo, hi, x, g, slope, previous })
     }
 
     /// Both plastic variables: the outer residual `φ_c(Δλ_c, Δλ_t*(Δλ_c))`, with the inner
