@@ -18,6 +18,7 @@ use gma_law::{
 
 #[cfg(doc)]
 use crate::DEFAULT_PARALLEL_THRESHOLD;
+use crate::tangent::TangentGeometry;
 use crate::{
     DirectionField, Homogenized, Homogenizer, OrientationGrid, Parallelism, StepError, Tangent3,
 };
@@ -82,6 +83,13 @@ pub trait HomogenizerSource: Send + Sync + Debug {
 
     /// The homogenizer to step with.
     fn homogenizer(&self) -> Homogenizer<'_, Self::Law>;
+
+    /// The consistent tangent of the step `committed → trial` at `g`
+    /// ([`Homogenizer::tangent`]); a source that keeps the grid's node-only parts of the
+    /// tangent uses them (the same bits).
+    fn step_tangent(&self, g: &Sym2, committed: &[PairState], trial: &[PairState]) -> Tangent3 {
+        self.homogenizer().tangent(g, committed, trial)
+    }
 }
 
 impl<L> HomogenizerSource for Homogenizer<'_, L>
@@ -118,7 +126,7 @@ impl<S: HomogenizerSource> Material for S {
     }
 
     fn tangent(&self, g: &Sym2, committed: &[PairState], trial: &[PairState]) -> Tangent3 {
-        self.homogenizer().tangent(g, committed, trial)
+        self.step_tangent(g, committed, trial)
     }
 
     fn evaluate(&self, g: &Sym2, states: &[PairState]) -> Homogenized {
@@ -136,13 +144,16 @@ impl<S: HomogenizerSource> Material for S {
 pub struct LawMaterial<L> {
     law: L,
     grid: OrientationGrid,
+    /// The node-only parts of the consistent tangent, computed once for the grid.
+    geometry: TangentGeometry,
     parallelism: Parallelism,
 }
 
 impl<L: PairLaw> LawMaterial<L> {
     /// The material of `law` on `grid`, parallel above [`DEFAULT_PARALLEL_THRESHOLD`] nodes.
     pub fn new(law: L, grid: OrientationGrid) -> Self {
-        Self { law, grid, parallelism: Parallelism::Rayon }
+        let geometry = TangentGeometry::new(&grid);
+        Self { law, grid, geometry, parallelism: Parallelism::Rayon }
     }
 
     /// The same material with another parallelism.
@@ -165,6 +176,10 @@ where
 
     fn homogenizer(&self) -> Homogenizer<'_, L> {
         Homogenizer::new(&self.law, &self.grid).with_parallelism(self.parallelism)
+    }
+
+    fn step_tangent(&self, g: &Sym2, committed: &[PairState], trial: &[PairState]) -> Tangent3 {
+        self.homogenizer().tangent_on(&self.geometry, g, committed, trial)
     }
 }
 

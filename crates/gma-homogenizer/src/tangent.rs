@@ -2,9 +2,9 @@
 //! each direction's discrete update; docs/model.md §4), next to the stress it differentiates.
 
 use gma_kinematics::Sym2;
-use gma_law::ConsistentTangent;
+use gma_law::{ConsistentTangent, PairTangent};
 
-use crate::{Homogenizer, Reduction};
+use crate::{Homogenizer, Node, OrientationGrid, Reduction};
 
 /// `d(S11, S22, S12)/d(G11, G22, G12)`: row = stress component, column = tensor strain
 /// component (N/m). `G12` is the tensor component: the engineering shear is `γ12 = 2 G12`.
@@ -23,9 +23,175 @@ impl<L: ConsistentTangent> Homogenizer<'_, L> {
     /// If `old` or `new` does not have one entry per computed node.
     #[track_caller]
     pub fn tangent(&self, g: &Sym2, old: &[L::State], new: &[L::State]) -> Tangent3 {
+        self.tangent_sum(g, old, new, |_, node| NodeTangent::of(node))
+    }
+
+    /// [`Homogenizer::tangent`] with the node-only parts from `geometry`, computed once for
+    /// this grid: the same bits.
+    ///
+    /// # Panics
+    /// If `geometry` is not this grid's, or `old` or `new` does not have one entry per node.
+    #[track_caller]
+    pub(crate) fn tangent_on(
+        &self,
+        geometry: &TangentGeometry,
+        g: &Sym2,
+        old: &[L::State],
+        new: &[L::State],
+    ) -> Tangent3 {
+        assert_eq!(geometry.nodes.len(), self.grid().len(), "the geometry of this grid");
+        self.tangent_sum(g, old, new, |j, _| geometry.nodes[j])
+    }
+
+    #[inline(always)]
+    #[track_caller]
+    fn tangent_sum(
+        &self,
+        g: &Sym2,
+        old: &[L::State],
+        new: &[L::State],
+        node_tangent: impl Fn(usize, &Node) -> NodeTangent,
+    ) -> Tangent3 {
         let grid = self.grid();
         let law = self.law();
         assert!(old.len() == grid.len() && new.len() == grid.len(), "one state per node");
+        let l = law.pair_length();
+        let mut t = [[0.0; 3]; 3];
+        for (j, ((node, o), n)) in grid.nodes().iter().zip(old).zip(new).enumerate() {
+            let (u_eta, u_tau_sq) = node.direction.pair_displacements(g, l);
+            let kt = law.response(n, u_eta, u_tau_sq).tangential_stiffness;
+            let d = law.tangent(o, n, u_eta, u_tau_sq);
+            add_direction(&mut t, node, &node_tangent(j, node), g, l, &d, kt);
+        }
+        if grid.reduction() == Reduction::Quadrant {
+            for (i, row) in t.iter_mut().enumerate() {
+                for (k, v) in row.iter_mut().enumerate() {
+                    if i == 2 || k == 2 {
+                        *v = 0.0;
+                    }
+                }
+            }
+        }
+        t
+    }
+}
+
+/// What one direction's tangent needs of its node alone: `dM_i/dG_k` of
+/// `M = (Gc)⊗c + c⊗(Gc) − 2(cᵀGc) c⊗c`, stored by column `k` (G11, G22, G12, G12 counted
+/// twice), with `(Gc)₁ = G11 c1 + G12 c2`, `(Gc)₂ = G12 c1 + G22 c2`.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct NodeTangent {
+    dm: [[f64; 3]; 3],
+}
+
+impl NodeTangent {
+    /// The node's parts, each product and sum the one of the formula as written term by term
+    /// (see [`add_direction`]) but for the products with the structural zeros of `d(Gc)/dG`
+    /// (`(Gc)₁` does not depend on G22, `(Gc)₂` not on G11).
+    #[inline(always)]
+    fn of(node: &Node) -> Self {
+        let (c1, c2) = (node.direction.c1, node.direction.c2);
+        let dq = [c1 * c1, c2 * c2, 2.0 * c1 * c2];
+        Self {
+            dm: [
+                [
+                    2.0 * c1 * c1 - 2.0 * dq[0] * c1 * c1,
+                    -(2.0 * dq[0] * c2 * c2),
+                    c1 * c2 - 2.0 * dq[0] * c1 * c2,
+                ],
+                [
+                    -(2.0 * dq[1] * c1 * c1),
+                    2.0 * c2 * c2 - 2.0 * dq[1] * c2 * c2,
+                    c2 * c1 - 2.0 * dq[1] * c1 * c2,
+                ],
+                [
+                    2.0 * c2 * c1 - 2.0 * dq[2] * c1 * c1,
+                    2.0 * c1 * c2 - 2.0 * dq[2] * c2 * c2,
+                    c2 * c2 + c1 * c1 - 2.0 * dq[2] * c1 * c2,
+                ],
+            ],
+        }
+    }
+}
+
+/// The node-only parts of the tangent ([`NodeTangent`]) of every node of one grid, computed
+/// once per material rather than once per direction update.
+#[derive(Debug, Clone)]
+pub(crate) struct TangentGeometry {
+    nodes: Vec<NodeTangent>,
+}
+
+impl TangentGeometry {
+    /// The parts of every node of `grid`.
+    pub(crate) fn new(grid: &OrientationGrid) -> Self {
+        Self { nodes: grid.nodes().iter().map(NodeTangent::of).collect() }
+    }
+}
+
+/// Adds one direction's `w d(L N c⊗c + 2L²(1 − D_τ)k_τ M)/dG` to `t`, from the node's parts
+/// `nt`, the law's derivatives `d` and the damaged tangential stiffness `kt = (1 − D_τ)k_τ`
+/// (the stress of Eqn. 47 differentiated, with `dq/dG`, `d(u_τ²)/dG` and `dM/dG` in the
+/// components (G11, G22, G12), G12 counted twice).
+///
+/// Every product and sum is the one of the formula as written term by term, in the same
+/// order, so the bits are the formula's; the only terms left out (in [`NodeTangent::of`]) are
+/// the products with the structural zeros of `d(Gc)/dG`. Those products are ±0, and leaving
+/// out a ±0 summand changes at most the sign of a zero: a zero term of the direction sum,
+/// which adds nothing to the sum (it starts at +0, so it is never −0, and `x + (±0) = x`). The
+/// test module holds the formula as written and checks the bits.
+#[inline(always)]
+fn add_direction(
+    t: &mut Tangent3,
+    node: &Node,
+    nt: &NodeTangent,
+    g: &Sym2,
+    l: f64,
+    d: &PairTangent,
+    kt: f64,
+) {
+    let (c1, c2) = (node.direction.c1, node.direction.c2);
+    let gc = node.direction.apply(g);
+    let q = c1 * gc[0] + c2 * gc[1];
+    let orth = c1 * gc[1] - c2 * gc[0];
+    let (c11, c22, c12) = (c1 * c1, c2 * c2, c1 * c2);
+    // dq/dG (so du_η/dG = L dq/dG) and, up to 8L² orth, d(u_τ²)/dG.
+    let dq = [c11, c22, 2.0 * c1 * c2];
+    let dorth = [-c12, c12, c11 - c22];
+    let q2 = 2.0 * q;
+    let m = [
+        2.0 * gc[0] * c1 - q2 * c1 * c1,
+        2.0 * gc[1] * c2 - q2 * c2 * c2,
+        gc[0] * c2 + gc[1] * c1 - q2 * c1 * c2,
+    ];
+    let lp = [l * c11, l * c22, l * c12];
+    let w = node.weight;
+    let tk = 2.0 * l * l;
+    let e = 8.0 * l * l * orth;
+    let (an, at) = (d.dn_du_eta * l, d.dkt_du_eta * l);
+    for (k, dm) in nt.dm.iter().enumerate() {
+        let ds = e * dorth[k];
+        let dn = an * dq[k] + d.dn_du_tau_sq * ds;
+        let dkt = at * dq[k] + d.dkt_du_tau_sq * ds;
+        for i in 0..3 {
+            t[i][k] += w * (lp[i] * dn + tk * (m[i] * dkt + kt * dm[i]));
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use gma_law::{EffectSet, Effects, Elastic, Full, GmaLaw, Specimen};
+
+    /// The tangent as it was first written: the formula term by term, with every product of
+    /// `d(Gc)/dG`'s zeros. [`Homogenizer::tangent`] must give its bits.
+    fn formula<L: ConsistentTangent>(
+        h: &Homogenizer<'_, L>,
+        g: &Sym2,
+        old: &[L::State],
+        new: &[L::State],
+    ) -> Tangent3 {
+        let (grid, law) = (h.grid(), h.law());
         let l = law.pair_length();
         let mut t = [[0.0; 3]; 3];
         for ((node, o), n) in grid.nodes().iter().zip(old).zip(new) {
@@ -36,7 +202,6 @@ impl<L: ConsistentTangent> Homogenizer<'_, L> {
             let gc = node.direction.apply(g);
             let q = c1 * gc[0] + c2 * gc[1];
             let orth = c1 * gc[1] - c2 * gc[0];
-            // dq/dG and d(u_τ²)/dG in the components (G11, G22, G12), G12 counted twice.
             let dq = [c1 * c1, c2 * c2, 2.0 * c1 * c2];
             let dorth = [-c1 * c2, c1 * c2, c1 * c1 - c2 * c2];
             let p = [c1 * c1, c2 * c2, c1 * c2];
@@ -45,7 +210,6 @@ impl<L: ConsistentTangent> Homogenizer<'_, L> {
                 2.0 * gc[1] * c2 - 2.0 * q * c2 * c2,
                 gc[0] * c2 + gc[1] * c1 - 2.0 * q * c1 * c2,
             ];
-            // dM_ij/dG_k, with d(Gc)/dG: (Gc)₁ = G11 c1 + G12 c2, (Gc)₂ = G12 c1 + G22 c2.
             let dgc0 = [c1, 0.0, c2];
             let dgc1 = [0.0, c2, c1];
             let w = node.weight;
@@ -75,5 +239,58 @@ impl<L: ConsistentTangent> Homogenizer<'_, L> {
             }
         }
         t
+    }
+
+    /// Steps along paths of loading, shear, unloading and tension on every reduction and
+    /// compares the tangent of every step with the formula's, bit for bit.
+    fn same_bits<E: Effects>(what: &str) {
+        let law = GmaLaw::<E>::new(Specimen::Toyoura.params()).unwrap();
+        let sheared: Vec<Sym2> = (1..=60)
+            .map(|i| {
+                let s = if i <= 25 { i as f64 / 25.0 } else { (50 - i) as f64 / 25.0 };
+                Sym2::new(-0.004 * s + 0.0005, -0.03 * s, 0.006 * s - 0.002)
+            })
+            .collect();
+        let oedometric: Vec<Sym2> = (1..=60)
+            .map(|i| {
+                let s = if i <= 25 { i as f64 / 25.0 } else { (50 - i) as f64 / 25.0 };
+                Sym2::new(0.0, -0.05 * s + 0.002, 0.0)
+            })
+            .collect();
+        for (reduction, n_theta, path) in [
+            (Reduction::Full, 24, &sheared),
+            (Reduction::Antipodal, 64, &sheared),
+            (Reduction::Quadrant, 36, &oedometric),
+        ] {
+            let grid = OrientationGrid::new(n_theta, reduction).unwrap();
+            let h = Homogenizer::new(&law, &grid);
+            let geometry = TangentGeometry::new(&grid);
+            let mut old = h.virgin_states();
+            let mut new = old.clone();
+            for (step, g) in path.iter().enumerate() {
+                h.step(g, &old, &mut new).unwrap();
+                let slow = formula(&h, g, &old, &new);
+                for fast in [h.tangent(g, &old, &new), h.tangent_on(&geometry, g, &old, &new)] {
+                    for (i, (a, b)) in fast.iter().flatten().zip(slow.iter().flatten()).enumerate()
+                    {
+                        assert_eq!(
+                            a.to_bits(),
+                            b.to_bits(),
+                            "{what}, {reduction:?}, step {step}, entry {i}: {a:e} vs {b:e}"
+                        );
+                    }
+                }
+                std::mem::swap(&mut old, &mut new);
+            }
+        }
+    }
+
+    #[test]
+    fn the_tangent_has_the_bits_of_the_formula_as_written() {
+        same_bits::<Full>("full");
+        same_bits::<Elastic>("elastic");
+        same_bits::<EffectSet<false, false, false, false, false>>("linear");
+        same_bits::<EffectSet<true, true, true, true, false>>("damage, no plasticity");
+        same_bits::<EffectSet<false, true, false, false, true>>("plasticity, switch");
     }
 }
