@@ -59,9 +59,8 @@ impl<L: ConsistentTangent> Homogenizer<'_, L> {
         let mut t = [[0.0; 3]; 3];
         for (j, ((node, o), n)) in grid.nodes().iter().zip(old).zip(new).enumerate() {
             let (u_eta, u_tau_sq) = node.direction.pair_displacements(g, l);
-            let kt = law.response(n, u_eta, u_tau_sq).tangential_stiffness;
             let d = law.tangent(o, n, u_eta, u_tau_sq);
-            add_direction(&mut t, node, &node_tangent(j, node), g, l, &d, kt);
+            add_direction(&mut t, node, &node_tangent(j, node), g, l, &d, d.tangential_stiffness);
         }
         if grid.reduction() == Reduction::Quadrant {
             for (i, row) in t.iter_mut().enumerate() {

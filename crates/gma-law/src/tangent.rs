@@ -32,6 +32,11 @@ pub struct PairTangent {
     pub dkt_du_eta: f64,
     /// `∂((1 − D_τ)k_τ)/∂(u_τ²)`.
     pub dkt_du_tau_sq: f64,
+    /// `(1 − D_τ)k_τ` of the converged state itself, the tangential stiffness of the response
+    /// (the same bits as [`crate::PairResponse::tangential_stiffness`]), which the
+    /// homogenised tangent multiplies with the geometric term: here so that it need not
+    /// evaluate the response for it.
+    pub tangential_stiffness: f64,
 }
 
 /// A law that can differentiate its converged update.
@@ -139,7 +144,13 @@ impl<E: Effects> ConsistentTangent for GmaLaw<E> {
             } else {
                 (0.0, 0.0)
             };
-        PairTangent { dn_du_eta, dn_du_tau_sq: 0.0, dkt_du_eta, dkt_du_tau_sq }
+        PairTangent {
+            dn_du_eta,
+            dn_du_tau_sq: 0.0,
+            dkt_du_eta,
+            dkt_du_tau_sq,
+            tangential_stiffness: kt,
+        }
     }
 }
 
@@ -173,6 +184,7 @@ mod tests {
             } else {
                 0.0
             },
+            tangential_stiffness: at(u_eta, u_tau_sq).tangential_stiffness,
         }
     }
 
@@ -196,6 +208,9 @@ mod tests {
             ("dkt/du_eta", t.dkt_du_eta, fd.dkt_du_eta, p.k_tau / p.l),
             ("dkt/du_tau^2", t.dkt_du_tau_sq, fd.dkt_du_tau_sq, p.k_tau / (p.l * p.l)),
         ];
+        let response = law.update(&st, u, s).unwrap().1;
+        assert_eq!(t.tangential_stiffness, response.tangential_stiffness, "{what}");
+        assert_eq!(t.tangential_stiffness, fd.tangential_stiffness, "{what}");
         for (name, analytic, numeric, scale) in checks {
             let err = (analytic - numeric).abs() / scale.max(numeric.abs());
             assert!(
