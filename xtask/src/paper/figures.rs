@@ -5,10 +5,9 @@ use std::path::{Path, PathBuf};
 
 use rayon::prelude::*;
 
+use anyhow::Context;
 use gma_law::Specimen;
-use gma_report::{
-    Axis, Column, LineFigure, LinePanel, PolarGrid, PolarPanel, RadialScale, Series, Table, Value,
-};
+use gma_report::{Axis, LineFigure, LinePanel, PolarGrid, PolarPanel, RadialScale, Series, Table};
 use gma_scene::{PolarRow, PolarSnapshot};
 use gma_solver::{HistoryPoint, Stop};
 
@@ -44,19 +43,19 @@ fn branch(stage: usize) -> &'static str {
     if stage % 2 == 0 { "loading" } else { "unloading" }
 }
 
-fn table(
-    columns: &[(&str, bool)],
-    rows: impl IntoIterator<Item = Vec<Value>>,
-) -> anyhow::Result<Table> {
-    let mut t = Table::with_columns(
-        columns
-            .iter()
-            .map(|&(name, label)| if label { Column::label(name) } else { Column::number(name) }),
-    );
-    for row in rows {
-        t.push_row(row)?;
-    }
-    Ok(t)
+/// The column of `f` over `rows`.
+fn col<R>(rows: &[R], f: impl Fn(&R) -> f64) -> Vec<f64> {
+    rows.iter().map(f).collect()
+}
+
+/// A point of a run's history, as a row of a table.
+type RunPoint<'r> = (&'r Run, &'r HistoryPoint);
+
+/// A table of `rows` with their specimen and branch, to which the numbers are added.
+fn by_specimen_and_branch(rows: &[RunPoint]) -> Table {
+    Table::new()
+        .labels("specimen", rows.iter().map(|(r, _)| r.specimen.name()))
+        .labels("stage", rows.iter().map(|(_, p)| branch(p.stage)))
 }
 
 fn points(h: &[HistoryPoint], f: impl Fn(&HistoryPoint) -> Option<(f64, f64)>) -> Vec<(f64, f64)> {
@@ -69,16 +68,24 @@ struct Writer<'a> {
 }
 
 impl Writer<'_> {
-    fn line(
-        &mut self,
-        id: &str,
-        figure: LineFigure,
-        title: &str,
-        data: Table,
-    ) -> anyhow::Result<()> {
-        let csv = self.out.join(format!("{id}.csv"));
-        data.write_csv(&csv)?;
+    /// Writes `data` as `<id>.csv` for each of `ids`: a dataset that several figures share
+    /// is formatted once and the file copied.
+    fn csv(&self, ids: &[&str], data: &Table) -> anyhow::Result<()> {
+        let path = |id: &str| self.out.join(format!("{id}.csv"));
+        let first = path(ids[0]);
+        data.write_csv(&first)?;
+        for id in &ids[1..] {
+            let to = path(id);
+            std::fs::copy(&first, &to)
+                .with_context(|| format!("copying {} to {}", first.display(), to.display()))?;
+        }
+        Ok(())
+    }
+
+    /// Draws `figure` as `<id>.svg` and `<id>.png`, its dataset being `<id>.csv`.
+    fn line(&mut self, id: &str, figure: LineFigure, title: &str) -> anyhow::Result<()> {
         let files = figure.write(self.out.join(id))?;
+        let csv = self.out.join(format!("{id}.csv"));
         self.figures.push(Figure { id: id.into(), title: title.into(), csv, png: files.png });
         Ok(())
     }
@@ -120,26 +127,9 @@ pub fn write_all(out: &Path, runs: &[Run]) -> anyhow::Result<Vec<Figure>> {
 fn fig3_to_6(w: &mut Writer<'_>, runs: &[Run]) -> anyhow::Result<()> {
     let peak_runs: Vec<&Run> =
         Specimen::ALL.iter().map(|&s| find(runs, Purpose::Peak(22.5), s)).collect();
-    let rows = |f: &dyn Fn(&HistoryPoint) -> Vec<Value>, loading_only: bool| {
-        peak_runs
-            .iter()
-            .flat_map(|r| {
-                r.history.points.iter().filter(move |p| !loading_only || p.stage == 0).map(
-                    move |p| {
-                        let mut row =
-                            vec![Value::from(r.specimen.name()), Value::from(branch(p.stage))];
-                        row.extend(f(p));
-                        row
-                    },
-                )
-            })
-            .collect::<Vec<_>>()
-    };
-    let labelled = |rest: &[(&'static str, bool)]| {
-        let mut c = vec![("specimen", true), ("stage", true)];
-        c.extend_from_slice(rest);
-        c
-    };
+    let all: Vec<RunPoint> =
+        peak_runs.iter().flat_map(|&r| r.history.points.iter().map(move |p| (r, p))).collect();
+    let loading: Vec<RunPoint> = all.iter().copied().filter(|(_, p)| p.stage == 0).collect();
 
     // Fig. 3: σ22 against G, loading and unloading.
     let title = "Fig. 3 — σ22 against G, loaded to 22.5 MPa and unloaded to S22 = 0";
@@ -150,11 +140,11 @@ fn fig3_to_6(w: &mut Writer<'_>, runs: &[Run]) -> anyhow::Result<()> {
             points(&r.history.points, |p| Some((p.g, p.sigma22_mpa))),
         ));
     }
-    let data = table(
-        &labelled(&[("G", false), ("sigma22_MPa", false)]),
-        rows(&|p| vec![p.g.into(), p.sigma22_mpa.into()], false),
-    )?;
-    w.line("fig3", LineFigure::single(panel), title, data)?;
+    let data = by_specimen_and_branch(&all)
+        .numbers("G", col(&all, |(_, p)| p.g))
+        .numbers("sigma22_MPa", col(&all, |(_, p)| p.sigma22_mpa));
+    w.csv(&["fig3"], &data)?;
+    w.line("fig3", LineFigure::single(panel), title)?;
 
     // Fig. 4: void ratio against log σ22 on loading.
     let title = "Fig. 4 — void ratio e against σ22 on loading";
@@ -165,11 +155,11 @@ fn fig3_to_6(w: &mut Writer<'_>, runs: &[Run]) -> anyhow::Result<()> {
             points(r.history.stage(0), |p| Some((p.sigma22_mpa, p.void_ratio))),
         ));
     }
-    let data = table(
-        &labelled(&[("sigma22_MPa", false), ("e", false)]),
-        rows(&|p| vec![p.sigma22_mpa.into(), p.void_ratio.into()], true),
-    )?;
-    w.line("fig4", LineFigure::single(panel), title, data)?;
+    let data = by_specimen_and_branch(&loading)
+        .numbers("sigma22_MPa", col(&loading, |(_, p)| p.sigma22_mpa))
+        .numbers("e", col(&loading, |(_, p)| p.void_ratio));
+    w.csv(&["fig4"], &data)?;
+    w.line("fig4", LineFigure::single(panel), title)?;
 
     // Fig. 5: the magnitude of the volumetric strain against log σ22 on loading.
     let title = "Fig. 5 — volumetric strain |G_V| against σ22 on loading";
@@ -181,11 +171,11 @@ fn fig3_to_6(w: &mut Writer<'_>, runs: &[Run]) -> anyhow::Result<()> {
             points(r.history.stage(0), |p| Some((p.sigma22_mpa, p.g_v.abs()))),
         ));
     }
-    let data = table(
-        &labelled(&[("sigma22_MPa", false), ("G_V", false)]),
-        rows(&|p| vec![p.sigma22_mpa.into(), p.g_v.into()], true),
-    )?;
-    w.line("fig5", LineFigure::single(panel), title, data)?;
+    let data = by_specimen_and_branch(&loading)
+        .numbers("sigma22_MPa", col(&loading, |(_, p)| p.sigma22_mpa))
+        .numbers("G_V", col(&loading, |(_, p)| p.g_v));
+    w.csv(&["fig5"], &data)?;
+    w.line("fig5", LineFigure::single(panel), title)?;
 
     // Fig. 6: K0 against σ22, loading solid, unloading dashed.
     let title = "Fig. 6 — K0 = σ11/σ22 against σ22 (unloading dashed)";
@@ -205,16 +195,16 @@ fn fig3_to_6(w: &mut Writer<'_>, runs: &[Run]) -> anyhow::Result<()> {
             panel.push(if stage == 0 { s } else { s.dashed() });
         }
     }
-    let data = table(
-        &labelled(&[("sigma22_MPa", false), ("K0", false)]),
-        rows(&|p| vec![p.sigma22_mpa.into(), p.k0.unwrap_or(f64::NAN).into()], false),
-    )?;
-    w.line("fig6", LineFigure::single(panel), title, data)?;
+    let data = by_specimen_and_branch(&all)
+        .numbers("sigma22_MPa", col(&all, |(_, p)| p.sigma22_mpa))
+        .numbers("K0", col(&all, |(_, p)| p.k0.unwrap_or(f64::NAN)));
+    w.csv(&["fig6"], &data)?;
+    w.line("fig6", LineFigure::single(panel), title)?;
     Ok(())
 }
 
 fn fig7_8(w: &mut Writer<'_>, runs: &[Run]) -> anyhow::Result<()> {
-    let mut rows7 = Vec::new();
+    let mut rows: Vec<(Specimen, f64, &HistoryPoint)> = Vec::new();
     let title7 = "Fig. 7 — σ22 against G, unloaded to S22 = 0 from four peaks";
     let title8 = "Fig. 8 — σ11 against σ22, the runs of Fig. 7";
     let mut fig7 = LineFigure::grid(title7, 1, 3).size(1500, 520);
@@ -242,37 +232,28 @@ fn fig7_8(w: &mut Writer<'_>, runs: &[Run]) -> anyhow::Result<()> {
                 name,
                 points(&r.history.points, |p| Some((p.sigma22_mpa, p.sigma11_mpa))),
             ));
-            for p in &r.history.points {
-                rows7.push(vec![
-                    Value::from(s.name()),
-                    Value::from(peak),
-                    Value::from(branch(p.stage)),
-                    p.g.into(),
-                    p.sigma11_mpa.into(),
-                    p.sigma22_mpa.into(),
-                ]);
-            }
+            rows.extend(r.history.points.iter().map(|p| (s, peak, p)));
         }
         fig7 = fig7.panel(p7);
         fig8 = fig8.panel(p8);
     }
-    let cols = [
-        ("specimen", true),
-        ("peak_MPa", false),
-        ("stage", true),
-        ("G", false),
-        ("sigma11_MPa", false),
-        ("sigma22_MPa", false),
-    ];
-    w.line("fig7", fig7, title7, table(&cols, rows7.clone())?)?;
-    w.line("fig8", fig8, title8, table(&cols, rows7)?)?;
+    // The columns in the order specimen, peak_MPa, stage, G, sigma11_MPa, sigma22_MPa.
+    let data = Table::new()
+        .labels("specimen", rows.iter().map(|(s, _, _)| s.name()))
+        .numbers("peak_MPa", col(&rows, |r| r.1))
+        .labels("stage", rows.iter().map(|(_, _, p)| branch(p.stage)))
+        .numbers("G", col(&rows, |(_, _, p)| p.g))
+        .numbers("sigma11_MPa", col(&rows, |(_, _, p)| p.sigma11_mpa))
+        .numbers("sigma22_MPa", col(&rows, |(_, _, p)| p.sigma22_mpa));
+    w.csv(&["fig7", "fig8"], &data)?;
+    w.line("fig7", fig7, title7)?;
+    w.line("fig8", fig8, title8)?;
     Ok(())
 }
 
 fn fig9_10(w: &mut Writer<'_>, runs: &[Run]) -> anyhow::Result<()> {
     let strain_runs: Vec<&Run> =
         Specimen::ALL.iter().map(|&s| find(runs, Purpose::Strain, s)).collect();
-    let mut rows = Vec::new();
     let title_a = "Fig. 9a — −S22 against G, loaded to G = 0.1";
     let title_b = "Fig. 9b — −S22/(k_c L²) against G: one curve";
     let title10 = "Fig. 10 — −S11 against −S22, the runs of Fig. 9";
@@ -296,29 +277,28 @@ fn fig9_10(w: &mut Writer<'_>, runs: &[Run]) -> anyhow::Result<()> {
             name,
             points(&r.history.points, |q| Some((-q.stress.yy, -q.stress.xx))),
         ));
-        for q in &r.history.points {
-            rows.push(vec![
-                Value::from(r.specimen.name()),
-                Value::from(if q.stage < 2 { "loading" } else { "unloading" }),
-                q.g.into(),
-                q.stress.xx.into(),
-                q.stress.yy.into(),
-                (q.stress.yy / norm).into(),
-            ]);
-        }
     }
-    let cols = [
-        ("specimen", true),
-        ("stage", true),
-        ("G", false),
-        ("S11_N_per_m", false),
-        ("S22_N_per_m", false),
-        ("S22_over_kc_L2", false),
-    ];
-    w.line("fig9a", LineFigure::single(a), title_a, table(&cols, rows.clone())?)?;
+    let rows: Vec<RunPoint> =
+        strain_runs.iter().flat_map(|&r| r.history.points.iter().map(move |p| (r, p))).collect();
+    let norm = |r: &Run| {
+        let p = r.specimen.params();
+        p.k_c * p.l * p.l
+    };
+    let data = Table::new()
+        .labels("specimen", rows.iter().map(|(r, _)| r.specimen.name()))
+        .labels(
+            "stage",
+            rows.iter().map(|(_, q)| if q.stage < 2 { "loading" } else { "unloading" }),
+        )
+        .numbers("G", col(&rows, |(_, q)| q.g))
+        .numbers("S11_N_per_m", col(&rows, |(_, q)| q.stress.xx))
+        .numbers("S22_N_per_m", col(&rows, |(_, q)| q.stress.yy))
+        .numbers("S22_over_kc_L2", col(&rows, |(r, q)| q.stress.yy / norm(r)));
+    w.csv(&["fig9a", "fig9b", "fig10"], &data)?;
+    w.line("fig9a", LineFigure::single(a), title_a)?;
     // Points of Fig. 9b are dense; thin them for the markers so the line underneath shows.
-    w.line("fig9b", LineFigure::single(thin_markers(b)), title_b, table(&cols, rows.clone())?)?;
-    w.line("fig10", LineFigure::single(c), title10, table(&cols, rows)?)?;
+    w.line("fig9b", LineFigure::single(thin_markers(b)), title_b)?;
+    w.line("fig10", LineFigure::single(c), title10)?;
     Ok(())
 }
 
@@ -336,22 +316,20 @@ fn fig11(w: &mut Writer<'_>, run: &Run, suffix: &str, note: &str) -> anyhow::Res
     let id = format!("fig11{suffix}");
     let title = format!("Fig. 11 — −S22 against G, two cycles, {note}");
     let mut panel = LinePanel::new(&title, Axis::linear("G (–)"), Axis::linear("−S22 (N/m)"));
-    let mut rows = Vec::new();
+    let mut rows: Vec<(&'static str, &HistoryPoint)> = Vec::new();
     for (k, name) in CYCLE_STAGES.iter().enumerate() {
         let pts = points(run.history.stage(k), |p| Some((p.g, -p.stress.yy)));
         let s = Series::new(*name, pts);
         panel.push(if k % 2 == 1 { s.dashed() } else { s });
-        for p in run.history.stage(k) {
-            rows.push(vec![
-                Value::from(*name),
-                p.g.into(),
-                p.stress.yy.into(),
-                p.sigma22_mpa.into(),
-            ]);
-        }
+        rows.extend(run.history.stage(k).iter().map(|p| (*name, p)));
     }
-    let cols = [("stage", true), ("G", false), ("S22_N_per_m", false), ("sigma22_MPa", false)];
-    w.line(&id, LineFigure::single(panel), &title, table(&cols, rows)?)
+    let data = Table::new()
+        .labels("stage", rows.iter().map(|(name, _)| *name))
+        .numbers("G", col(&rows, |(_, p)| p.g))
+        .numbers("S22_N_per_m", col(&rows, |(_, p)| p.stress.yy))
+        .numbers("sigma22_MPa", col(&rows, |(_, p)| p.sigma22_mpa));
+    w.csv(&[&id], &data)?;
+    w.line(&id, LineFigure::single(panel), &title)
 }
 
 /// The per-direction fields of Figs. 12–16: name, unit, file id and value.
@@ -388,7 +366,9 @@ fn polar_figure(
             // Each panel on its own (labelled) scale, as the paper draws them: on a common
             // scale the early windows are dots.
             .radial_scale(RadialScale::PerPanel);
-        let mut rows = Vec::new();
+        // The table's columns, filled a direction at a time.
+        let (mut stages, mut los, mut his) = (Vec::new(), Vec::new(), Vec::new());
+        let (mut gs, mut thetas, mut values) = (Vec::new(), Vec::new(), Vec::new());
         for (k, stage) in CYCLE_STAGES.iter().enumerate() {
             let snaps: Vec<&PolarSnapshot> = run.polar.iter().filter(|s| s.stage == k).collect();
             for &(lo, hi) in &WINDOWS {
@@ -413,14 +393,12 @@ fn polar_figure(
                     let curve: Vec<(f64, f64)> =
                         snap.rows.iter().map(|r| (r.theta, value(r))).collect();
                     for &(theta, v) in &curve {
-                        rows.push(vec![
-                            Value::from(*stage),
-                            lo.into(),
-                            hi.into(),
-                            snap.g.into(),
-                            theta.to_degrees().into(),
-                            v.into(),
-                        ]);
+                        stages.push(*stage);
+                        los.push(lo);
+                        his.push(hi);
+                        gs.push(snap.g);
+                        thetas.push(theta.to_degrees());
+                        values.push(v);
                     }
                     if !all_zero {
                         panel = panel.curve(curve);
@@ -436,16 +414,15 @@ fn polar_figure(
             "fig15" => "lambda_c_m",
             _ => "lambda_t_m",
         };
-        let cols = [
-            ("stage", true),
-            ("window_lo_G", false),
-            ("window_hi_G", false),
-            ("G", false),
-            ("theta_deg", false),
-            (value_col, false),
-        ];
+        let data = Table::new()
+            .labels("stage", stages)
+            .numbers("window_lo_G", los)
+            .numbers("window_hi_G", his)
+            .numbers("G", gs)
+            .numbers("theta_deg", thetas)
+            .numbers(value_col, values);
         let csv = w.out.join(format!("{id}.csv"));
-        table(&cols, rows)?.write_csv(&csv)?;
+        data.write_csv(&csv)?;
         let files = polar.write(w.out.join(&id))?;
         w.figures.push(Figure { id, title, csv, png: files.png });
     }
