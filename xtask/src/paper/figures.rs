@@ -3,15 +3,16 @@
 
 use std::path::{Path, PathBuf};
 
-use rayon::prelude::*;
-
 use anyhow::Context;
 use gma_law::Specimen;
-use gma_report::{Axis, LineFigure, LinePanel, PolarGrid, PolarPanel, RadialScale, Series, Table};
+use gma_report::{
+    Axis, FigureFiles, LineFigure, LinePanel, PolarGrid, PolarPanel, RadialScale, Series, Table,
+};
 use gma_scene::{PolarRow, PolarSnapshot};
 use gma_solver::{HistoryPoint, Stop};
 
 use super::runs::{LEVELS_PER_WINDOW, PEAKS_MPA, Purpose, Run, WINDOWS, find};
+use super::schedule::Queue;
 
 /// A written figure: its id, title and files.
 #[derive(Debug, Clone)]
@@ -62,69 +63,135 @@ fn points(h: &[HistoryPoint], f: impl Fn(&HistoryPoint) -> Option<(f64, f64)>) -
     h.iter().filter_map(f).collect()
 }
 
-struct Writer<'a> {
-    out: &'a Path,
+/// Where a figure group puts its files: each file (a dataset, or a figure's SVG and PNG) is a
+/// task of the queue whose priority is its estimated cost in µs, so that the longest start
+/// first and the last to finish are short.
+pub struct Writer<'q, 's> {
+    out: &'s Path,
+    queue: &'q Queue<'s>,
     figures: Vec<Figure>,
 }
 
-impl Writer<'_> {
-    /// Writes `data` as `<id>.csv` for each of `ids`: a dataset that several figures share
-    /// is formatted once and the file copied.
-    fn csv(&self, ids: &[&str], data: &Table) -> anyhow::Result<()> {
-        let path = |id: &str| self.out.join(format!("{id}.csv"));
-        let first = path(ids[0]);
-        data.write_csv(&first)?;
-        for id in &ids[1..] {
-            let to = path(id);
-            std::fs::copy(&first, &to)
-                .with_context(|| format!("copying {} to {}", first.display(), to.display()))?;
-        }
-        Ok(())
+impl<'q, 's> Writer<'q, 's> {
+    /// A writer into `out`, queueing its files on `queue`.
+    pub fn new(out: &'s Path, queue: &'q Queue<'s>) -> Self {
+        Self { out, queue, figures: Vec::new() }
     }
 
-    /// Draws `figure` as `<id>.svg` and `<id>.png`, its dataset being `<id>.csv`.
-    fn line(&mut self, id: &str, figure: LineFigure, title: &str) -> anyhow::Result<()> {
-        let files = figure.write(self.out.join(id))?;
+    /// The figures queued, in the order queued.
+    pub fn into_figures(self) -> Vec<Figure> {
+        self.figures
+    }
+
+    /// Queues `data` as `<id>.csv` for each of `ids` (a dataset that several figures share is
+    /// formatted once and the file copied); returns its number of rows.
+    fn csv(&self, ids: &[&str], data: Table) -> anyhow::Result<usize> {
+        let rows = data.n_rows()?;
+        let paths: Vec<PathBuf> = ids.iter().map(|id| self.out.join(format!("{id}.csv"))).collect();
+        // About 0.2 µs a row of six columns.
+        self.queue.push(rows as u64 / 5, format!("{}.csv", ids.join(", ")), move |_| {
+            data.write_csv(&paths[0])?;
+            for to in &paths[1..] {
+                std::fs::copy(&paths[0], to).with_context(|| {
+                    format!("copying {} to {}", paths[0].display(), to.display())
+                })?;
+            }
+            Ok(())
+        });
+        Ok(rows)
+    }
+
+    /// Lists the figure `id` (its dataset `<id>.csv`) and returns the stem of its drawings.
+    fn figure(&mut self, id: &str, title: &str) -> PathBuf {
+        let stem = self.out.join(id);
+        let png = FigureFiles::from_stem(&stem).png;
         let csv = self.out.join(format!("{id}.csv"));
-        self.figures.push(Figure { id: id.into(), title: title.into(), csv, png: files.png });
-        Ok(())
+        self.figures.push(Figure { id: id.into(), title: title.into(), csv, png });
+        stem
+    }
+
+    /// Queues `figure` as `<id>.svg` and `<id>.png`; `points` (about the rows of its dataset)
+    /// estimates its cost.
+    fn line(&mut self, id: &str, figure: LineFigure, title: &str, points: usize) {
+        let stem = self.figure(id, title);
+        let cost = 6_000 + points as u64 * 3 / 5;
+        self.queue.push(cost, format!("{id}.svg, png"), move |_| {
+            figure.write(stem)?;
+            Ok(())
+        });
+    }
+
+    /// Queues `figure` as `<id>.svg` and `<id>.png`, as [`Writer::line`].
+    fn polar(&mut self, id: &str, figure: PolarGrid, title: &str, points: usize) {
+        let stem = self.figure(id, title);
+        let cost = 6_000 + points as u64 * 3 / 5;
+        self.queue.push(cost, format!("{id}.svg, png"), move |_| {
+            figure.write(stem)?;
+            Ok(())
+        });
     }
 }
 
-/// Writes every figure into `out` and returns them in the paper's order.
-/// A group of figures drawn by one task.
-type Group<'r> = Box<dyn Fn(&mut Writer<'_>) -> anyhow::Result<()> + Send + Sync + 'r>;
+/// The figures drawn from one set of runs: which runs, and how they are drawn.
+pub struct Group {
+    /// Named in `--timings`.
+    pub name: String,
+    /// The runs it draws (by purpose and specimen), in the order handed to `draw`.
+    pub needs: Vec<(Purpose, Specimen)>,
+    /// Builds the figures' series and tables from those runs and queues their files.
+    #[allow(clippy::type_complexity)]
+    pub draw: Box<dyn Fn(&mut Writer<'_, '_>, &[&Run]) -> anyhow::Result<()> + Send + Sync>,
+}
 
-/// Draws every figure, the independent groups in parallel on rayon's pool; the list comes
-/// back in the paper's order whatever the schedule.
-pub fn write_all(out: &Path, runs: &[Run]) -> anyhow::Result<Vec<Figure>> {
-    let mut groups: Vec<Group<'_>> = vec![
-        Box::new(|w| fig3_to_6(w, runs)),
-        Box::new(|w| fig7_8(w, runs)),
-        Box::new(|w| fig9_10(w, runs)),
+/// The Toyoura two-cycle run stopping its unloadings at `stop`.
+fn two_cycles<'a>(runs: &'a [&Run], stop: Stop) -> &'a Run {
+    find(runs, Purpose::TwoCycles(stop), Specimen::Toyoura)
+}
+
+/// Every group of figures, in the paper's order.
+pub fn groups() -> Vec<Group> {
+    let all = |purpose: Purpose| Specimen::ALL.iter().map(move |&s| (purpose, s));
+    let mut groups = vec![
+        Group {
+            name: "fig3-6".into(),
+            needs: all(Purpose::Peak(22.5)).collect(),
+            draw: Box::new(fig3_to_6),
+        },
+        Group {
+            name: "fig7-8".into(),
+            needs: PEAKS_MPA.iter().flat_map(|&p| all(Purpose::Peak(p))).collect(),
+            draw: Box::new(fig7_8),
+        },
+        Group {
+            name: "fig9-10".into(),
+            needs: all(Purpose::Strain).collect(),
+            draw: Box::new(fig9_10),
+        },
     ];
     for (suffix, stop, note) in [
         ("", Stop::S22Zero, "unloaded to S22 = 0 exactly"),
         ("_1pct", Stop::StartFraction(0.01), "unloaded to 1 % of each peak"),
     ] {
-        let run = find(runs, Purpose::TwoCycles(stop), Specimen::Toyoura);
-        groups.push(Box::new(move |w| fig11(w, run, suffix, note)));
+        let needs = vec![(Purpose::TwoCycles(stop), Specimen::Toyoura)];
+        groups.push(Group {
+            name: format!("fig11{suffix}"),
+            needs: needs.clone(),
+            draw: Box::new(move |w, runs| fig11(w, two_cycles(runs, stop), suffix, note)),
+        });
         for field in FIELDS {
-            groups.push(Box::new(move |w| polar_figure(w, run, suffix, note, field)));
+            groups.push(Group {
+                name: format!("{}{suffix}", field.2),
+                needs: needs.clone(),
+                draw: Box::new(move |w, runs| {
+                    polar_figure(w, two_cycles(runs, stop), suffix, note, field)
+                }),
+            });
         }
     }
-    let parts = groups
-        .par_iter()
-        .map(|group| {
-            let mut w = Writer { out, figures: Vec::new() };
-            group(&mut w)?;
-            Ok(w.figures)
-        })
-        .collect::<anyhow::Result<Vec<_>>>()?;
-    Ok(parts.concat())
+    groups
 }
 
-fn fig3_to_6(w: &mut Writer<'_>, runs: &[Run]) -> anyhow::Result<()> {
+fn fig3_to_6(w: &mut Writer<'_, '_>, runs: &[&Run]) -> anyhow::Result<()> {
     let peak_runs: Vec<&Run> =
         Specimen::ALL.iter().map(|&s| find(runs, Purpose::Peak(22.5), s)).collect();
     let all: Vec<RunPoint> =
@@ -143,8 +210,8 @@ fn fig3_to_6(w: &mut Writer<'_>, runs: &[Run]) -> anyhow::Result<()> {
     let data = by_specimen_and_branch(&all)
         .numbers("G", col(&all, |(_, p)| p.g))
         .numbers("sigma22_MPa", col(&all, |(_, p)| p.sigma22_mpa));
-    w.csv(&["fig3"], &data)?;
-    w.line("fig3", LineFigure::single(panel), title)?;
+    let rows = w.csv(&["fig3"], data)?;
+    w.line("fig3", LineFigure::single(panel), title, rows);
 
     // Fig. 4: void ratio against log σ22 on loading.
     let title = "Fig. 4 — void ratio e against σ22 on loading";
@@ -158,8 +225,8 @@ fn fig3_to_6(w: &mut Writer<'_>, runs: &[Run]) -> anyhow::Result<()> {
     let data = by_specimen_and_branch(&loading)
         .numbers("sigma22_MPa", col(&loading, |(_, p)| p.sigma22_mpa))
         .numbers("e", col(&loading, |(_, p)| p.void_ratio));
-    w.csv(&["fig4"], &data)?;
-    w.line("fig4", LineFigure::single(panel), title)?;
+    let rows = w.csv(&["fig4"], data)?;
+    w.line("fig4", LineFigure::single(panel), title, rows);
 
     // Fig. 5: the magnitude of the volumetric strain against log σ22 on loading.
     let title = "Fig. 5 — volumetric strain |G_V| against σ22 on loading";
@@ -174,8 +241,8 @@ fn fig3_to_6(w: &mut Writer<'_>, runs: &[Run]) -> anyhow::Result<()> {
     let data = by_specimen_and_branch(&loading)
         .numbers("sigma22_MPa", col(&loading, |(_, p)| p.sigma22_mpa))
         .numbers("G_V", col(&loading, |(_, p)| p.g_v));
-    w.csv(&["fig5"], &data)?;
-    w.line("fig5", LineFigure::single(panel), title)?;
+    let rows = w.csv(&["fig5"], data)?;
+    w.line("fig5", LineFigure::single(panel), title, rows);
 
     // Fig. 6: K0 against σ22, loading solid, unloading dashed.
     let title = "Fig. 6 — K0 = σ11/σ22 against σ22 (unloading dashed)";
@@ -198,12 +265,12 @@ fn fig3_to_6(w: &mut Writer<'_>, runs: &[Run]) -> anyhow::Result<()> {
     let data = by_specimen_and_branch(&all)
         .numbers("sigma22_MPa", col(&all, |(_, p)| p.sigma22_mpa))
         .numbers("K0", col(&all, |(_, p)| p.k0.unwrap_or(f64::NAN)));
-    w.csv(&["fig6"], &data)?;
-    w.line("fig6", LineFigure::single(panel), title)?;
+    let rows = w.csv(&["fig6"], data)?;
+    w.line("fig6", LineFigure::single(panel), title, rows);
     Ok(())
 }
 
-fn fig7_8(w: &mut Writer<'_>, runs: &[Run]) -> anyhow::Result<()> {
+fn fig7_8(w: &mut Writer<'_, '_>, runs: &[&Run]) -> anyhow::Result<()> {
     let mut rows: Vec<(Specimen, f64, &HistoryPoint)> = Vec::new();
     let title7 = "Fig. 7 — σ22 against G, unloaded to S22 = 0 from four peaks";
     let title8 = "Fig. 8 — σ11 against σ22, the runs of Fig. 7";
@@ -245,13 +312,13 @@ fn fig7_8(w: &mut Writer<'_>, runs: &[Run]) -> anyhow::Result<()> {
         .numbers("G", col(&rows, |(_, _, p)| p.g))
         .numbers("sigma11_MPa", col(&rows, |(_, _, p)| p.sigma11_mpa))
         .numbers("sigma22_MPa", col(&rows, |(_, _, p)| p.sigma22_mpa));
-    w.csv(&["fig7", "fig8"], &data)?;
-    w.line("fig7", fig7, title7)?;
-    w.line("fig8", fig8, title8)?;
+    let rows = w.csv(&["fig7", "fig8"], data)?;
+    w.line("fig7", fig7, title7, rows);
+    w.line("fig8", fig8, title8, rows);
     Ok(())
 }
 
-fn fig9_10(w: &mut Writer<'_>, runs: &[Run]) -> anyhow::Result<()> {
+fn fig9_10(w: &mut Writer<'_, '_>, runs: &[&Run]) -> anyhow::Result<()> {
     let strain_runs: Vec<&Run> =
         Specimen::ALL.iter().map(|&s| find(runs, Purpose::Strain, s)).collect();
     let title_a = "Fig. 9a — −S22 against G, loaded to G = 0.1";
@@ -294,11 +361,11 @@ fn fig9_10(w: &mut Writer<'_>, runs: &[Run]) -> anyhow::Result<()> {
         .numbers("S11_N_per_m", col(&rows, |(_, q)| q.stress.xx))
         .numbers("S22_N_per_m", col(&rows, |(_, q)| q.stress.yy))
         .numbers("S22_over_kc_L2", col(&rows, |(r, q)| q.stress.yy / norm(r)));
-    w.csv(&["fig9a", "fig9b", "fig10"], &data)?;
-    w.line("fig9a", LineFigure::single(a), title_a)?;
+    let rows = w.csv(&["fig9a", "fig9b", "fig10"], data)?;
+    w.line("fig9a", LineFigure::single(a), title_a, rows);
     // Points of Fig. 9b are dense; thin them for the markers so the line underneath shows.
-    w.line("fig9b", LineFigure::single(thin_markers(b)), title_b)?;
-    w.line("fig10", LineFigure::single(c), title10)?;
+    w.line("fig9b", LineFigure::single(thin_markers(b)), title_b, rows);
+    w.line("fig10", LineFigure::single(c), title10, rows);
     Ok(())
 }
 
@@ -312,7 +379,7 @@ fn thin_markers(mut panel: LinePanel) -> LinePanel {
     panel
 }
 
-fn fig11(w: &mut Writer<'_>, run: &Run, suffix: &str, note: &str) -> anyhow::Result<()> {
+fn fig11(w: &mut Writer<'_, '_>, run: &Run, suffix: &str, note: &str) -> anyhow::Result<()> {
     let id = format!("fig11{suffix}");
     let title = format!("Fig. 11 — −S22 against G, two cycles, {note}");
     let mut panel = LinePanel::new(&title, Axis::linear("G (–)"), Axis::linear("−S22 (N/m)"));
@@ -328,8 +395,9 @@ fn fig11(w: &mut Writer<'_>, run: &Run, suffix: &str, note: &str) -> anyhow::Res
         .numbers("G", col(&rows, |(_, p)| p.g))
         .numbers("S22_N_per_m", col(&rows, |(_, p)| p.stress.yy))
         .numbers("sigma22_MPa", col(&rows, |(_, p)| p.sigma22_mpa));
-    w.csv(&[&id], &data)?;
-    w.line(&id, LineFigure::single(panel), &title)
+    let rows = w.csv(&[&id], data)?;
+    w.line(&id, LineFigure::single(panel), &title, rows);
+    Ok(())
 }
 
 /// The per-direction fields of Figs. 12–16: name, unit, file id and value.
@@ -348,7 +416,7 @@ fn in_window(g: f64, (lo, hi): (f64, f64)) -> bool {
 }
 
 fn polar_figure(
-    w: &mut Writer<'_>,
+    w: &mut Writer<'_, '_>,
     run: &Run,
     suffix: &str,
     note: &str,
@@ -421,10 +489,8 @@ fn polar_figure(
             .numbers("G", gs)
             .numbers("theta_deg", thetas)
             .numbers(value_col, values);
-        let csv = w.out.join(format!("{id}.csv"));
-        data.write_csv(&csv)?;
-        let files = polar.write(w.out.join(&id))?;
-        w.figures.push(Figure { id, title, csv, png: files.png });
+        let rows = w.csv(&[&id], data)?;
+        w.polar(&id, polar, &title, rows);
     }
     Ok(())
 }

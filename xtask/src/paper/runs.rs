@@ -1,8 +1,8 @@
 //! The simulations behind the paper's figures (`docs/model.md` §8): the scene files of
-//! `fixtures/scenes/`, run in parallel over the independent runs.
+//! `fixtures/scenes/`, each run on its own.
 
+use std::borrow::Borrow;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
 
 use anyhow::{Context, bail};
@@ -10,7 +10,6 @@ use gma_homogenizer::OrientationGrid;
 use gma_law::{EffectFlags, Specimen};
 use gma_scene::{PolarSnapshot, Scene};
 use gma_solver::{History, MixedStage, StageKind, Stop};
-use rayon::prelude::*;
 
 /// The peaks of Figs. 7–8 (MPa).
 pub const PEAKS_MPA: [f64; 4] = [5.0, 10.0, 15.0, 22.5];
@@ -80,16 +79,30 @@ pub struct Run {
 }
 
 /// A paper scene: its file, what it is for, and the scene itself.
-struct PaperScene {
-    path: PathBuf,
-    purpose: Purpose,
-    specimen: Specimen,
-    scene: Scene,
+pub struct PaperScene {
+    /// The scene file.
+    pub path: PathBuf,
+    /// What its run is for.
+    pub purpose: Purpose,
+    /// The specimen.
+    pub specimen: Specimen,
+    /// The scene.
+    pub scene: Scene,
+    /// Its grid.
+    pub grid: OrientationGrid,
+}
+
+impl PaperScene {
+    /// The scene file's name, for progress lines.
+    pub fn file_name(&self) -> String {
+        self.path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default()
+    }
 }
 
 /// Reads the paper's scenes from `dir`: every full-model oedometric scene of a preset whose
-/// stages are one of the paper's protocols. The protocols live there and nowhere else.
-fn read_scenes(dir: &Path) -> anyhow::Result<Vec<PaperScene>> {
+/// stages are one of the paper's protocols. The protocols live there and nowhere else. Every
+/// figure needs its scenes, on one grid: a missing one is an error here, before any run.
+pub fn read_scenes(dir: &Path) -> anyhow::Result<Vec<PaperScene>> {
     let mut scenes = Vec::new();
     let mut paths: Vec<PathBuf> = std::fs::read_dir(dir)
         .with_context(|| format!("reading the paper's scenes in {}", dir.display()))?
@@ -105,20 +118,45 @@ fn read_scenes(dir: &Path) -> anyhow::Result<Vec<PaperScene>> {
         let (Some(purpose), Some(specimen)) = (Purpose::of_scene(&scene), scene.preset) else {
             continue;
         };
-        scenes.push(PaperScene { path, purpose, specimen, scene });
+        let grid = scene.grid()?;
+        scenes.push(PaperScene { path, purpose, specimen, scene, grid });
+    }
+    let has = |purpose, s| scenes.iter().any(|p| p.purpose == purpose && p.specimen == s);
+    for s in Specimen::ALL {
+        for purpose in
+            std::iter::once(Purpose::Strain).chain(PEAKS_MPA.iter().map(|&p| Purpose::Peak(p)))
+        {
+            if !has(purpose, s) {
+                bail!("{}: no scene for {purpose:?} of {}", dir.display(), s.name());
+            }
+        }
+    }
+    for stop in [Stop::S22Zero, Stop::StartFraction(0.01)] {
+        if !has(Purpose::TwoCycles(stop), Specimen::Toyoura) {
+            bail!("{}: no two-cycle scene of toyoura stopping at {stop}", dir.display());
+        }
+    }
+    let n_theta = scenes[0].grid.n_theta();
+    if let Some(p) = scenes.iter().find(|p| p.grid.n_theta() != n_theta) {
+        bail!(
+            "the paper's scenes use one grid: {} has N_theta = {}, {} has {n_theta}",
+            p.path.display(),
+            p.grid.n_theta(),
+            scenes[0].path.display()
+        );
     }
     Ok(scenes)
 }
 
 /// Runs a scene through the scene runner, the one run path of `gma run`.
-fn run_one(ps: &PaperScene) -> anyhow::Result<Run> {
+pub fn run_one(ps: &PaperScene) -> anyhow::Result<Run> {
     let start = Instant::now();
     let out = gma_scene::run(&ps.scene, &mut |_| {})
         .map_err(|e| anyhow::anyhow!("{}: {e}", ps.path.display()))?;
     Ok(Run {
         purpose: ps.purpose,
         specimen: ps.specimen,
-        grid: ps.scene.grid()?,
+        grid: ps.grid.clone(),
         history: History {
             points: out.points,
             stage_ends: out.stage_ends,
@@ -131,51 +169,14 @@ fn run_one(ps: &PaperScene) -> anyhow::Result<Run> {
     })
 }
 
-/// Every run of the paper's scenes in `dir`, in file order, with a progress line per run on
-/// stderr. The runs are independent and run in parallel.
-pub fn run_all(dir: &Path) -> anyhow::Result<Vec<Run>> {
-    let scenes = read_scenes(dir)?;
-    let total = scenes.len();
-    let done = AtomicUsize::new(0);
-    let runs: Vec<Run> = scenes
-        .par_iter()
-        .map(|ps| {
-            let run = run_one(ps)?;
-            let k = done.fetch_add(1, Ordering::Relaxed) + 1;
-            eprintln!(
-                "[{k:2}/{total}] {:<40} {:6} steps {:7.3} s",
-                ps.path.file_name().map(|n| n.to_string_lossy()).unwrap_or_default(),
-                run.steps,
-                run.seconds
-            );
-            Ok(run)
-        })
-        .collect::<anyhow::Result<_>>()?;
-    // Every figure needs its runs: fail here, naming the missing file, rather than in a figure.
-    for s in Specimen::ALL {
-        for purpose in
-            std::iter::once(Purpose::Strain).chain(PEAKS_MPA.iter().map(|&p| Purpose::Peak(p)))
-        {
-            if !runs.iter().any(|r| r.purpose == purpose && r.specimen == s) {
-                bail!("{}: no scene for {purpose:?} of {}", dir.display(), s.name());
-            }
-        }
-    }
-    for stop in [Stop::S22Zero, Stop::StartFraction(0.01)] {
-        if !runs.iter().any(|r| r.purpose == Purpose::TwoCycles(stop)) {
-            bail!("{}: no two-cycle scene stopping at {stop}", dir.display());
-        }
-    }
-    Ok(runs)
-}
-
 /// The run of `purpose` for `specimen`.
 ///
 /// # Panics
 /// If there is no such run (a programming error of the figure code).
 #[track_caller]
-pub fn find(runs: &[Run], purpose: Purpose, specimen: Specimen) -> &Run {
+pub fn find<R: Borrow<Run>>(runs: &[R], purpose: Purpose, specimen: Specimen) -> &Run {
     runs.iter()
+        .map(Borrow::borrow)
         .find(|r| r.purpose == purpose && r.specimen == specimen)
         .unwrap_or_else(|| panic!("no run {purpose:?} for {}", specimen.name()))
 }
