@@ -18,6 +18,7 @@ mod error;
 mod files;
 mod line;
 mod polar;
+mod raster;
 mod render;
 mod report;
 mod style;

@@ -8,6 +8,7 @@ use plotters::prelude::*;
 
 use crate::error::{ReportError, Result};
 use crate::files::{FigureFiles, create_parent};
+use crate::raster::Raster;
 use crate::style::{FONT_FAMILY, ensure_font};
 
 /// A validated figure, ready to be drawn on any plotters backend.
@@ -89,7 +90,7 @@ pub(crate) fn write_both(drawing: &impl Drawing, files: &FigureFiles) -> Result<
     std::fs::write(&files.svg, text).map_err(|e| ReportError::io(&files.svg, e))?;
     let plot_err = |message| ReportError::Plot { path: files.png.clone(), message };
     create_parent(&files.png)?;
-    let root = BitMapBackend::new(&files.png, drawing.size()).into_drawing_area();
+    let root = Raster(BitMapBackend::new(&files.png, drawing.size())).into_drawing_area();
     root.fill(&WHITE).map_err(|e| plot_err(msg(e)))?;
     drawing.draw(&root).map_err(plot_err)?;
     // The bitmap backend encodes and saves the file on `present`.
