@@ -1,16 +1,27 @@
-//! The PNG backend: plotters' `BitMapBackend` with its polygon fill, through which every line
-//! wider than a pixel is drawn, rewritten without the work that changes no pixel. plotters'
-//! scanline fill allocates a vector per scanline and sorts the edges that cross it by a
-//! position it recomputes, with a division, at every comparison; most of the time of a PNG of
-//! many curves went there. This one keeps the crossing edges in place and sorts them by their
-//! position computed once per scanline, and makes the same calls on the bitmap in the same
-//! order, so the pixels are plotters' (tested against plotters on seeded polygons).
+//! The PNG backend: plotters' `BitMapBackend` with two of plotters' default routines rewritten
+//! without the work that changes no pixel, making the same calls on the bitmap in the same
+//! order, so that the pixels are plotters' (tested against plotters).
+//!
+//! - The polygon fill, through which every line wider than a pixel is drawn: plotters' scanline
+//!   fill allocates a vector per scanline and sorts the edges that cross it by a position it
+//!   recomputes, with a division, at every comparison; this one keeps the crossing edges in
+//!   place and sorts them by their position computed once per scanline.
+//! - Text: plotters rasterises every glyph of every label from its outline each time; here the
+//!   pixels of a label (its text, font, size and colour) are rasterised once per process and
+//!   then placed, anchored and rotated as plotters does.
+
+use std::collections::HashMap;
+use std::sync::{Arc, Mutex, OnceLock, PoisonError};
 
 use plotters::prelude::*;
-use plotters_backend::{BackendColor, BackendCoord, BackendStyle, DrawingErrorKind};
+use plotters::style::text_anchor::{HPos, VPos};
+use plotters_backend::{
+    BackendColor, BackendCoord, BackendStyle, BackendTextStyle, DrawingErrorKind,
+};
 
 /// A `BitMapBackend` whose `fill_polygon` (and so `draw_path` of strokes wider than a pixel)
-/// is [`fill_polygon`]; everything else is the bitmap's own.
+/// is [`fill_polygon`] and whose `draw_text` reuses the pixels of labels drawn before;
+/// everything else is the bitmap's own.
 pub(crate) struct Raster<'a>(pub(crate) BitMapBackend<'a>);
 
 type Error<'a> = DrawingErrorKind<<BitMapBackend<'a> as DrawingBackend>::ErrorType>;
@@ -70,6 +81,76 @@ impl<'a> DrawingBackend for Raster<'a> {
     ) -> Result<(), Error<'a>> {
         self.0.blit_bitmap(pos, size, src)
     }
+
+    /// plotters' `draw_text`, with the label's pixels from [`label_pixels`].
+    fn draw_text<S: BackendTextStyle>(
+        &mut self,
+        text: &str,
+        style: &S,
+        pos: BackendCoord,
+    ) -> Result<(), Error<'a>> {
+        if style.color().alpha == 0.0 {
+            return Ok(());
+        }
+        let font_error = |e| DrawingErrorKind::FontError(Box::new(e));
+        let ((min_x, min_y), (max_x, max_y)) = style.layout_box(text).map_err(font_error)?;
+        let (width, height) = (max_x - min_x, max_y - min_y);
+        let dx = match style.anchor().h_pos {
+            HPos::Left => 0,
+            HPos::Right => -width,
+            HPos::Center => -width / 2,
+        };
+        let dy = match style.anchor().v_pos {
+            VPos::Top => 0,
+            VPos::Center => -height / 2,
+            VPos::Bottom => -height,
+        };
+        let trans = style.transform();
+        let (w, h) = self.get_size();
+        for &(x, y, color) in label_pixels(text, style).map_err(font_error)?.iter() {
+            let (x, y) = trans.transform(x + dx - min_x, y + dy - min_y);
+            let (x, y) = (pos.0 + x, pos.1 + y);
+            if x >= 0 && x < w as i32 && y >= 0 && y < h as i32 {
+                self.0.draw_pixel((x, y), color)?;
+            }
+        }
+        Ok(())
+    }
+}
+
+/// The pixels of a label as plotters' text style draws it at (0, 0): position and colour
+/// (the style's, with the glyph's coverage as opacity).
+type LabelPixels = Arc<Vec<(i32, i32, BackendColor)>>;
+
+/// What decides a label's pixels: text, font family and style, size and colour (bits).
+type LabelKey = (String, String, String, u64, (u8, u8, u8), u64);
+
+/// The pixels of `text` in `style`, rasterised by plotters the first time they are asked for.
+fn label_pixels<S: BackendTextStyle>(text: &str, style: &S) -> Result<LabelPixels, S::FontError> {
+    static LABELS: OnceLock<Mutex<HashMap<LabelKey, LabelPixels>>> = OnceLock::new();
+    let color = style.color();
+    let key: LabelKey = (
+        text.to_owned(),
+        style.family().as_str().to_owned(),
+        style.style().as_str().to_owned(),
+        style.size().to_bits(),
+        color.rgb,
+        color.alpha.to_bits(),
+    );
+    let labels = LABELS.get_or_init(Mutex::default);
+    if let Some(pixels) = labels.lock().unwrap_or_else(PoisonError::into_inner).get(&key) {
+        return Ok(Arc::clone(pixels));
+    }
+    let mut pixels = Vec::new();
+    style
+        .draw(text, (0, 0), |x, y, c| {
+            pixels.push((x, y, c));
+            Ok::<(), ()>(())
+        })?
+        .ok();
+    let pixels = Arc::new(pixels);
+    labels.lock().unwrap_or_else(PoisonError::into_inner).insert(key, Arc::clone(&pixels));
+    Ok(pixels)
 }
 
 /// An edge crossing the scanlines, in sweep coordinates: it spans `total` scanlines from
@@ -203,6 +284,7 @@ pub(crate) fn fill_polygon<DB: DrawingBackend, S: BackendStyle>(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use plotters::style::text_anchor::Pos;
 
     /// Seeded coordinates in `lo..hi`.
     struct Seeded(u64);
@@ -271,6 +353,58 @@ mod tests {
             }
             let shapes = [(path, if wide { seed.next(2, 5) as u32 } else { 0 })];
             assert!(pixels(false, &shapes) == pixels(true, &shapes), "case {case}: {shapes:?}");
+        }
+    }
+
+    /// The pixels of `labels` (text, size, anchor, rotation) drawn by plotters or by us.
+    fn text_pixels(
+        ours: bool,
+        labels: &[(&str, f64, Pos, FontTransform, BackendCoord)],
+    ) -> Vec<u8> {
+        crate::style::ensure_font().unwrap();
+        let mut buf = vec![255u8; (SIZE.0 * SIZE.1 * 3) as usize];
+        let bitmap = BitMapBackend::with_buffer(&mut buf, SIZE);
+        fn draw<DB: DrawingBackend>(
+            back: &mut DB,
+            labels: &[(&str, f64, Pos, FontTransform, BackendCoord)],
+        ) {
+            for (i, (text, size, pos, rotation, at)) in labels.iter().enumerate() {
+                let font =
+                    (crate::style::FONT_FAMILY, *size).into_font().transform(rotation.clone());
+                let color = if i % 2 == 0 { BLACK.mix(1.0) } else { RGBColor(90, 90, 90).mix(0.7) };
+                let style = TextStyle::from(font).color(&color).pos(*pos);
+                back.draw_text(text, &style, *at).unwrap();
+            }
+        }
+        if ours {
+            draw(&mut Raster(bitmap), labels);
+        } else {
+            draw(&mut { bitmap }, labels);
+        }
+        buf
+    }
+
+    #[test]
+    fn labels_have_plotters_pixels_also_when_drawn_again() {
+        let pos = |h, v| Pos::new(h, v);
+        let labels = [
+            ("180°", 11.0, pos(HPos::Left, VPos::Top), FontTransform::None, (3, 4)),
+            (
+                "σ22 (MPa)",
+                17.0,
+                pos(HPos::Center, VPos::Center),
+                FontTransform::Rotate270,
+                (20, 45),
+            ),
+            ("180°", 11.0, pos(HPos::Right, VPos::Bottom), FontTransform::None, (118, 88)),
+            ("1.5e-4", 15.0, pos(HPos::Center, VPos::Bottom), FontTransform::Rotate90, (60, 30)),
+            ("Fig. 3 — G (–)", 21.0, pos(HPos::Left, VPos::Center), FontTransform::None, (-10, 60)),
+            ("180°", 11.0, pos(HPos::Left, VPos::Top), FontTransform::Rotate180, (100, 20)),
+            ("180°", 11.0, pos(HPos::Left, VPos::Top), FontTransform::None, (3, 4)),
+        ];
+        // Twice over: the second time every label's pixels come from the first.
+        for _ in 0..2 {
+            assert!(text_pixels(false, &labels) == text_pixels(true, &labels));
         }
     }
 
