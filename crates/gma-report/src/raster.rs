@@ -4,8 +4,9 @@
 //!
 //! - The polygon fill, through which every line wider than a pixel is drawn: plotters' scanline
 //!   fill allocates a vector per scanline and sorts the edges that cross it by a position it
-//!   recomputes, with a division, at every comparison; this one keeps the crossing edges in
-//!   place and sorts them by their position computed once per scanline.
+//!   recomputes, with a division, at every comparison, after sorting all edges by where they
+//!   start; this one buckets the edges by their starting scanline (the same order), keeps the
+//!   crossing edges in place and sorts them by their position computed once per scanline.
 //! - Text: plotters rasterises every glyph of every label from its outline each time; here the
 //!   pixels of a label (its text, font, size and colour) are rasterised once per process and
 //!   then placed, anchored and rotated as plotters does.
@@ -213,30 +214,39 @@ pub(crate) fn fill_polygon<DB: DrawingBackend, S: BackendStyle>(
     // Sweep along the longer side: swap to (sweep, across) coordinates.
     let horizontal = x_span.1 - x_span.0 > y_span.1 - y_span.0;
     let sweep = |p: BackendCoord| if horizontal { p } else { (p.1, p.0) };
-    let mut edges: Vec<(BackendCoord, BackendCoord)> = vertices
-        .iter()
-        .zip(vertices.iter().skip(1).chain(&vertices[..1]))
-        .map(|(&a, &b)| {
+    let edges =
+        vertices.iter().zip(vertices.iter().skip(1).chain(&vertices[..1])).map(|(&a, &b)| {
             let (a, b) = (sweep(a), sweep(b));
             if a.0 > b.0 { (b, a) } else { (a, b) }
-        })
-        .collect();
-    // Stable, as plotters' `sort_by_key`.
-    edges.sort_by_key(|e| e.0.0);
+        });
     let (low, high) = if horizontal { x_span } else { y_span };
+    // The edges by the scanline they start on, in polygon order on each (the order of
+    // plotters' stable sort by start), by counting: `starts[k]..starts[k + 1]` start on
+    // scanline `low + k`.
+    let line_of = |e: &(BackendCoord, BackendCoord)| (e.0.0 - low) as usize;
+    let mut starts = vec![0; (high - low) as usize + 2];
+    for e in edges.clone() {
+        starts[line_of(&e) + 1] += 1;
+    }
+    for k in 1..starts.len() {
+        starts[k] += starts[k - 1];
+    }
+    let mut by_line = vec![((0, 0), (0, 0)); vertices.len()];
+    let mut next = starts.clone();
+    for e in edges {
+        by_line[next[line_of(&e)]] = e;
+        next[line_of(&e)] += 1;
+    }
     let color = style.color();
-    let mut next = 0;
     let mut active: Vec<Edge> = Vec::new();
-    for line in low..=high {
+    for (k, line) in (low..=high).enumerate() {
         active.retain_mut(|e| {
             let crosses = e.left() > 0;
             e.epoch += u32::from(crosses);
             crosses
         });
-        while let Some(&(from, to)) = edges.get(next).filter(|e| e.0.0 <= line) {
-            active.extend(Edge::new(from, to));
-            next += 1;
-        }
+        let starting = &by_line[starts[k]..starts[k + 1]];
+        active.extend(starting.iter().filter_map(|&(from, to)| Edge::new(from, to)));
         for e in &mut active {
             e.pos = e.position();
         }
