@@ -7,7 +7,9 @@
 //! - [`PolarGrid`]: a grid of [`PolarPanel`]s of closed curves r(θ), as in the paper's Figs. 12–16.
 //! - [`MarkdownReport`]: a page of headings, paragraphs, [`KeyTable`]s and images.
 //!
-//! Figures are plotters charts, their text in DejaVu Sans embedded in the binary. Bad data never
+//! Figures are plotters charts, their text in DejaVu Sans embedded in the binary; PNGs are drawn
+//! by plotters' bitmap backend with its polygon fill and text rasteriser done without the work
+//! that changes no pixel (the same pixels, tested against plotters). Bad data never
 //! panics: NaN and infinite values are skipped in figures and written as empty CSV cells, and
 //! any other problem is a [`ReportError`] naming the table, figure, panel or series (a figure
 //! left with nothing to draw is one); figures are validated before any file is touched.
