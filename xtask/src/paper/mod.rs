@@ -150,6 +150,14 @@ impl<'a> Plan<'a> {
     }
 }
 
+/// The threads to work on: `RAYON_NUM_THREADS` if set, as for the project's other parallel
+/// code, else one per core (without starting rayon's pool, which nothing here uses).
+fn threads() -> usize {
+    let set = std::env::var("RAYON_NUM_THREADS").ok().and_then(|v| v.parse().ok());
+    let cores = std::thread::available_parallelism().map_or(1, std::num::NonZero::get);
+    set.filter(|&n| n > 0).unwrap_or(cores)
+}
+
 fn workspace_root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
         .parent()
@@ -171,7 +179,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
 
     let scenes = runs::read_scenes(&root.join("fixtures/scenes"))?;
     let n_theta = scenes[0].grid.n_theta();
-    let threads = rayon::current_num_threads();
+    let threads = threads();
     let start = Instant::now();
     // Every figure group is drawn as soon as its runs are done, on the same threads.
     let plan = Plan::new(&out, &scenes)?;
@@ -188,12 +196,13 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     gma_report::write_json(out.join("summary.json"), &summary)?;
     report::write(&out, &all, &figures, timing)?;
     eprintln!(
-        "{} figures in {}: {:.2} s on {} threads (simulations {:.2} s, drawing {:.2} s of \
+        "{} figures in {}: {:.2} s on {} thread{} (simulations {:.2} s, drawing {:.2} s of \
          thread time)",
         figures.len(),
         out.display(),
         timing.wall_s,
         timing.threads,
+        if timing.threads == 1 { "" } else { "s" },
         timing.simulate_s,
         timing.draw_s
     );
