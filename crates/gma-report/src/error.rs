@@ -14,16 +14,6 @@ pub enum ReportError {
         /// The underlying error.
         source: std::io::Error,
     },
-    /// The CSV writer failed. [`Table::write_csv`](crate::Table::write_csv) now writes its
-    /// lines itself and reports a failure as [`ReportError::Io`]; the variant stays for callers
-    /// that match on it.
-    #[error("CSV error on {}: {source}", path.display())]
-    Csv {
-        /// The CSV file being written.
-        path: PathBuf,
-        /// The underlying error.
-        source: csv::Error,
-    },
     /// Serialising a value to JSON failed.
     #[error("JSON error on {}: {source}", path.display())]
     Json {
