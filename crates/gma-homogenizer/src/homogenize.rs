@@ -19,12 +19,12 @@ pub enum Parallelism {
 }
 
 /// Below this many computed nodes the rayon path runs sequentially. Measured by this crate's
-/// `step` bench (a loading step of the full law, 2 cores, medians): with the chunks of
-/// [`CHUNK`] directions, rayon gains nothing on one chunk (91 nodes: 21.7 against 22.5 µs),
-/// 4 % on three (257 nodes: 58.3 against 60.8 µs, the chunks do not split evenly over two
-/// threads), 1.79× on nine (1025 nodes: 151 against 270 µs) and 1.98× on 4097 nodes (0.54
-/// against 1.06 ms). The threshold therefore sits where a grid has enough chunks to keep
-/// both cores busy.
+/// `step` bench (a loading step of the full law, 2 cores, an otherwise idle machine, medians;
+/// rayon forced on every grid): with the chunks of [`CHUNK`] directions, rayon loses below
+/// about a thousand nodes (91 nodes: 11.6 against 11.5 µs; 257 nodes: 62 against 32 µs, where
+/// waking the second thread costs more than its share), breaks even at 1025 nodes (119 against
+/// 124 µs) and gains 1.48× at 4097 nodes (336 against 496 µs). The threshold therefore sits
+/// where a grid has enough chunks, and a step lasts long enough, to keep both cores busy.
 pub const DEFAULT_PARALLEL_THRESHOLD: usize = 1024;
 
 /// The directions are summed in fixed chunks of this size, whatever the parallelism, and the
