@@ -469,7 +469,11 @@ impl<E: Effects> PairLaw for GmaLaw<E> {
             Ok(response)
         };
         Self::check_input(u_eta[0], u_tau_sq[0]).map_err(|e| (0, Box::new(e)))?;
-        Self::check_input(u_eta[1], u_tau_sq[1]).map_err(|e| (1, Box::new(e)))?;
+        if let Err(e) = Self::check_input(u_eta[1], u_tau_sq[1]) {
+            // The lane before the failing one is written, as the contract says.
+            write(0, new0, self.update(old[0], u_eta[0], u_tau_sq[0]))?;
+            return Err((1, Box::new(e)));
+        }
         let step0 = Step { old: old[0], u_eta: u_eta[0], u_tau_sq: u_tau_sq[0] };
         let step1 = Step { old: old[1], u_eta: u_eta[1], u_tau_sq: u_tau_sq[1] };
         match (self.trial(&step0), self.trial(&step1)) {

@@ -110,3 +110,26 @@ macro_rules! every_effect_set {
 fn update_pair_gives_the_bits_of_two_updates() {
     every_effect_set!(; _ _ _ _ _);
 }
+
+#[test]
+fn a_bad_input_names_its_lane_and_the_lane_before_it_is_written() {
+    let law = GmaLaw::<gma_law::Full>::new(gma_law::Specimen::Toyoura.params()).unwrap();
+    let old = PairState::VIRGIN;
+    let good = (-1e-4, 1e-10);
+    let (expected, _) = law.update(&old, good.0, good.1).unwrap();
+    for (lane, bad) in [(0, (f64::NAN, 0.0)), (1, (-1e-4, -1.0)), (1, (f64::INFINITY, 0.0))] {
+        let (u, t) = if lane == 0 {
+            ([bad.0, good.0], [bad.1, good.1])
+        } else {
+            ([good.0, bad.0], [good.1, bad.1])
+        };
+        let mut new = [PairState::VIRGIN; 2];
+        let [n0, n1] = &mut new;
+        let (failed, e) = law.update_pair([&old, &old], u, t, [n0, n1]).unwrap_err();
+        assert_eq!(failed, lane);
+        assert!(matches!(*e, LawError::NonFiniteInput { .. }), "{e}");
+        if lane == 1 {
+            assert_eq!(new[0], expected);
+        }
+    }
+}
