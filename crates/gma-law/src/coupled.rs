@@ -135,6 +135,24 @@ impl<E: Effects> GmaLaw<E> {
         None
     }
 
+    /// [`Self::coupled_one`] for the plastic variable of `branch` from `start`, if there is
+    /// one: the variable as a constant of each inlined copy.
+    #[inline(always)]
+    pub(crate) fn coupled_one_for(
+        &self,
+        branch: PlasticBranch,
+        old: &PairState,
+        u_eta: f64,
+        near: &Frozen,
+        start: Option<(f64, f64)>,
+    ) -> Option<OneSolution> {
+        let (x, y) = start?;
+        match branch {
+            PlasticBranch::Compression => self.coupled_one::<false>(old, u_eta, near, x, y),
+            PlasticBranch::Tension => self.coupled_one::<true>(old, u_eta, near, x, y),
+        }
+    }
+
     /// [`Self::coupled_one`] for two directions at once, in lockstep: each lane takes exactly
     /// the iterates (and so gives exactly the bits) of [`Self::coupled_one`] from its own
     /// start, and a lane that has converged or given up waits for the other. The two lanes'
@@ -313,13 +331,16 @@ impl<E: Effects> GmaLaw<E> {
         // The common case first: one plastic variable moving with damage, in the iteration
         // written for it, from the Newton step at the start point with the converged damage
         // (whose residuals and Jacobian the start point's coefficients already give).
+        // One arm per branch, so that each inlined copy of the iteration knows its variable.
         let fast = match branch {
-            Some(b @ PlasticBranch::Compression) => self
-                .newton_from_start(old, start, b, x, residual0)
-                .and_then(|(xs, ys)| self.coupled_one::<false>(old, u_eta, &start.coef, xs, ys)),
-            Some(b @ PlasticBranch::Tension) => self
-                .newton_from_start(old, start, b, x, residual0)
-                .and_then(|(xs, ys)| self.coupled_one::<true>(old, u_eta, &start.coef, xs, ys)),
+            Some(b @ PlasticBranch::Compression) => {
+                let s = self.newton_from_start(old, start, b, x, residual0);
+                self.coupled_one_for(b, old, u_eta, &start.coef, s)
+            }
+            Some(b @ PlasticBranch::Tension) => {
+                let s = self.newton_from_start(old, start, b, x, residual0);
+                self.coupled_one_for(b, old, u_eta, &start.coef, s)
+            }
             None => None,
         };
         self.damage_coupled_after(old, u_eta, start, branch, x, residual0, fast)
@@ -359,13 +380,8 @@ impl<E: Effects> GmaLaw<E> {
         if !(y > y0 && y.is_finite()) {
             return None;
         }
-        let fast = match branch {
-            Some(PlasticBranch::Compression) => {
-                self.coupled_one::<false>(old, u_eta, &start.coef, x, y)
-            }
-            Some(PlasticBranch::Tension) => self.coupled_one::<true>(old, u_eta, &start.coef, x, y),
-            None => None,
-        };
+        let fast =
+            branch.and_then(|b| self.coupled_one_for(b, old, u_eta, &start.coef, Some((x, y))));
         if let (Some(solved), Some(b)) = (fast, branch) {
             if let Some(done) = self.accept_one(old, b, solved) {
                 return done;

@@ -318,8 +318,8 @@ impl<E: Effects> GmaLaw<E> {
                         }
                     }
                     (s0, s1) => [
-                        self.coupled_one_from(step0, &m0.trial, b0, s0),
-                        self.coupled_one_from(step1, &m1.trial, b1, s1),
+                        self.coupled_one_for(b0, step0.old, step0.u_eta, &m0.trial.coef, s0),
+                        self.coupled_one_for(b1, step1.old, step1.u_eta, &m1.trial.coef, s1),
                     ],
                 };
                 let after = |step: &Step, m: &Moving, b, fast| {
@@ -349,27 +349,6 @@ impl<E: Effects> GmaLaw<E> {
             ];
         }
         [self.solve_alone(step0, m0), self.solve_alone(step1, m1)]
-    }
-
-    /// The first attempt of [`Self::damage_coupled`] for the plastic variable of `branch`
-    /// from the Newton step `start` at the converged damage (if there is one).
-    #[inline(always)]
-    fn coupled_one_from(
-        &self,
-        step: &Step,
-        trial: &NormalPoint,
-        branch: PlasticBranch,
-        start: Option<(f64, f64)>,
-    ) -> Option<crate::coupled::OneSolution> {
-        let (x, y) = start?;
-        match branch {
-            PlasticBranch::Compression => {
-                self.coupled_one::<false>(step.old, step.u_eta, &trial.coef, x, y)
-            }
-            PlasticBranch::Tension => {
-                self.coupled_one::<true>(step.old, step.u_eta, &trial.coef, x, y)
-            }
-        }
     }
 
     /// The update of `step` once the coupled iteration from its trial state gave `direct`
