@@ -259,17 +259,8 @@ def test_discrete_tangent_matches_central_differences_in_a_damaged_plastic_state
 @pytest.mark.parametrize("mode", ["raise", "nan"])
 def test_a_failed_integration_is_reverted_and_the_step_cut(mode: str) -> None:
     m = StVKMaterial()
-    clean = fe.die_compaction(
-        m,
-        nx=2,
-        ny=3,
-        wall="coulomb",
-        mu=0.2,
-        punch_strain=0.05,
-        steps=4,
-        unload=False,
-        batch_factory=stvk_factory,
-    )
+    run = dict(nx=2, ny=3, wall="coulomb", mu=0.2, punch_strain=0.05, steps=4, unload=False)
+    clean = fe.die_compaction(m, batch_factory=stvk_factory, **run)
 
     flaky: list[FlakyBatch] = []
 
@@ -277,17 +268,7 @@ def test_a_failed_integration_is_reverted_and_the_step_cut(mode: str) -> None:
         flaky.append(FlakyBatch(StVKBatch(mat, n), fail_calls={1, 2, 9}, mode=mode))
         return flaky[0]
 
-    res = fe.die_compaction(
-        m,
-        nx=2,
-        ny=3,
-        wall="coulomb",
-        mu=0.2,
-        punch_strain=0.05,
-        steps=4,
-        unload=False,
-        batch_factory=factory,
-    )
+    res = fe.die_compaction(m, batch_factory=factory, **run)
     assert flaky[0].failed == 3 and res.cuts >= 2
     assert np.all(np.isfinite(res.punch_force)) and np.all(np.isfinite(res.void_ratio))
     # the cut steps reach the same load levels; the elastic stand-in's path barely matters
