@@ -17,12 +17,12 @@ use std::f64::consts::FRAC_2_PI;
 
 use crate::coefficients::Frozen;
 use crate::damage::one_minus_d_eta;
-use crate::law::TOL;
 use crate::plastic::PlasticBranch;
 use crate::residuals::{
     NormalPoint, PlasticThresholds, compression_threshold, damage_energy, damage_threshold,
     tension_threshold,
 };
+use crate::step::{Iterate, TOL};
 use crate::{Effects, GmaLaw, PairState};
 
 /// The most iterations of the coupled damage–plasticity Newton before the nested bracketed
@@ -32,17 +32,6 @@ const COUPLED_MAX_ITERATIONS: usize = 12;
 /// A converged [`GmaLaw::coupled_one`]: the plastic increment `x`, `y = tan(πD/2)`, the
 /// normal point and `1 − D` of the last iterate.
 pub(crate) type OneSolution = (f64, f64, NormalPoint, f64);
-
-/// What one iterate of a Newton iteration written out for its unknowns did.
-#[derive(Debug, Clone, Copy)]
-pub(crate) enum Iterate<T, S = (f64, f64)> {
-    /// The residuals are within tolerance: the solution.
-    Converged(T),
-    /// What the next iterate starts from.
-    Next(S),
-    /// The iteration has a decision to make that it leaves to the general one.
-    GiveUp,
-}
 
 /// The residuals and Jacobian of the coupled damage–plasticity problem at one iterate.
 #[derive(Debug, Clone, Copy)]
@@ -449,7 +438,7 @@ impl<E: Effects> GmaLaw<E> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::law::Step;
+    use crate::step::Step;
     use crate::{EffectSet, Elastic, Full, PairLaw, Specimen};
 
     /// The update as it was before the coupled Newton iteration: plasticity at the old

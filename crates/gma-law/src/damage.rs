@@ -12,9 +12,9 @@
 use std::f64::consts::FRAC_2_PI;
 
 use crate::coefficients::{ATAN_SMALL_MAX, atan_small, two_over_pi_atan2_one};
-use crate::law::{Step, TOL};
 use crate::plastic::PlasticBranch;
 use crate::residuals::{NormalPoint, damage_energy, damage_threshold};
+use crate::step::{Step, TOL};
 use crate::{Effects, GmaLaw, LawError, PairState};
 
 /// `1 − D_η = (2/π) atan2(1, y)` from `y = tan(πD_η/2) ≥ 0`, without a subtraction, by the

@@ -27,11 +27,9 @@ use crate::coefficients::{Frozen, SwitchTable};
 use crate::plastic::PlasticBranch;
 use crate::residuals::{NormalPoint, PlasticThresholds, tangential_damage_history};
 use crate::roots::{Root, RootFailure, Settings, decreasing_root, decreasing_root_from};
+use crate::step::{Step, TOL};
 use crate::{Effects, Full, LawError, PairLaw, PairResponse, PairState, Params};
 
-/// Residuals are iterated down to this fraction of their scale (`k_c L` for forces,
-/// `k_c L²` for energies).
-pub(crate) const TOL: f64 = 1e-13;
 /// A residual that cannot be reduced further (its bracket is two adjacent floats) is
 /// accepted up to this fraction of its scale: the 1e-10 of docs/model.md §3.
 const ACCEPT: f64 = 1e-10;
@@ -54,18 +52,6 @@ pub struct GmaLaw<E: Effects = Full> {
     /// The iteration cap of one scalar solve.
     pub(crate) max_iterations: usize,
     effects: PhantomData<E>,
-}
-
-/// What every solve of one update needs to know about the step, for its iteration and for the
-/// error it may report: the converged state it starts from and the new displacements.
-#[derive(Debug, Clone, Copy)]
-pub(crate) struct Step<'a> {
-    /// The converged state.
-    pub(crate) old: &'a PairState,
-    /// The new normal displacement `u_η` (m).
-    pub(crate) u_eta: f64,
-    /// The new squared tangential displacement `u_τ²` (m²).
-    pub(crate) u_tau_sq: f64,
 }
 
 impl<E: Effects> GmaLaw<E> {

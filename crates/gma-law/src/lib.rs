@@ -16,17 +16,13 @@
 //! switch (`coefficients`), one residual per row of the KKT table (`residuals`), the plastic
 //! solves at fixed damage (`plastic`), the damage solves (`damage`, and the coupled Newton
 //! iteration of damage and plasticity in `coupled`), the update that drives them (`law`), the
-//! KKT audit (`kkt`) and the consistent tangent (`tangent`).
+//! KKT audit (`kkt`) and the consistent tangent (`tangent`); the step and the tolerance the
+//! solves share are in `step`.
 //!
 //! Naming: mathematical symbols are spelled as in docs/model.md — `u_eta`, `u_tau`, `u_el`,
 //! `d_eta`, `d_tau`, `lambda_t`, `lambda_c`, `k_c`, `k_t`, `k_tau`, `b_c`, `sigma_cc`, … —
 //! and `one_minus_d_*` is `1 − D` computed without cancellation.
 #![deny(missing_docs)]
-
-// The crate's own name inside its unit tests, so that test files shared with the integration
-// tests (`tests/common`) resolve `gma_law::` paths in both.
-#[cfg(test)]
-extern crate self as gma_law;
 
 mod coefficients;
 mod coupled;
@@ -36,11 +32,10 @@ mod kkt;
 mod law;
 mod params;
 mod plastic;
-#[cfg(test)]
-mod reference;
 mod residuals;
 mod roots;
 mod state;
+mod step;
 mod tangent;
 
 pub use effects::{EffectFlags, EffectSet, Effects, Elastic, Full};
@@ -116,6 +111,7 @@ pub trait PairLaw: Sync {
 
     /// The response of a state at given displacements, without any update.
     fn response(&self, state: &Self::State, u_eta: f64, u_tau_sq: f64) -> PairResponse;
+
 }
 
 /// Errors of the grain-pair law.

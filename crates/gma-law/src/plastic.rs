@@ -10,9 +10,8 @@
 //! the other's threshold violated (possible only when `σ_tc < −2σ_tt` or `σ_tc < −2σ_cc`),
 //! both are solved together by a nested monotone iteration ([`GmaLaw::solve_both`]).
 
-use crate::coupled::Iterate;
-use crate::law::{Step, TOL};
 use crate::residuals::{NormalPoint, PlasticThresholds, PotentialSlopes};
+use crate::step::{Iterate, Step, TOL};
 use crate::{Effects, GmaLaw, LawError, Params};
 
 /// One of the two plastic variables, with what tells their rows of the KKT table apart.

@@ -1,5 +1,5 @@
-//! The seeded histories and the laws of `tests/bits.rs`, shared with the comparison of the
-//! law with its frozen reference (`src/reference/tests.rs`), which includes this file.
+//! The seeded histories and the laws of `tests/bits.rs`, shared with the other integration
+//! tests that run them.
 
 use gma_law::{DEFAULT_MAX_ITERATIONS, Params, Specimen};
 
