@@ -462,4 +462,12 @@ impl<E: Effects> PairLaw for GmaLaw<E> {
         let n = self.normal_at(u_eta, st.lambda_t, st.lambda_c);
         self.respond(st, &n.coef, n.u_el, u_tau_sq)
     }
+
+    fn dissipation(&self, old: &PairState, new: &PairState, u_eta: f64, u_tau_sq: f64) -> f64 {
+        self.step_dissipation(old, new, u_eta, u_tau_sq)
+    }
+
+    fn hardening_energy(&self, state: &PairState) -> f64 {
+        self.stored_hardening(state)
+    }
 }

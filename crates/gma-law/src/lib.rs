@@ -16,8 +16,8 @@
 //! switch (`coefficients`), one residual per row of the KKT table (`residuals`), the plastic
 //! solves at fixed damage (`plastic`), the damage solves (`damage`, and the coupled Newton
 //! iteration of damage and plasticity in `coupled`), the update that drives them (`law`), the
-//! KKT audit (`kkt`) and the consistent tangent (`tangent`); the step and the tolerance the
-//! solves share are in `step`.
+//! KKT audit (`kkt`), the consistent tangent (`tangent`) and the dissipation of a step
+//! (`dissipation`); the step and the tolerance the solves share are in `step`.
 //!
 //! Naming: mathematical symbols are spelled as in docs/model.md — `u_eta`, `u_tau`, `u_el`,
 //! `d_eta`, `d_tau`, `lambda_t`, `lambda_c`, `k_c`, `k_t`, `k_tau`, `b_c`, `sigma_cc`, … —
@@ -27,6 +27,7 @@
 mod coefficients;
 mod coupled;
 mod damage;
+mod dissipation;
 mod effects;
 mod kkt;
 mod law;
@@ -112,6 +113,19 @@ pub trait PairLaw: Sync {
     /// The response of a state at given displacements, without any update.
     fn response(&self, state: &Self::State, u_eta: f64, u_tau_sq: f64) -> PairResponse;
 
+    /// The energy the update `old → new` at `(u_η, u_τ²)` dissipated, in the units of
+    /// [`PairResponse::energy`], and `≥ 0`: each internal variable's increment times its
+    /// thermodynamic force at the end of the step (backward Euler; docs/model.md §3,
+    /// "Dissipation per step"). Zero on an elastic step; an effect that is off contributes
+    /// nothing. `old` must be the state the update started from and `new` its result.
+    fn dissipation(&self, old: &Self::State, new: &Self::State, u_eta: f64, u_tau_sq: f64) -> f64;
+
+    /// The energy stored in the internal variables of `state` besides the elastic energy
+    /// [`PairResponse::energy`], in the same units: for [`GmaLaw`] the quadratic (hardening)
+    /// part of the plastic potential, `(1 − D_η)² (σ_tt λ_t² + σ_cc λ_c² + σ_tc λ_t λ_c)`. The
+    /// energy balance of a step is work = Δ(energy + hardening energy) + dissipation, up to the
+    /// formulation's defect (docs/model.md §3).
+    fn hardening_energy(&self, state: &Self::State) -> f64;
 }
 
 /// Errors of the grain-pair law.

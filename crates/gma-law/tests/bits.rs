@@ -19,6 +19,7 @@ use gma_law::{
     PairLaw, PairState, Params,
 };
 
+#[macro_use]
 mod common;
 use common::{cases, histories};
 
@@ -150,17 +151,6 @@ fn run_all_params<E: Effects>(out: &mut Vec<(String, Digests, Reached)>) {
         let (d, r) = run_case::<E>(p, max_iterations);
         out.push((key::<E>(name), d, r));
     }
-}
-
-/// Calls `$run::<EffectSet<…>>(&mut $out)` for each of the 32 effect sets.
-macro_rules! every_effect_set {
-    ($run:ident, $out:ident; $($bits:literal),*; ) => {
-        $run::<EffectSet<$($bits),*>>(&mut $out)
-    };
-    ($run:ident, $out:ident; $($bits:literal),*; _ $($rest:tt)*) => {
-        every_effect_set!($run, $out; $($bits,)* false; $($rest)*);
-        every_effect_set!($run, $out; $($bits,)* true; $($rest)*);
-    };
 }
 
 fn fixture() -> PathBuf {

@@ -3,6 +3,19 @@
 
 use gma_law::{DEFAULT_MAX_ITERATIONS, Params, Specimen};
 
+/// Calls `$run::<EffectSet<…>>(&mut $out)` for each of the 32 effect sets (`EffectSet` must be
+/// in scope where it is called; `#[macro_use] mod common;`).
+#[allow(unused_macros)]
+macro_rules! every_effect_set {
+    ($run:ident, $out:ident; $($bits:literal),*; ) => {
+        $run::<EffectSet<$($bits),*>>(&mut $out)
+    };
+    ($run:ident, $out:ident; $($bits:literal),*; _ $($rest:tt)*) => {
+        every_effect_set!($run, $out; $($bits,)* false; $($rest)*);
+        every_effect_set!($run, $out; $($bits,)* true; $($rest)*);
+    };
+}
+
 /// Histories per case, and steps per history: 8000 steps in all.
 pub const HISTORIES: usize = 100;
 pub const STEPS: usize = 80;
