@@ -8,10 +8,10 @@
 //! written in the form whose sign is evident where the KKT conditions hold:
 //!
 //! ```text
-//! ΔD = [ψ(u_el) + 2(1 − D_η) Q] ΔD_η + ½ k_τ u_τ² ΔD_τ + (1 − D_η)² (σ_c Δλ_c + σ_t Δλ_t)
+//! ΔE_d = [ψ(u_el) + 2(1 − D_η) Q] ΔD_η + ½ k_τ u_τ² ΔD_τ + (1 − D_η)² (σ_c Δλ_c + σ_t Δλ_t)
 //! ```
 //!
-//! Every factor is `≥ 0` for every parameter set `Params::validate` admits, so `ΔD ≥ 0` on
+//! Every factor is `≥ 0` for every parameter set `Params::validate` admits, so `ΔE_d ≥ 0` on
 //! every update. An effect that is off contributes nothing and is not computed.
 
 use std::f64::consts::FRAC_2_PI;
