@@ -2,7 +2,10 @@
 //! or the homogenizer and checks, at every step and every direction, what must always hold.
 //!
 //! The invariants (`docs/model.md` §2–3) are: every state and response is finite; every KKT
-//! residual ([`GmaLaw::kkt`]) is at most [`KKT_LIMIT`] in non-dimensional form; damage and
+//! residual ([`GmaLaw::kkt`]) is at most [`KKT_LIMIT`] in non-dimensional form; the update
+//! satisfies the KKT table and the response formulas as [`transcription`] writes them out
+//! independently of the law (`GmaLaw::kkt` evaluates the law's own residuals, so it shows that
+//! the solves converged, not that the residuals are the document's); damage and
 //! plastic variables never decrease; `0 ≤ D < 1` for both damages, with the stored `1 − D`
 //! positive and equal to its cancellation-free definition (`(2/π) atan2(1, y)` for normal
 //! damage, `exp(−κ)` for tangential damage) and consistent with `D`; the normal force has the
@@ -28,6 +31,13 @@ use gma_law::{
     DEFAULT_MAX_ITERATIONS, Effects, GmaLaw, KktReport, LawError, PairLaw, PairResponse, PairState,
 };
 use gma_solver::History;
+
+/// The independent transcription of the KKT table of `docs/model.md` §3 (and of the formulas
+/// of §2) and its audit of one update: the file `crates/gma-law/tests/transcription/mod.rs`,
+/// shared with the law's `tests/kkt.rs` so that the document is transcribed once. It calls
+/// none of the law's residuals, thresholds or coefficients.
+#[path = "../../gma-law/tests/transcription/mod.rs"]
+pub mod transcription;
 
 /// The largest non-dimensional KKT residual accepted (`docs/model.md` §3).
 pub const KKT_LIMIT: f64 = 1e-10;
@@ -57,6 +67,8 @@ pub enum Invariant {
     Finite,
     /// A KKT residual above [`KKT_LIMIT`].
     Kkt,
+    /// A condition of the KKT table or of the response as [`transcription`] writes them out.
+    Transcription,
     /// A damage or plastic variable decreased.
     Irreversible,
     /// A damage outside `[0, 1)`, or `1 − D ≤ 0`.
@@ -75,6 +87,7 @@ impl fmt::Display for Invariant {
         let s = match self {
             Invariant::Finite => "non-finite value",
             Invariant::Kkt => "KKT residual above 1e-10",
+            Invariant::Transcription => "the independent transcription of the KKT table fails",
             Invariant::Irreversible => "an internal variable decreased",
             Invariant::DamageRange => "damage outside [0, 1)",
             Invariant::OneMinusD => "1 - D inaccurate",
@@ -342,6 +355,10 @@ pub fn check_direction<E: Effects>(
             format!("update gave {r:?}, response() gives {again:?} (force scale {force_scale:e})"),
         ));
     }
+    // Last, the KKT table and the response against the document's own formulas.
+    let model = transcription::Model::new::<E>(*law.params());
+    transcription::audit::<E>(&model, old, new, response, u_eta, u_tau_sq)
+        .map_err(|detail| fail(Invariant::Transcription, detail))?;
     Ok(worst)
 }
 

@@ -7,6 +7,11 @@ use gma_homogenizer::{GridError, Homogenizer, OrientationGrid, Parallelism, Redu
 use gma_kinematics::{Mat2, Sym2};
 use gma_law::{EffectSet, Full, GmaLaw, PairState, Specimen};
 
+/// The independent transcription of the KKT table of docs/model.md §3, shared with the law's
+/// `tests/kkt.rs` and the hard-case checker (it calls none of the law's residuals).
+#[path = "../../gma-law/tests/transcription/mod.rs"]
+mod transcription;
+
 fn rel(a: f64, b: f64) -> f64 {
     (a - b).abs() / a.abs().max(b.abs()).max(f64::MIN_POSITIVE)
 }
@@ -183,8 +188,10 @@ fn grids_refuse_what_their_reduction_cannot_do() {
 mod random_histories {
     use gma_homogenizer::{Homogenizer, OrientationGrid, Reduction};
     use gma_kinematics::Sym2;
-    use gma_law::{Full, GmaLaw, Specimen};
+    use gma_law::{Full, GmaLaw, PairLaw, Specimen};
     use proptest::prelude::*;
+
+    use super::transcription::{Model, audit};
 
     /// Random strain histories: sequences of increments of all three components with
     /// loading, unloading, shear and tension, kept inside |G_ij| < 0.3.
@@ -217,6 +224,7 @@ mod random_histories {
             specimen in prop::sample::select(Specimen::ALL.to_vec()),
         ) {
             let law = GmaLaw::<Full>::new(specimen.params()).unwrap();
+            let model = Model::new::<Full>(specimen.params());
             let grid = OrientationGrid::new(36, Reduction::Antipodal).unwrap();
             let h = Homogenizer::new(&law, &grid);
             let mut old = h.virgin_states();
@@ -226,8 +234,13 @@ mod random_histories {
                 prop_assert!(out.stress.is_finite() && out.energy.is_finite());
                 for (j, (node, (o, n))) in grid.nodes().iter().zip(old.iter().zip(&new)).enumerate() {
                     let (u_eta, u_tau_sq) = node.direction.pair_displacements(g, 0.01);
+                    // The law's own residuals (the solves converged) ...
                     let kkt = law.kkt(o, n, u_eta, u_tau_sq);
                     prop_assert!(kkt.worst() <= 1e-10, "step {step}, direction {j}: {kkt:?}");
+                    // ... and the document's, transcribed independently of the law.
+                    let r = law.response(n, u_eta, u_tau_sq);
+                    let audited = audit::<Full>(&model, o, n, &r, u_eta, u_tau_sq);
+                    prop_assert!(audited.is_ok(), "step {step}, direction {j}: {audited:?}");
                     prop_assert!(n.is_finite());
                     prop_assert!(n.tan_d_eta >= o.tan_d_eta && n.kappa_tau >= o.kappa_tau);
                     prop_assert!(n.lambda_t >= o.lambda_t && n.lambda_c >= o.lambda_c);
