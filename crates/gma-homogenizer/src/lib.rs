@@ -13,6 +13,7 @@
 mod grid;
 mod homogenize;
 mod material;
+mod sphere;
 mod tangent;
 
 pub use grid::{Node, OrientationGrid, Reduction};
@@ -20,6 +21,10 @@ pub use homogenize::{
     DEFAULT_PARALLEL_THRESHOLD, DirectionField, Homogenized, Homogenizer, Parallelism,
 };
 pub use material::{DirectionStates, LawMaterial, Material, MaterialError, MaterialSpec, build};
+pub use sphere::{
+    MAX_PRODUCT_NODES, NodeAt, SPHERE_TOLERANCE, SphereGrid, SphereGridError, SphereNode,
+    SphereReduction, SphereRule, gauss_legendre,
+};
 pub use tangent::Tangent3;
 
 use gma_kinematics::Sym2;
