@@ -22,8 +22,8 @@ pub use homogenize::{
 };
 pub use material::{DirectionStates, LawMaterial, Material, MaterialError, MaterialSpec, build};
 pub use sphere::{
-    MAX_PRODUCT_NODES, NodeAt, SPHERE_TOLERANCE, SphereGrid, SphereGridError, SphereNode,
-    SphereReduction, SphereRule, gauss_legendre,
+    MAX_PRODUCT_NODES, MAX_PRODUCT_POLAR, NodeAt, SPHERE_TOLERANCE, SphereGrid, SphereGridError,
+    SphereNode, SphereReduction, SphereRule, gauss_legendre,
 };
 pub use tangent::Tangent3;
 

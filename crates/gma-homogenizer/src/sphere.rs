@@ -48,6 +48,10 @@ pub const SPHERE_TOLERANCE: f64 = 1e-12;
 /// The largest product rule offered, in nodes (`polar × azimuthal`).
 pub const MAX_PRODUCT_NODES: usize = 1 << 24;
 
+/// The most Gauss–Legendre nodes a product rule may have (degree 8191; Newton on the
+/// recurrence costs `O(polar²)`).
+pub const MAX_PRODUCT_POLAR: usize = 4096;
+
 /// One node: a unit direction and its weight (weights of a full rule sum to 4π: `dΩ`, no
 /// `1/4π`).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -153,6 +157,12 @@ pub enum SphereGridError {
     ProductZero {
         /// `polar` or `azimuthal`.
         field: &'static str,
+    },
+    /// Too many Gauss–Legendre nodes.
+    #[error("product rule polar = {polar}: expected at most {max}", max = MAX_PRODUCT_POLAR)]
+    ProductPolarTooLarge {
+        /// Gauss–Legendre nodes.
+        polar: usize,
     },
     /// A product rule is too large.
     #[error(
@@ -402,7 +412,8 @@ fn lebedev_nodes(index: usize) -> Result<&'static [SphereNode], SphereGridError>
     }
 }
 
-/// The Gauss–Legendre rule of `p ≥ 1` nodes on `[−1, 1]`: nodes ascending and weights. It
+/// The Gauss–Legendre rule of `p` nodes on `[−1, 1]` (empty for `p = 0`): nodes ascending and
+/// weights. It
 /// integrates polynomials of degree `2p − 1` exactly. Nodes are the roots of `P_p`, found by
 /// Newton's method on the three-term recurrence from Tricomi's initial guesses; the rule is
 /// made exactly symmetric (`t ↔ −t`, equal weights) by computing the positive half only.
@@ -724,6 +735,7 @@ impl SphereGrid {
     ///
     /// # Errors
     /// [`SphereGridError::ProductZero`] for a zero count,
+    /// [`SphereGridError::ProductPolarTooLarge`] beyond [`MAX_PRODUCT_POLAR`] polar nodes,
     /// [`SphereGridError::ProductTooLarge`] beyond [`MAX_PRODUCT_NODES`] nodes and
     /// [`SphereGridError::OddAzimuthal`] for an odd `azimuthal` with a reduction.
     pub fn product(
@@ -735,6 +747,9 @@ impl SphereGrid {
             if value == 0 {
                 return Err(SphereGridError::ProductZero { field });
             }
+        }
+        if polar > MAX_PRODUCT_POLAR {
+            return Err(SphereGridError::ProductPolarTooLarge { polar });
         }
         if polar.checked_mul(azimuthal).is_none_or(|n| n > MAX_PRODUCT_NODES) {
             return Err(SphereGridError::ProductTooLarge { polar, azimuthal });

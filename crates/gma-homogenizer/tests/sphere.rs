@@ -555,7 +555,10 @@ fn bad_product_rules_are_refused() {
         assert_eq!(e, SphereGridError::OddAzimuthal { azimuthal: 5, reduction });
         assert!(e.to_string().contains("azimuthal = 5 is odd"));
     }
-    for (p, q) in [(4097, 4096), (usize::MAX, 2)] {
+    let e = SphereGrid::product(4097, 1, SphereReduction::Full).unwrap_err();
+    assert_eq!(e, SphereGridError::ProductPolarTooLarge { polar: 4097 });
+    assert!(e.to_string().contains("polar = 4097: expected at most 4096"), "{e}");
+    for (p, q) in [(4096, 4097), (2, usize::MAX)] {
         let e = SphereGrid::product(p, q, SphereReduction::Full).unwrap_err();
         assert_eq!(e, SphereGridError::ProductTooLarge { polar: p, azimuthal: q });
         assert!(e.to_string().contains(&p.to_string()));
