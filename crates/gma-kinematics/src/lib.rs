@@ -8,16 +8,21 @@
 //! compression map between the piston displacement `ū`, the deformation gradient and the
 //! paper's vertical strain `G = −G22`.
 //!
+//! In three dimensions (`docs/model.md` §10, beyond the paper) the same projections act on a
+//! symmetric 3×3 strain and a unit vector `n` on the sphere ([`Sym3`], [`UnitVector`]).
+//!
 //! It knows nothing of grain pairs, damage, orientation grids, threads or files: it is pure
 //! geometry on stack values, with the small (n ≤ 3) linear solve that the layers above share.
 #![deny(missing_docs)]
 
 mod oedometer;
 mod small;
+mod solid;
 mod tensor;
 
 pub use oedometer::{Oedometer, OedometricState};
 pub use small::solve_small;
+pub use solid::{Mat3, Sym3, UnitVector};
 pub use tensor::{Mat2, Sym2, UnitDirection};
 
 /// What can go wrong when a deformation is not a deformation.

@@ -110,3 +110,49 @@ proptest! {
         prop_assert!((f.yy + g).abs() <= 1e-14 * (1.0 + g.abs()));
     }
 }
+
+/// 3D (`docs/model.md` §10.1): the pair displacements through the cross product equal the
+/// defining expression `4L²(|Gn|² − (nᵀGn)²)`, reduce to the plane's on `n3 = 0`, and the
+/// Green strain of a rotation is zero while a rotated strain keeps `u_τ²` of the rotated
+/// direction.
+#[test]
+fn three_dimensional_projections_agree_with_their_definitions_and_with_the_plane() {
+    use gma_kinematics::{Mat3, Sym3, UnitVector};
+    let l = 0.01;
+    let g = Sym3::new([-0.013, 0.004, -0.041, 0.0027, -0.0011, 0.0033]);
+    for (i, angles) in [(0.3f64, 1.1f64), (2.0, 0.2), (-1.3, 2.9), (0.0, 0.5)].iter().enumerate() {
+        let (theta, phi) = *angles;
+        let n = UnitVector::new([phi.sin() * theta.cos(), phi.sin() * theta.sin(), phi.cos()]);
+        let gn = n.apply(&g);
+        let q = n.normal_strain(&g);
+        let defining = 4.0 * l * l * (gn.iter().map(|v| v * v).sum::<f64>() - q * q);
+        let (u_eta, u_tau_sq) = n.pair_displacements(&g, l);
+        assert!((u_eta - l * q).abs() <= 1e-18, "case {i}");
+        assert!((u_tau_sq - defining).abs() <= 1e-12 * defining.abs(), "case {i}");
+        // Objectivity of the projections: (R n, R G Rᵀ) has the same (u_η, u_τ²).
+        let r = Mat3::rotation([0.6, 0.0, 0.8], 0.7 + i as f64);
+        let rn = UnitVector::new(r.apply(n.components()));
+        let (a, b) = rn.pair_displacements(&g.transform(&r), l);
+        assert!((a - u_eta).abs() <= 1e-15 * u_eta.abs().max(1e-12), "case {i}");
+        assert!((b - u_tau_sq).abs() <= 1e-12 * u_tau_sq, "case {i}");
+    }
+    // On the plane n3 = 0 with G13 = G23 = 0, the plane's numbers.
+    let g2 = gma_kinematics::Sym2::new(g.xx, g.yy, g.xy);
+    let plane = Sym3::new([g.xx, g.yy, g.zz, g.xy, 0.0, 0.0]);
+    for theta in [0.0, 0.4, 1.9, 3.3] {
+        let c = gma_kinematics::UnitDirection::new(theta);
+        let n = UnitVector::new([c.c1, c.c2, 0.0]);
+        let (a2, b2) = c.pair_displacements(&g2, l);
+        let (a3, b3) = n.pair_displacements(&plane, l);
+        assert_eq!(a2.to_bits(), a3.to_bits(), "θ = {theta}");
+        assert!((b2 - b3).abs() <= 1e-15 * b2, "θ = {theta}: {b2:e} vs {b3:e}");
+    }
+    // The Green strain of a rotation vanishes; that of a stretch is ½(λ² − 1).
+    let r = Mat3::rotation([0.0, 0.6, 0.8], 1.2);
+    assert!(r.green_strain().unwrap().components().iter().all(|v| v.abs() < 1e-15));
+    let s = Mat3::diag(1.0, 0.9, 1.2).green_strain().unwrap();
+    assert!((s.yy - 0.5 * (0.81 - 1.0)).abs() < 1e-16 && (s.zz - 0.5 * (1.44 - 1.0)).abs() < 1e-15);
+    assert!(Mat3::diag(1.0, -0.9, 1.0).green_strain().is_err());
+    assert!(Sym3::new([0.0, 0.0, -0.49, 0.0, 0.0, 0.0]).is_deformation());
+    assert!(!Sym3::new([0.0, 0.0, -0.5, 0.0, 0.0, 0.0]).is_deformation());
+}
