@@ -1,6 +1,8 @@
 //! One homogenised step of the full law at `N_θ` = 90 … 16384, sequential and on rayon's
 //! pool: where parallelism pays on this machine, and so where
-//! `DEFAULT_PARALLEL_THRESHOLD` belongs.
+//! `DEFAULT_PARALLEL_THRESHOLD` belongs; and in 3D (`step3d`), a loading step of the full law
+//! on Lebedev rules of 110, 302 and 590 points, full, antipodal and octant-reduced, with and
+//! without the 6×6 consistent tangent (`docs/model.md` §10).
 //!
 //! The states are those of an oedometric loading to `G = 0.05` (steps of 1e-3), and the
 //! measured step goes on to `G = 0.0501`: the typical loading step, with damage and plasticity
@@ -17,8 +19,10 @@ use std::time::Duration;
 
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group};
 use gma_homogenizer::Homogenized;
-use gma_homogenizer::{Homogenizer, OrientationGrid, Parallelism};
-use gma_kinematics::Sym2;
+use gma_homogenizer::{
+    Homogenizer, OrientationGrid, Parallelism, SolidGrid, SphereGrid, SphereReduction,
+};
+use gma_kinematics::{Sym2, Sym3};
 use gma_law::{Full, GmaLaw, PairState, Specimen};
 
 /// The grid sizes measured.
@@ -77,7 +81,53 @@ fn step(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, step);
+/// The oedometric strain in 3D at vertical strain `g` (`G33 = −G`).
+fn strain3(g: f64) -> Sym3 {
+    Sym3::new([0.0, 0.0, -g, 0.0, 0.0, 0.0])
+}
+
+fn step3d(c: &mut Criterion) {
+    let law = GmaLaw::<Full>::new(Specimen::Toyoura.params()).expect("Table 1 is valid");
+    let mut group = c.benchmark_group("step3d");
+    group.sample_size(30).warm_up_time(Duration::from_millis(300));
+    group.measurement_time(Duration::from_secs(2));
+    for points in [110, 302, 590] {
+        for (name, reduction) in [
+            ("full", SphereReduction::Full),
+            ("antipodal", SphereReduction::Antipodal),
+            ("octant", SphereReduction::Octant),
+        ] {
+            let sphere = SphereGrid::lebedev(points, reduction).expect("an offered rule");
+            let grid = SolidGrid::with_default_density(sphere);
+            let h = Homogenizer::new(&law, &grid).with_parallelism(Parallelism::Sequential);
+            let mut old = vec![PairState::VIRGIN; grid.len()];
+            let mut new = old.clone();
+            for i in 1..=50 {
+                h.step(&strain3(1e-3 * i as f64), &old, &mut new).expect("the path converges");
+                std::mem::swap(&mut old, &mut new);
+            }
+            let g = strain3(0.0501);
+            group.throughput(Throughput::Elements(grid.len() as u64));
+            group.bench_with_input(BenchmarkId::new(name, points), &points, |b, _| {
+                b.iter(|| black_box(h.step(black_box(&g), &old, &mut new).unwrap()))
+            });
+            h.step(&g, &old, &mut new).unwrap();
+            group.bench_with_input(
+                BenchmarkId::new(format!("{name}+tangent"), points),
+                &points,
+                |b, _| {
+                    b.iter(|| {
+                        let s = h.step(black_box(&g), &old, &mut new).unwrap();
+                        black_box((s, h.tangent(&g, &old, &new)))
+                    })
+                },
+            );
+        }
+    }
+    group.finish();
+}
+
+criterion_group!(benches, step, step3d);
 
 fn main() {
     if let Some(which) = std::env::var_os("GMA_CALLGRIND") {

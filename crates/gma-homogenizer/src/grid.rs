@@ -21,11 +21,12 @@ pub enum Reduction {
     Quadrant,
 }
 
-/// One quadrature node: a direction and its weight (`dl = dθ`, no `1/2π`).
+/// One quadrature node: a direction and its weight (in the plane `dl = dθ`, no `1/2π`; on
+/// the sphere `dΩ` times the grain-pair density, `docs/model.md` §10.2).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct Node {
+pub struct Node<D = UnitDirection> {
     /// The direction.
-    pub direction: UnitDirection,
+    pub direction: D,
     /// The quadrature weight, including the multiplicity of the reduction.
     pub weight: f64,
 }

@@ -1,12 +1,14 @@
-//! One homogenised step over all directions: stress (Eqn. 47, frozen coefficients) and elastic
-//! energy density, sequential or rayon-parallel with identical bits.
+//! One homogenised step over all directions: stress (Eqn. 47, frozen coefficients; its 3D
+//! form of `docs/model.md` §10.2) and elastic energy density, sequential or rayon-parallel
+//! with identical bits, written once over the dimension ([`Grid`]).
 
 use gma_kinematics::Sym2;
 use gma_law::{PairLaw, PairResponse};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use crate::{Node, OrientationGrid, Reduction, StepError};
+use crate::space::{Direction, Grid, Tensor, TensorOf};
+use crate::{Node, OrientationGrid, StepError};
 
 /// How the orientation loop runs.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -34,24 +36,25 @@ const CHUNK: usize = 128;
 
 /// The homogenised response of one state.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
-pub struct Homogenized {
-    /// Second Piola–Kirchhoff stress `S` (N/m, plane; compression negative).
-    pub stress: Sym2,
-    /// Elastic energy density `Σ w U` (J/m²).
+pub struct Homogenized<T = Sym2> {
+    /// Second Piola–Kirchhoff stress `S` (plane: N/m; space: Pa; compression negative).
+    pub stress: T,
+    /// Elastic energy density `Σ w U` (plane: J/m²; space: J/m³).
     pub energy: f64,
 }
 
-impl Homogenized {
+impl<T: Tensor> Homogenized<T> {
+    #[inline(always)]
     fn add(&self, other: &Self) -> Self {
-        Self { stress: self.stress.add(&other.stress), energy: self.energy + other.energy }
+        Self { stress: self.stress.plus(&other.stress), energy: self.energy + other.energy }
     }
 }
 
 /// One direction's pair displacements, state and response, for per-direction output.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct DirectionField<S> {
+pub struct DirectionField<S, D = gma_kinematics::UnitDirection> {
     /// The node.
-    pub node: Node,
+    pub node: Node<D>,
     /// `u_η` (m).
     pub u_eta: f64,
     /// `u_τ` (m).
@@ -62,48 +65,29 @@ pub struct DirectionField<S> {
     pub response: PairResponse,
 }
 
-/// The directional homogenizer: a law, a grid and a parallelism.
+/// The directional homogenizer: a law, a grid (of the plane by default, or of the sphere)
+/// and a parallelism.
 #[derive(Debug)]
-pub struct Homogenizer<'a, L> {
+pub struct Homogenizer<'a, L, G = OrientationGrid> {
     law: &'a L,
-    grid: &'a OrientationGrid,
+    grid: &'a G,
     parallelism: Parallelism,
     parallel_threshold: usize,
 }
 
 // By hand, not derived: a homogenizer only borrows its law, so it is `Copy` whatever the law.
-impl<L> Clone for Homogenizer<'_, L> {
+impl<L, G> Clone for Homogenizer<'_, L, G> {
     fn clone(&self) -> Self {
         *self
     }
 }
 
-impl<L> Copy for Homogenizer<'_, L> {}
+impl<L, G> Copy for Homogenizer<'_, L, G> {}
 
-/// The stress contribution of one direction with weight `w`:
-/// `w [L N c⊗c + 2L²(1 − D_τ)k_τ((Gc)⊗c + c⊗(Gc) − 2(cᵀGc) c⊗c)]`.
-#[inline]
-fn contribution(node: &Node, g: &Sym2, l: f64, r: &PairResponse) -> Homogenized {
-    let (c1, c2) = (node.direction.c1, node.direction.c2);
-    let gc = node.direction.apply(g);
-    let q = c1 * gc[0] + c2 * gc[1];
-    let ln = l * r.normal_force;
-    let tk = 2.0 * l * l * r.tangential_stiffness;
-    let w = node.weight;
-    Homogenized {
-        stress: Sym2 {
-            xx: w * (ln * c1 * c1 + tk * (2.0 * gc[0] * c1 - 2.0 * q * c1 * c1)),
-            yy: w * (ln * c2 * c2 + tk * (2.0 * gc[1] * c2 - 2.0 * q * c2 * c2)),
-            xy: w * (ln * c1 * c2 + tk * (gc[0] * c2 + gc[1] * c1 - 2.0 * q * c1 * c2)),
-        },
-        energy: w * r.energy,
-    }
-}
-
-impl<'a, L: PairLaw> Homogenizer<'a, L> {
+impl<'a, L: PairLaw, G: Grid> Homogenizer<'a, L, G> {
     /// A homogenizer that runs in parallel on grids of at least
     /// [`DEFAULT_PARALLEL_THRESHOLD`] nodes.
-    pub fn new(law: &'a L, grid: &'a OrientationGrid) -> Self {
+    pub fn new(law: &'a L, grid: &'a G) -> Self {
         Self {
             law,
             grid,
@@ -125,7 +109,7 @@ impl<'a, L: PairLaw> Homogenizer<'a, L> {
     }
 
     /// The grid.
-    pub fn grid(&self) -> &'a OrientationGrid {
+    pub fn grid(&self) -> &'a G {
         self.grid
     }
 
@@ -144,46 +128,42 @@ impl<'a, L: PairLaw> Homogenizer<'a, L> {
         vec![L::State::default(); self.grid.len()]
     }
 
-    fn check_strain(&self, g: &Sym2) -> Result<(), StepError<L::Error>> {
-        if !g.is_finite() {
-            return Err(StepError::NonFiniteStrain { strain: *g });
+    fn check_strain(&self, g: &TensorOf<G>) -> Result<(), StepError<L::Error>> {
+        if !g.finite() {
+            return Err(g.non_finite());
         }
-        if self.grid.reduction() == Reduction::Quadrant && g.xy != 0.0 {
-            return Err(StepError::SymmetryBroken { g12: g.xy });
-        }
-        Ok(())
+        self.grid.check_symmetry(g)
     }
 
     /// One step of every direction from the converged `old` states to the strain `g`,
     /// writing the new states into `new` and returning the homogenised stress and energy.
     ///
     /// # Errors
-    /// [`StepError::Direction`] for the first direction (in grid order) whose update failed,
-    /// and [`StepError::SymmetryBroken`] for a shear strain on a quadrant-reduced grid.
+    /// The direction's [`StepError`] for the first direction (in grid order) whose update
+    /// failed, and the grid's symmetry error for a strain that breaks its reduction (a shear
+    /// strain on a quadrant- or octant-reduced grid).
     ///
     /// # Panics
     /// If `old` or `new` does not have one entry per computed node.
     #[track_caller]
     pub fn step(
         &self,
-        g: &Sym2,
+        g: &TensorOf<G>,
         old: &[L::State],
         new: &mut [L::State],
-    ) -> Result<Homogenized, StepError<L::Error>> {
+    ) -> Result<Homogenized<TensorOf<G>>, StepError<L::Error>> {
         let nodes = self.grid.nodes();
         assert!(old.len() == nodes.len() && new.len() == nodes.len(), "one state per node");
         self.check_strain(g)?;
         let l = self.law.pair_length();
         let chunk_sum = |first: usize,
-                         nodes: &[Node],
+                         nodes: &[Node<G::Direction>],
                          old: &[L::State],
                          new: &mut [L::State]|
-         -> Result<Homogenized, StepError<L::Error>> {
+         -> Result<Homogenized<TensorOf<G>>, StepError<L::Error>> {
             let mut sum = Homogenized::default();
-            let fail = |i: usize, node: &Node, source: Box<L::Error>| StepError::Direction {
-                index: first + i,
-                theta_deg: node.direction.theta.to_degrees(),
-                source,
+            let fail = |i: usize, node: &Node<G::Direction>, source: Box<L::Error>| {
+                node.direction.failure(first + i, source)
             };
             // The directions in pairs, which the law may interleave (the same bits as one by
             // one); the contributions are added in grid order either way.
@@ -198,8 +178,8 @@ impl<'a, L: PairLaw> Homogenizer<'a, L> {
                     .law
                     .update_pair([&old[i], &old[i + 1]], [u0, u1], [t0, t1], [n0, n1])
                     .map_err(|(lane, e)| fail(i + lane, &nodes[i + lane], e))?;
-                sum = sum.add(&contribution(d0, g, l, &p0));
-                sum = sum.add(&contribution(d1, g, l, &p1));
+                sum = sum.add(&Direction::contribution(d0, g, l, &p0));
+                sum = sum.add(&Direction::contribution(d1, g, l, &p1));
             }
             if nodes.len() % 2 == 1 {
                 let i = nodes.len() - 1;
@@ -209,7 +189,7 @@ impl<'a, L: PairLaw> Homogenizer<'a, L> {
                     .update(&old[i], u_eta, u_tau_sq)
                     .map_err(|e| fail(i, &nodes[i], Box::new(e)))?;
                 new[i] = state;
-                sum = sum.add(&contribution(&nodes[i], g, l, &r));
+                sum = sum.add(&Direction::contribution(&nodes[i], g, l, &r));
             }
             Ok(sum)
         };
@@ -232,17 +212,7 @@ impl<'a, L: PairLaw> Homogenizer<'a, L> {
                 total = total.add(&chunk_sum(c * CHUNK, nodes, old, new)?);
             }
         }
-        Ok(self.symmetrize(total))
-    }
-
-    /// Completes the quadrant reduction: a node on `[0, π/2]` stands for `θ` and `π − θ` too,
-    /// whose shear contributions cancel exactly (`c1 c2` and `(Gc)₁c2 + (Gc)₂c1` change sign
-    /// while `G12 = 0`); the nodes' weights account for the normal components only.
-    fn symmetrize(&self, mut h: Homogenized) -> Homogenized {
-        if self.grid.reduction() == Reduction::Quadrant {
-            h.stress.xy = 0.0;
-        }
-        h
+        Ok(self.grid.symmetrize(total))
     }
 
     /// The homogenised stress and energy of converged `states` at strain `g`, without any
@@ -251,13 +221,13 @@ impl<'a, L: PairLaw> Homogenizer<'a, L> {
     /// # Panics
     /// If `states` does not have one entry per computed node.
     #[track_caller]
-    pub fn evaluate(&self, g: &Sym2, states: &[L::State]) -> Homogenized {
+    pub fn evaluate(&self, g: &TensorOf<G>, states: &[L::State]) -> Homogenized<TensorOf<G>> {
         let sum = self
             .fields(g, states)
             .iter()
-            .map(|f| contribution(&f.node, g, self.law.pair_length(), &f.response))
+            .map(|f| Direction::contribution(&f.node, g, self.law.pair_length(), &f.response))
             .fold(Homogenized::default(), |a, b| a.add(&b));
-        self.symmetrize(sum)
+        self.grid.symmetrize(sum)
     }
 
     /// Per-direction displacements, states and responses of converged `states` at `g`.
@@ -265,7 +235,11 @@ impl<'a, L: PairLaw> Homogenizer<'a, L> {
     /// # Panics
     /// If `states` does not have one entry per computed node.
     #[track_caller]
-    pub fn fields(&self, g: &Sym2, states: &[L::State]) -> Vec<DirectionField<L::State>> {
+    pub fn fields(
+        &self,
+        g: &TensorOf<G>,
+        states: &[L::State],
+    ) -> Vec<DirectionField<L::State, G::Direction>> {
         assert_eq!(states.len(), self.grid.len(), "one state per node");
         let l = self.law.pair_length();
         self.grid

@@ -1,10 +1,15 @@
-//! Directional homogenisation of gma (paper Eqns. 24–30 and 47; `docs/model.md` §4).
+//! Directional homogenisation of gma (paper Eqns. 24–30 and 47; `docs/model.md` §4, and in
+//! three dimensions §10).
 //!
-//! An [`OrientationGrid`] is the periodic trapezoid rule over grain-pair directions, reduced
-//! by the exact symmetries the loading allows ([`Reduction`]). A [`Homogenizer`] runs one step
-//! of every direction of a grid through any [`gma_law::PairLaw`] and sums the stress `S` and
-//! the elastic energy density, sequentially or on rayon's pool. The directions are summed in
-//! fixed chunks whose partial sums are added in order, so both modes give the same bits.
+//! An [`OrientationGrid`] is the periodic trapezoid rule over grain-pair directions of the
+//! plane, reduced by the exact symmetries the loading allows ([`Reduction`]); a
+//! [`SolidGrid`] is a quadrature of the sphere with the grain-pair density. A
+//! [`Homogenizer`] runs one step of every direction of a grid through any
+//! [`gma_law::PairLaw`] and sums the stress `S` and the elastic energy density, sequentially or
+//! on rayon's pool. The directions are summed in fixed chunks whose partial sums are added in
+//! order, so both modes give the same bits. The loop, the tangent's sum and the
+//! [`Material`] are written once over the dimension ([`Grid`], [`Direction`], [`Tensor`]);
+//! the plane and the sphere implement those traits with their own formulas.
 //!
 //! Architecture invariant: this crate names no item of `gma-law` but the `PairLaw` trait and
 //! its `PairResponse`; it knows nothing of damage, plasticity, loading programs or files.
@@ -13,6 +18,9 @@
 mod grid;
 mod homogenize;
 mod material;
+mod plane;
+mod solid;
+mod space;
 mod sphere;
 mod tangent;
 
@@ -21,17 +29,26 @@ pub use homogenize::{
     DEFAULT_PARALLEL_THRESHOLD, DirectionField, Homogenized, Homogenizer, Parallelism,
 };
 pub use material::{DirectionStates, LawMaterial, Material, MaterialError, MaterialSpec, build};
+pub use plane::PlaneNodeTangent;
+pub use solid::{DEFAULT_PAIR_DENSITY, PAPER_THICKNESS, SolidGrid, SolidNodeTangent};
+pub use space::{Direction, Grid, TangentOf, Tensor, TensorOf};
 pub use sphere::{
     MAX_PRODUCT_NODES, MAX_PRODUCT_POLAR, NodeAt, SPHERE_TOLERANCE, SphereGrid, SphereGridError,
     SphereNode, SphereReduction, SphereRule, gauss_legendre,
 };
-pub use tangent::Tangent3;
+pub use tangent::{Tangent3, Tangent6};
 
-use gma_kinematics::Sym2;
+use gma_kinematics::{Sym2, Sym3};
 
 /// Errors in building an orientation grid.
-#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum GridError {
+    /// A grain-pair density that is not a positive number.
+    #[error("pair_density = {value}: expected a finite grain-pair density > 0 in 1/m")]
+    InvalidDensity {
+        /// The offending density.
+        value: f64,
+    },
     /// Fewer than two nodes.
     #[error("n_theta = {n_theta}: expected at least 2 directions")]
     TooFewNodes {
@@ -65,6 +82,32 @@ pub enum StepError<E> {
         /// The law's error (boxed: it carries the direction's state, and a step's result
         /// stays small on the path that does not fail).
         source: Box<E>,
+    },
+    /// A direction's update failed, on the sphere.
+    #[error("direction {index} (n = ({:.6}, {:.6}, {:.6})): {source}", n[0], n[1], n[2])]
+    SphereDirection {
+        /// The index of the computed node.
+        index: usize,
+        /// Its unit vector.
+        n: [f64; 3],
+        /// The law's error (boxed, as for [`StepError::Direction`]).
+        source: Box<E>,
+    },
+    /// A shear strain on a sphere grid reduced by the octant symmetry, which it breaks.
+    #[error(
+        "{component} = {value:e} on an octant-reduced grid: that reduction needs a diagonal strain"
+    )]
+    OctantBroken {
+        /// The shear component (`G12`, `G13` or `G23`).
+        component: &'static str,
+        /// Its value.
+        value: f64,
+    },
+    /// A NaN or infinite strain in space.
+    #[error("strain {strain:?} is not finite")]
+    NonFiniteStrain3 {
+        /// The strain.
+        strain: Sym3,
     },
     /// A shear strain on a grid reduced by the `θ ↔ π − θ` symmetry, which it breaks.
     #[error("G12 = {g12:e} on a quadrant-reduced grid: that reduction needs G12 = 0")]

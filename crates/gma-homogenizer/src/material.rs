@@ -11,27 +11,26 @@
 //! per direction.
 use std::fmt::Debug;
 
-use gma_kinematics::Sym2;
 use gma_law::{
     ConsistentTangent, EffectFlags, EffectSet, GmaLaw, LawError, PairLaw, PairState, Params,
 };
 
 #[cfg(doc)]
 use crate::DEFAULT_PARALLEL_THRESHOLD;
+use crate::space::{Grid, TangentOf, TensorOf};
 use crate::tangent::TangentGeometry;
-use crate::{
-    DirectionField, Homogenized, Homogenizer, OrientationGrid, Parallelism, StepError, Tangent3,
-};
+use crate::{DirectionField, Homogenized, Homogenizer, OrientationGrid, Parallelism, StepError};
 
 /// The error of a material step: the failing direction and the law's reason.
 pub type MaterialError = StepError<LawError>;
 
-/// A homogenised material: a grain-pair law on an orientation grid, behind one object-safe
-/// interface. Implementations must be deterministic (same inputs, same bits), which is what
-/// makes every driver's parallel and sequential results identical.
-pub trait Material: Send + Sync + Debug {
+/// A homogenised material: a grain-pair law on an orientation grid (of the plane, the
+/// default, or of the sphere), behind one object-safe interface. Implementations must be
+/// deterministic (same inputs, same bits), which is what makes every driver's parallel and
+/// sequential results identical.
+pub trait Material<G: Grid = OrientationGrid>: Send + Sync + Debug {
     /// The orientation grid (one state per computed node).
-    fn grid(&self) -> &OrientationGrid;
+    fn grid(&self) -> &G;
 
     /// The grain-pair distance `L` (m).
     fn pair_length(&self) -> f64;
@@ -50,28 +49,37 @@ pub trait Material: Send + Sync + Debug {
     /// If a slice does not have one entry per computed node.
     fn step(
         &self,
-        g: &Sym2,
+        g: &TensorOf<G>,
         committed: &[PairState],
         trial: &mut [PairState],
-    ) -> Result<Homogenized, MaterialError>;
+    ) -> Result<Homogenized<TensorOf<G>>, MaterialError>;
 
     /// The consistent tangent `dS/dG` of the update `committed → trial` at strain `g`.
     ///
     /// # Panics
     /// If a slice does not have one entry per computed node.
-    fn tangent(&self, g: &Sym2, committed: &[PairState], trial: &[PairState]) -> Tangent3;
+    fn tangent(
+        &self,
+        g: &TensorOf<G>,
+        committed: &[PairState],
+        trial: &[PairState],
+    ) -> TangentOf<G>;
 
     /// The stress and energy of converged `states` at strain `g`, without any update.
     ///
     /// # Panics
     /// If `states` does not have one entry per computed node.
-    fn evaluate(&self, g: &Sym2, states: &[PairState]) -> Homogenized;
+    fn evaluate(&self, g: &TensorOf<G>, states: &[PairState]) -> Homogenized<TensorOf<G>>;
 
     /// Per-direction displacements, states and responses of converged `states` at `g`.
     ///
     /// # Panics
     /// If `states` does not have one entry per computed node.
-    fn fields(&self, g: &Sym2, states: &[PairState]) -> Vec<DirectionField<PairState>>;
+    fn fields(
+        &self,
+        g: &TensorOf<G>,
+        states: &[PairState],
+    ) -> Vec<DirectionField<PairState, G::Direction>>;
 }
 
 /// Anything that lends a [`Homogenizer`] over a law of [`PairState`]s: a borrowed
@@ -80,31 +88,40 @@ pub trait Material: Send + Sync + Debug {
 pub trait HomogenizerSource: Send + Sync + Debug {
     /// The grain-pair law.
     type Law: ConsistentTangent<State = PairState, Error = LawError> + Debug;
+    /// The grid.
+    type Grid: Grid;
 
     /// The homogenizer to step with.
-    fn homogenizer(&self) -> Homogenizer<'_, Self::Law>;
+    fn homogenizer(&self) -> Homogenizer<'_, Self::Law, Self::Grid>;
 
     /// The consistent tangent of the step `committed → trial` at `g`
     /// ([`Homogenizer::tangent`]); a source that keeps the grid's node-only parts of the
     /// tangent uses them (the same bits).
-    fn step_tangent(&self, g: &Sym2, committed: &[PairState], trial: &[PairState]) -> Tangent3 {
+    fn step_tangent(
+        &self,
+        g: &TensorOf<Self::Grid>,
+        committed: &[PairState],
+        trial: &[PairState],
+    ) -> TangentOf<Self::Grid> {
         self.homogenizer().tangent(g, committed, trial)
     }
 }
 
-impl<L> HomogenizerSource for Homogenizer<'_, L>
+impl<L, G> HomogenizerSource for Homogenizer<'_, L, G>
 where
     L: ConsistentTangent<State = PairState, Error = LawError> + Debug,
+    G: Grid,
 {
     type Law = L;
+    type Grid = G;
 
-    fn homogenizer(&self) -> Homogenizer<'_, L> {
+    fn homogenizer(&self) -> Homogenizer<'_, L, G> {
         *self
     }
 }
 
-impl<S: HomogenizerSource> Material for S {
-    fn grid(&self) -> &OrientationGrid {
+impl<S: HomogenizerSource> Material<S::Grid> for S {
+    fn grid(&self) -> &S::Grid {
         self.homogenizer().grid()
     }
 
@@ -118,22 +135,35 @@ impl<S: HomogenizerSource> Material for S {
 
     fn step(
         &self,
-        g: &Sym2,
+        g: &TensorOf<S::Grid>,
         committed: &[PairState],
         trial: &mut [PairState],
-    ) -> Result<Homogenized, MaterialError> {
+    ) -> Result<Homogenized<TensorOf<S::Grid>>, MaterialError> {
         self.homogenizer().step(g, committed, trial)
     }
 
-    fn tangent(&self, g: &Sym2, committed: &[PairState], trial: &[PairState]) -> Tangent3 {
+    fn tangent(
+        &self,
+        g: &TensorOf<S::Grid>,
+        committed: &[PairState],
+        trial: &[PairState],
+    ) -> TangentOf<S::Grid> {
         self.step_tangent(g, committed, trial)
     }
 
-    fn evaluate(&self, g: &Sym2, states: &[PairState]) -> Homogenized {
+    fn evaluate(
+        &self,
+        g: &TensorOf<S::Grid>,
+        states: &[PairState],
+    ) -> Homogenized<TensorOf<S::Grid>> {
         self.homogenizer().evaluate(g, states)
     }
 
-    fn fields(&self, g: &Sym2, states: &[PairState]) -> Vec<DirectionField<PairState>> {
+    fn fields(
+        &self,
+        g: &TensorOf<S::Grid>,
+        states: &[PairState],
+    ) -> Vec<DirectionField<PairState, <S::Grid as Grid>::Direction>> {
         self.homogenizer().fields(g, states)
     }
 }
@@ -141,17 +171,17 @@ impl<S: HomogenizerSource> Material for S {
 /// A law and a grid owned together: the [`Material`] the factory builds (a [`Homogenizer`]
 /// borrows them instead, for code that keeps both itself).
 #[derive(Debug, Clone)]
-pub struct LawMaterial<L> {
+pub struct LawMaterial<L, G: Grid = OrientationGrid> {
     law: L,
-    grid: OrientationGrid,
+    grid: G,
     /// The node-only parts of the consistent tangent, computed once for the grid.
-    geometry: TangentGeometry,
+    geometry: TangentGeometry<G::Direction>,
     parallelism: Parallelism,
 }
 
-impl<L: PairLaw> LawMaterial<L> {
+impl<L: PairLaw, G: Grid> LawMaterial<L, G> {
     /// The material of `law` on `grid`, parallel above [`DEFAULT_PARALLEL_THRESHOLD`] nodes.
-    pub fn new(law: L, grid: OrientationGrid) -> Self {
+    pub fn new(law: L, grid: G) -> Self {
         let geometry = TangentGeometry::new(&grid);
         Self { law, grid, geometry, parallelism: Parallelism::Rayon }
     }
@@ -168,39 +198,47 @@ impl<L: PairLaw> LawMaterial<L> {
     }
 }
 
-impl<L> HomogenizerSource for LawMaterial<L>
+impl<L, G> HomogenizerSource for LawMaterial<L, G>
 where
     L: ConsistentTangent<State = PairState, Error = LawError> + Send + Debug,
+    G: Grid,
 {
     type Law = L;
+    type Grid = G;
 
-    fn homogenizer(&self) -> Homogenizer<'_, L> {
+    fn homogenizer(&self) -> Homogenizer<'_, L, G> {
         Homogenizer::new(&self.law, &self.grid).with_parallelism(self.parallelism)
     }
 
-    fn step_tangent(&self, g: &Sym2, committed: &[PairState], trial: &[PairState]) -> Tangent3 {
+    fn step_tangent(
+        &self,
+        g: &TensorOf<G>,
+        committed: &[PairState],
+        trial: &[PairState],
+    ) -> TangentOf<G> {
         self.homogenizer().tangent_on(&self.geometry, g, committed, trial)
     }
 }
 
-/// What a material is made of: everything [`build`] needs.
+/// What a material is made of: everything [`build`] needs. The grid is of the plane by
+/// default ([`OrientationGrid`]), or of the sphere ([`crate::SolidGrid`]).
 #[derive(Debug, Clone, PartialEq)]
-pub struct MaterialSpec {
+pub struct MaterialSpec<G = OrientationGrid> {
     /// The law's parameters (validated by [`build`]).
     pub params: Params,
     /// The effects that are on.
     pub effects: EffectFlags,
     /// The orientation grid.
-    pub grid: OrientationGrid,
+    pub grid: G,
     /// The iteration cap of every KKT solve ([`gma_law::DEFAULT_MAX_ITERATIONS`] by default).
     pub max_iterations: usize,
     /// How the orientation loop runs.
     pub parallelism: Parallelism,
 }
 
-impl MaterialSpec {
+impl<G> MaterialSpec<G> {
     /// The paper's law (every effect on) with `params` on `grid`, default settings.
-    pub fn new(params: Params, grid: OrientationGrid) -> Self {
+    pub fn new(params: Params, grid: G) -> Self {
         Self {
             params,
             effects: EffectFlags::default(),
@@ -218,58 +256,60 @@ impl MaterialSpec {
 ///
 /// # Errors
 /// [`LawError::InvalidParameter`] for invalid parameters.
-pub fn build(spec: &MaterialSpec) -> Result<Box<dyn Material>, LawError> {
+pub fn build<G: Grid>(spec: &MaterialSpec<G>) -> Result<Box<dyn Material<G>>, LawError> {
     let f = spec.effects;
     let index = usize::from(f.duffing)
         | usize::from(f.tension_compression) << 1
         | usize::from(f.normal_damage) << 2
         | usize::from(f.tangential_damage) << 3
         | usize::from(f.plasticity) << 4;
-    BUILDERS[index](spec)
+    builders::<G>()[index](spec)
 }
 
-type Builder = fn(&MaterialSpec) -> Result<Box<dyn Material>, LawError>;
+type Builder<G> = fn(&MaterialSpec<G>) -> Result<Box<dyn Material<G>>, LawError>;
 
-/// `BUILDERS[bits]`, with bit 0 Duffing, 1 the tension/compression switch, 2 normal damage,
+/// `builders()[bits]`, with bit 0 Duffing, 1 the tension/compression switch, 2 normal damage,
 /// 3 tangential damage, 4 plasticity (the order of [`EffectSet`]'s parameters).
-const BUILDERS: [Builder; 32] = [
-    build_one::<false, false, false, false, false>, // 00000
-    build_one::<true, false, false, false, false>,  // 00001
-    build_one::<false, true, false, false, false>,  // 00010
-    build_one::<true, true, false, false, false>,   // 00011
-    build_one::<false, false, true, false, false>,  // 00100
-    build_one::<true, false, true, false, false>,   // 00101
-    build_one::<false, true, true, false, false>,   // 00110
-    build_one::<true, true, true, false, false>,    // 00111
-    build_one::<false, false, false, true, false>,  // 01000
-    build_one::<true, false, false, true, false>,   // 01001
-    build_one::<false, true, false, true, false>,   // 01010
-    build_one::<true, true, false, true, false>,    // 01011
-    build_one::<false, false, true, true, false>,   // 01100
-    build_one::<true, false, true, true, false>,    // 01101
-    build_one::<false, true, true, true, false>,    // 01110
-    build_one::<true, true, true, true, false>,     // 01111
-    build_one::<false, false, false, false, true>,  // 10000
-    build_one::<true, false, false, false, true>,   // 10001
-    build_one::<false, true, false, false, true>,   // 10010
-    build_one::<true, true, false, false, true>,    // 10011
-    build_one::<false, false, true, false, true>,   // 10100
-    build_one::<true, false, true, false, true>,    // 10101
-    build_one::<false, true, true, false, true>,    // 10110
-    build_one::<true, true, true, false, true>,     // 10111
-    build_one::<false, false, false, true, true>,   // 11000
-    build_one::<true, false, false, true, true>,    // 11001
-    build_one::<false, true, false, true, true>,    // 11010
-    build_one::<true, true, false, true, true>,     // 11011
-    build_one::<false, false, true, true, true>,    // 11100
-    build_one::<true, false, true, true, true>,     // 11101
-    build_one::<false, true, true, true, true>,     // 11110
-    build_one::<true, true, true, true, true>,      // 11111
-];
+fn builders<G: Grid>() -> [Builder<G>; 32] {
+    [
+        build_one::<G, false, false, false, false, false>, // 00000
+        build_one::<G, true, false, false, false, false>,  // 00001
+        build_one::<G, false, true, false, false, false>,  // 00010
+        build_one::<G, true, true, false, false, false>,   // 00011
+        build_one::<G, false, false, true, false, false>,  // 00100
+        build_one::<G, true, false, true, false, false>,   // 00101
+        build_one::<G, false, true, true, false, false>,   // 00110
+        build_one::<G, true, true, true, false, false>,    // 00111
+        build_one::<G, false, false, false, true, false>,  // 01000
+        build_one::<G, true, false, false, true, false>,   // 01001
+        build_one::<G, false, true, false, true, false>,   // 01010
+        build_one::<G, true, true, false, true, false>,    // 01011
+        build_one::<G, false, false, true, true, false>,   // 01100
+        build_one::<G, true, false, true, true, false>,    // 01101
+        build_one::<G, false, true, true, true, false>,    // 01110
+        build_one::<G, true, true, true, true, false>,     // 01111
+        build_one::<G, false, false, false, false, true>,  // 10000
+        build_one::<G, true, false, false, false, true>,   // 10001
+        build_one::<G, false, true, false, false, true>,   // 10010
+        build_one::<G, true, true, false, false, true>,    // 10011
+        build_one::<G, false, false, true, false, true>,   // 10100
+        build_one::<G, true, false, true, false, true>,    // 10101
+        build_one::<G, false, true, true, false, true>,    // 10110
+        build_one::<G, true, true, true, false, true>,     // 10111
+        build_one::<G, false, false, false, true, true>,   // 11000
+        build_one::<G, true, false, false, true, true>,    // 11001
+        build_one::<G, false, true, false, true, true>,    // 11010
+        build_one::<G, true, true, false, true, true>,     // 11011
+        build_one::<G, false, false, true, true, true>,    // 11100
+        build_one::<G, true, false, true, true, true>,     // 11101
+        build_one::<G, false, true, true, true, true>,     // 11110
+        build_one::<G, true, true, true, true, true>,      // 11111
+    ]
+}
 
-fn build_one<const A: bool, const B: bool, const C: bool, const D: bool, const E: bool>(
-    spec: &MaterialSpec,
-) -> Result<Box<dyn Material>, LawError> {
+fn build_one<G: Grid, const A: bool, const B: bool, const C: bool, const D: bool, const E: bool>(
+    spec: &MaterialSpec<G>,
+) -> Result<Box<dyn Material<G>>, LawError> {
     let law = GmaLaw::<EffectSet<A, B, C, D, E>>::new(spec.params)?
         .with_max_iterations(spec.max_iterations);
     Ok(Box::new(LawMaterial::new(law, spec.grid.clone()).with_parallelism(spec.parallelism)))
@@ -289,7 +329,7 @@ pub struct DirectionStates {
 
 impl DirectionStates {
     /// The virgin state of every computed direction of `material`.
-    pub fn virgin(material: &dyn Material) -> Self {
+    pub fn virgin<G: Grid>(material: &dyn Material<G>) -> Self {
         Self::from_committed(vec![PairState::VIRGIN; material.grid().len()])
     }
 
@@ -323,11 +363,11 @@ impl DirectionStates {
     /// # Panics
     /// If the states do not belong to `material`'s grid.
     #[track_caller]
-    pub fn step(
+    pub fn step<G: Grid>(
         &mut self,
-        material: &dyn Material,
-        g: &Sym2,
-    ) -> Result<Homogenized, MaterialError> {
+        material: &dyn Material<G>,
+        g: &TensorOf<G>,
+    ) -> Result<Homogenized<TensorOf<G>>, MaterialError> {
         self.pending = false;
         let h = material.step(g, &self.committed, &mut self.trial)?;
         self.pending = true;
@@ -339,7 +379,7 @@ impl DirectionStates {
     /// # Panics
     /// If the states do not belong to `material`'s grid.
     #[track_caller]
-    pub fn tangent(&self, material: &dyn Material, g: &Sym2) -> Tangent3 {
+    pub fn tangent<G: Grid>(&self, material: &dyn Material<G>, g: &TensorOf<G>) -> TangentOf<G> {
         material.tangent(g, &self.committed, self.trial())
     }
 

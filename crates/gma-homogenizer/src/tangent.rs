@@ -1,29 +1,36 @@
 //! The consistent tangent `dS/dG` of one homogenised step (the derivative of Eqn. 47 through
-//! each direction's discrete update; docs/model.md §4), next to the stress it differentiates.
+//! each direction's discrete update; `docs/model.md` §4 and, in space, §10.5), next to the
+//! stress it differentiates, written once over the dimension.
 
-use gma_kinematics::Sym2;
-use gma_law::{ConsistentTangent, PairTangent};
+use gma_law::ConsistentTangent;
 
-use crate::{Homogenizer, Node, OrientationGrid, Reduction};
+use crate::space::{Direction, Grid, TangentOf, Tensor, TensorOf};
+use crate::{Homogenizer, Node};
 
 /// `d(S11, S22, S12)/d(G11, G22, G12)`: row = stress component, column = tensor strain
 /// component (N/m). `G12` is the tensor component: the engineering shear is `γ12 = 2 G12`.
 pub type Tangent3 = [[f64; 3]; 3];
 
-impl<L: ConsistentTangent> Homogenizer<'_, L> {
+/// `d(S11, S22, S33, S12, S13, S23)/d(G11, G22, G33, G12, G13, G23)` in space (Pa): row =
+/// stress component, column = tensor strain component (each shear counted in both of its
+/// slots, so the engineering shear's column is half of it).
+pub type Tangent6 = [[f64; 6]; 6];
+
+impl<L: ConsistentTangent, G: Grid> Homogenizer<'_, L, G> {
     /// The consistent tangent `dS/dG` at strain `g` of the update from the converged `old`
     /// states that produced `new`, summed over the grid in grid order (sequential: it is a
     /// handful of multiply-adds per direction, and no heap is touched).
     ///
-    /// On a quadrant-reduced grid the entries coupling to the shear (`S12` or `G12`) are not
-    /// represented by the reduced sum and are returned as zero; such grids are used only
-    /// while `G12 = 0`, where those entries are not needed.
+    /// On a reduced grid the entries coupling to the components that the reduction sets to
+    /// zero (the shear) are not represented by the reduced sum and are returned as zero;
+    /// such grids are used only while those strains are zero, where those entries are not
+    /// needed.
     ///
     /// # Panics
     /// If `old` or `new` does not have one entry per computed node.
     #[track_caller]
-    pub fn tangent(&self, g: &Sym2, old: &[L::State], new: &[L::State]) -> Tangent3 {
-        self.tangent_sum(g, old, new, |_, node| NodeTangent::of(node))
+    pub fn tangent(&self, g: &TensorOf<G>, old: &[L::State], new: &[L::State]) -> TangentOf<G> {
+        self.tangent_sum(g, old, new, |_, node| Direction::node_tangent(node))
     }
 
     /// [`Homogenizer::tangent`] with the node-only parts from `geometry`, computed once for
@@ -34,11 +41,11 @@ impl<L: ConsistentTangent> Homogenizer<'_, L> {
     #[track_caller]
     pub(crate) fn tangent_on(
         &self,
-        geometry: &TangentGeometry,
-        g: &Sym2,
+        geometry: &TangentGeometry<G::Direction>,
+        g: &TensorOf<G>,
         old: &[L::State],
         new: &[L::State],
-    ) -> Tangent3 {
+    ) -> TangentOf<G> {
         assert_eq!(geometry.nodes.len(), self.grid().len(), "the geometry of this grid");
         self.tangent_sum(g, old, new, |j, _| geometry.nodes[j])
     }
@@ -47,145 +54,51 @@ impl<L: ConsistentTangent> Homogenizer<'_, L> {
     #[track_caller]
     fn tangent_sum(
         &self,
-        g: &Sym2,
+        g: &TensorOf<G>,
         old: &[L::State],
         new: &[L::State],
-        node_tangent: impl Fn(usize, &Node) -> NodeTangent,
-    ) -> Tangent3 {
+        node_tangent: impl Fn(usize, &Node<G::Direction>) -> <G::Direction as Direction>::NodeTangent,
+    ) -> TangentOf<G> {
         let grid = self.grid();
         let law = self.law();
         assert!(old.len() == grid.len() && new.len() == grid.len(), "one state per node");
         let l = law.pair_length();
-        let mut t = [[0.0; 3]; 3];
+        let mut t = <TensorOf<G> as Tensor>::ZERO_TANGENT;
         for (j, ((node, o), n)) in grid.nodes().iter().zip(old).zip(new).enumerate() {
             let (u_eta, u_tau_sq) = node.direction.pair_displacements(g, l);
             let d = law.tangent(o, n, u_eta, u_tau_sq);
-            add_direction(&mut t, node, &node_tangent(j, node), g, l, &d, d.tangential_stiffness);
+            Direction::add_tangent(&mut t, node, &node_tangent(j, node), g, l, &d);
         }
-        if grid.reduction() == Reduction::Quadrant {
-            for (i, row) in t.iter_mut().enumerate() {
-                for (k, v) in row.iter_mut().enumerate() {
-                    if i == 2 || k == 2 {
-                        *v = 0.0;
-                    }
-                }
-            }
-        }
+        grid.symmetrize_tangent(&mut t);
         t
     }
 }
 
-/// What one direction's tangent needs of its node alone: `dM_i/dG_k` of
-/// `M = (Gc)⊗c + c⊗(Gc) − 2(cᵀGc) c⊗c`, stored by column `k` (G11, G22, G12, G12 counted
-/// twice), with `(Gc)₁ = G11 c1 + G12 c2`, `(Gc)₂ = G12 c1 + G22 c2`.
-#[derive(Debug, Clone, Copy)]
-pub(crate) struct NodeTangent {
-    dm: [[f64; 3]; 3],
-}
-
-impl NodeTangent {
-    /// The node's parts, each product and sum the one of the formula as written term by term
-    /// (see [`add_direction`]) but for the products with the structural zeros of `d(Gc)/dG`
-    /// (`(Gc)₁` does not depend on G22, `(Gc)₂` not on G11).
-    #[inline(always)]
-    fn of(node: &Node) -> Self {
-        let (c1, c2) = (node.direction.c1, node.direction.c2);
-        let dq = [c1 * c1, c2 * c2, 2.0 * c1 * c2];
-        Self {
-            dm: [
-                [
-                    2.0 * c1 * c1 - 2.0 * dq[0] * c1 * c1,
-                    -(2.0 * dq[0] * c2 * c2),
-                    c1 * c2 - 2.0 * dq[0] * c1 * c2,
-                ],
-                [
-                    -(2.0 * dq[1] * c1 * c1),
-                    2.0 * c2 * c2 - 2.0 * dq[1] * c2 * c2,
-                    c2 * c1 - 2.0 * dq[1] * c1 * c2,
-                ],
-                [
-                    2.0 * c2 * c1 - 2.0 * dq[2] * c1 * c1,
-                    2.0 * c1 * c2 - 2.0 * dq[2] * c2 * c2,
-                    c2 * c2 + c1 * c1 - 2.0 * dq[2] * c1 * c2,
-                ],
-            ],
-        }
-    }
-}
-
-/// The node-only parts of the tangent ([`NodeTangent`]) of every node of one grid, computed
-/// once per material rather than once per direction update.
+/// The node-only parts of the tangent of every node of one grid, computed once per material
+/// rather than once per direction update.
 #[derive(Debug, Clone)]
-pub(crate) struct TangentGeometry {
-    nodes: Vec<NodeTangent>,
+pub(crate) struct TangentGeometry<D: Direction> {
+    nodes: Vec<D::NodeTangent>,
 }
 
-impl TangentGeometry {
+impl<D: Direction> TangentGeometry<D> {
     /// The parts of every node of `grid`.
-    pub(crate) fn new(grid: &OrientationGrid) -> Self {
-        Self { nodes: grid.nodes().iter().map(NodeTangent::of).collect() }
-    }
-}
-
-/// Adds one direction's `w d(L N c⊗c + 2L²(1 − D_τ)k_τ M)/dG` to `t`, from the node's parts
-/// `nt`, the law's derivatives `d` and the damaged tangential stiffness `kt = (1 − D_τ)k_τ`
-/// (the stress of Eqn. 47 differentiated, with `dq/dG`, `d(u_τ²)/dG` and `dM/dG` in the
-/// components (G11, G22, G12), G12 counted twice).
-///
-/// Every product and sum is the one of the formula as written term by term, in the same
-/// order, so the bits are the formula's; the only terms left out (in [`NodeTangent::of`]) are
-/// the products with the structural zeros of `d(Gc)/dG`. Those products are ±0, and leaving
-/// out a ±0 summand changes at most the sign of a zero: a zero term of the direction sum,
-/// which adds nothing to the sum (it starts at +0, so it is never −0, and `x + (±0) = x`). The
-/// test module holds the formula as written and checks the bits.
-#[inline(always)]
-fn add_direction(
-    t: &mut Tangent3,
-    node: &Node,
-    nt: &NodeTangent,
-    g: &Sym2,
-    l: f64,
-    d: &PairTangent,
-    kt: f64,
-) {
-    let (c1, c2) = (node.direction.c1, node.direction.c2);
-    let gc = node.direction.apply(g);
-    let q = c1 * gc[0] + c2 * gc[1];
-    let orth = c1 * gc[1] - c2 * gc[0];
-    let (c11, c22, c12) = (c1 * c1, c2 * c2, c1 * c2);
-    // dq/dG (so du_η/dG = L dq/dG) and, up to 8L² orth, d(u_τ²)/dG.
-    let dq = [c11, c22, 2.0 * c1 * c2];
-    let dorth = [-c12, c12, c11 - c22];
-    let q2 = 2.0 * q;
-    let m = [
-        2.0 * gc[0] * c1 - q2 * c1 * c1,
-        2.0 * gc[1] * c2 - q2 * c2 * c2,
-        gc[0] * c2 + gc[1] * c1 - q2 * c1 * c2,
-    ];
-    let lp = [l * c11, l * c22, l * c12];
-    let w = node.weight;
-    let tk = 2.0 * l * l;
-    let e = 8.0 * l * l * orth;
-    let (an, at) = (d.dn_du_eta * l, d.dkt_du_eta * l);
-    for (k, dm) in nt.dm.iter().enumerate() {
-        let ds = e * dorth[k];
-        let dn = an * dq[k] + d.dn_du_tau_sq * ds;
-        let dkt = at * dq[k] + d.dkt_du_tau_sq * ds;
-        for i in 0..3 {
-            t[i][k] += w * (lp[i] * dn + tk * (m[i] * dkt + kt * dm[i]));
-        }
+    pub(crate) fn new<G: Grid<Direction = D>>(grid: &G) -> Self {
+        Self { nodes: grid.nodes().iter().map(D::node_tangent).collect() }
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::{OrientationGrid, Reduction, Tangent3};
+    use gma_kinematics::Sym2;
     use gma_law::{EffectSet, Effects, Elastic, Full, GmaLaw, Specimen};
 
     /// The tangent as it was first written: the formula term by term, with every product of
     /// `d(Gc)/dG`'s zeros. [`Homogenizer::tangent`] must give its bits.
     fn formula<L: ConsistentTangent>(
-        h: &Homogenizer<'_, L>,
+        h: &Homogenizer<'_, L, OrientationGrid>,
         g: &Sym2,
         old: &[L::State],
         new: &[L::State],
