@@ -197,14 +197,62 @@ fn table(header: &[&str], rows: &[Vec<String>]) -> String {
     t
 }
 
-/// The fitted value of a parameter in a report, marked `*` when the data do not determine it.
+/// The fitted value of a parameter in a report, marked `*` when the data do not determine it
+/// and `b` when it ended on a bound; with its relative standard error and its profile
+/// interval (relative to the value) where the data determine it.
 fn shown(out: &FitOutcome, p: Param) -> String {
     let r = out.report.parameters.iter().find(|q| q.name == p.name()).expect("every parameter");
-    let mark = if r.identifiable == Some(false) { "*" } else { "" };
+    let mark = if r.at_bound {
+        "b"
+    } else if r.identifiable == Some(false) {
+        "*"
+    } else {
+        ""
+    };
+    let end = |v: Option<f64>| {
+        v.map_or("open".to_owned(), |v| format!("{:+.1}", 100.0 * (v / r.value - 1.0)))
+    };
     match r.relative_standard_error.filter(|_| r.identifiable == Some(true)) {
-        Some(rel) => format!("{} ± {:.0} %", sig(r.value, 3), 100.0 * rel),
+        Some(rel) => {
+            let profile = r
+                .profile
+                .as_ref()
+                .map_or(String::new(), |pr| format!(" [{}, {}] %", end(pr.lower), end(pr.upper)));
+            format!("{} ± {:.1} %{profile}", sig(r.value, 3), 100.0 * rel)
+        }
         None => format!("{}{mark}", sig(r.value, 3)),
     }
+}
+
+/// How the starts of a fit stopped: how many converged, and the others' reasons.
+fn stops(out: &FitOutcome) -> String {
+    let starts = &out.report.starts;
+    let converged = starts.iter().filter(|s| s.converged).count();
+    let mut reasons: Vec<(&str, usize)> = Vec::new();
+    for s in starts.iter().filter(|s| !s.converged) {
+        match reasons.iter_mut().find(|(n, _)| *n == s.status.name()) {
+            Some((_, c)) => *c += 1,
+            None => reasons.push((s.status.name(), 1)),
+        }
+    }
+    let others: Vec<String> = reasons.iter().map(|(n, c)| format!("{n} × {c}")).collect();
+    let best = &starts[out.report.best_start];
+    format!(
+        "{converged} of {}{}; best start {}: {}",
+        starts.len(),
+        if others.is_empty() {
+            String::new()
+        } else {
+            format!(" (stopped: {})", others.join(", "))
+        },
+        best.index,
+        match best.promised_decrease {
+            Some(p) if !best.converged =>
+                format!("stopped, Gauss–Newton promises {} s²", sig(p, 2)),
+            _ if best.converged => "converged".to_owned(),
+            _ => "stopped".to_owned(),
+        }
+    )
 }
 
 /// The study's findings, in words, from its numbers.
@@ -288,6 +336,19 @@ fn conclusions(
             .and_then(|q| q.relative_standard_error)
     };
     let cc: Vec<f64> = own.iter().filter_map(|o| rel_se(o, Param::SigmaCc)).collect();
+    // σ_cc's standard error in ln σ_cc (its relative standard error) over its profile's
+    // half-width in ln σ_cc, and the plain pseudo-inverse's over the same half-width.
+    let cc_profile: Vec<(f64, f64)> = own
+        .iter()
+        .filter_map(|o| {
+            let q = o.report.parameters.iter().find(|q| q.name == Param::SigmaCc.name())?;
+            let half = q.profile.as_ref()?.half_width?;
+            Some((
+                q.relative_standard_error? / half,
+                q.unprojected_standard_error? / q.value / half,
+            ))
+        })
+        .collect();
     let corr = {
         let r = &own[anchor].report;
         let (i, j) =
@@ -429,12 +490,27 @@ fn conclusions(
     if everywhere.contains(&Param::SigmaCc) {
         write!(
             s,
-            " σ_cc, the compression hardening, is determined to {}–{} % (one standard error; with a \
-             systematic misfit this measures how tightly the misfit pins it, not a confidence \
-             interval).",
+            " σ_cc, the compression hardening, is determined to {}–{} % (one standard error, the \
+             directions the data do not determine projected out; with a systematic misfit this \
+             measures how tightly the misfit pins it, not a confidence interval).",
             sig(100.0 * cc_min, 2),
             sig(100.0 * cc_max, 2)
         )?;
+        if cc_profile.len() == own.len() {
+            let (lo, hi) = span(&cc_profile.iter().map(|c| c.0).collect::<Vec<_>>());
+            let (plo, phi) = span(&cc_profile.iter().map(|c| c.1).collect::<Vec<_>>());
+            write!(
+                s,
+                " Its profile-likelihood intervals (the other five refitted, ΔSSR ≤ s²) agree: \
+                 the standard error is {}–{} times their half-width, where the plain \
+                 pseudo-inverse s²(JᵀJ)⁺, which lets the undetermined directions leak into it, \
+                 gives {}–{} times.",
+                sig(lo, 2),
+                sig(hi, 2),
+                sig(plo, 2),
+                sig(phi, 2)
+            )?;
+        }
     }
     if nowhere.contains(&Param::KC) && nowhere.contains(&Param::KNn) {
         write!(
@@ -775,8 +851,9 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         ],
         &rows,
     );
-    s += "\nThe fitted parameters (± one standard error where the data determine the parameter; `*`: \
-          not identifiable, see the fit's `not_identifiable` for why):\n\n";
+    s += "\nThe fitted parameters (± one standard error where the data determine the parameter, \
+          then its profile-likelihood interval relative to the value; `*`: not identifiable, see \
+          the fit's `not_identifiable` for why; `b`: on a bound):\n\n";
     let free = config.free.clone();
     let mut header: Vec<&str> = vec!["test"];
     header.extend(free.iter().map(|p| p.name()));
@@ -821,6 +898,14 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         })
         .collect();
     writeln!(s, "\nNot identifiable, per test: {}.\n", ident.join("; "))?;
+    let stopped: Vec<String> =
+        own.iter().map(|o| format!("{}: {}", o.report.test, stops(o))).collect();
+    writeln!(
+        s,
+        "Starts that converged (projected gradient small, `docs/calibration.md` \"The method\"), \
+         per test: {}.\n",
+        stopped.join("; ")
+    )?;
     if let Some(sv) = own.get(anchor).map(|o| &o.report.singular_values) {
         let strong = sv.iter().filter(|v| **v > 1e-2 * sv[0]).count();
         let weakest = sv.last().copied().unwrap_or(0.0) / sv[0];

@@ -73,7 +73,14 @@ pub fn run(args: &Args) -> Result<(), Failure> {
         .with_context(|| format!("moving the results into {}", out.display()))?;
 
     let r = &outcome.report;
-    for note in r.notes.iter().filter(|n| n.contains("outlier") || n.contains("not identifiable")) {
+    let warn = |n: &str| {
+        n.contains("outlier")
+            || n.contains("not identifiable")
+            || n.contains("on its bound")
+            || n.contains("projected gradient")
+            || n.contains("had not reached the minimum")
+    };
+    for note in r.notes.iter().filter(|n| warn(n)) {
         eprintln!("warning: {note}");
     }
     if std::io::stdout().is_terminal() {
@@ -90,6 +97,7 @@ pub fn run(args: &Args) -> Result<(), Failure> {
         let line = serde_json::json!({
             "status": "ok",
             "test": r.test,
+            "converged": r.converged,
             "out": out.display().to_string(),
             "rms_void_ratio": r.rms_void_ratio,
             "n_simulations": r.n_simulations,
@@ -128,6 +136,7 @@ fn write_all(dir: &Path, outcome: &FitOutcome, data_path: &Path) -> Result<()> {
         if free.contains(&p.name()) {
             Some(match report.identifiable {
                 Some(false) => "fitted, not identifiable".to_owned(),
+                _ if report.at_bound => "fitted, on its bound".to_owned(),
                 _ => match report.relative_standard_error {
                     Some(rel) => format!("fitted, ± {:.1} %", 100.0 * rel),
                     None => "fitted".to_owned(),

@@ -95,6 +95,30 @@ fn a_fit_writes_a_complete_result_that_gma_run_reproduces() {
     ] {
         assert!(!report[key].is_null(), "fit.json has {key}");
     }
+    // Every start says why it stopped and whether that is convergence; the line repeats the
+    // best start's.
+    assert_eq!(line["converged"], report["converged"]);
+    for start in report["starts"].as_array().unwrap() {
+        let status = start["status"].as_str().unwrap();
+        let converged = start["converged"].as_bool().unwrap();
+        assert_eq!(converged, status == "converged" || status == "zero_residual", "{start}");
+    }
+    // Every identifiable parameter has a profile interval, and it contains the value.
+    let identifiable: Vec<&serde_json::Value> = report["parameters"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|p| p["identifiable"] == true)
+        .collect();
+    assert!(!identifiable.is_empty());
+    for p in identifiable {
+        let v = p["value"].as_f64().unwrap();
+        let profile = &p["profile"];
+        assert_eq!(profile["level"], 1.0, "{p}");
+        assert!(profile["lower"].as_f64().is_none_or(|lo| lo < v), "{p}");
+        assert!(profile["upper"].as_f64().is_none_or(|hi| hi > v), "{p}");
+        assert!(!profile["points"].as_array().unwrap().is_empty(), "{p}");
+    }
     let points = std::fs::read_to_string(out.join("points.csv")).unwrap();
     assert_eq!(points.lines().count(), 1 + 84);
     for stem in ["sigma_strain", "e_log_sigma", "residuals"] {

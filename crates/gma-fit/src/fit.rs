@@ -14,7 +14,7 @@ use crate::config::{FitConfig, Loss};
 use crate::data::{Branch, BranchKind, Measurements};
 use crate::lm::{self, Settings, Status};
 use crate::problem::{Coordinate, Problem, Space};
-use crate::stats;
+use crate::{profile, stats};
 
 /// One parameter of the fitted material.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -37,15 +37,49 @@ pub struct ParameterReport {
     pub lower: Option<f64>,
     /// The upper bound (free parameters; `None`: unbounded above).
     pub upper: Option<f64>,
-    /// Whether it ended on a bound.
+    /// Whether it ended on a bound: it is held there, gets no standard error or profile, and
+    /// the other parameters' are conditional on it.
     pub at_bound: bool,
-    /// Its standard error (SI), from the Jacobian at the optimum; `None` when not determined
-    /// or not free.
+    /// Its standard error (SI), from the Jacobian at the optimum with the directions the data
+    /// do not determine projected out; `None` when not determined, on a bound or not free.
     pub standard_error: Option<f64>,
     /// The standard error over the value.
     pub relative_standard_error: Option<f64>,
-    /// Whether the data determine it (free parameters only).
+    /// The standard error the plain pseudo-inverse `s²(JᵀJ)⁺` gives (every singular value
+    /// above `RANK_RCOND` of the largest kept), for comparison: the undetermined directions
+    /// leak into it.
+    pub unprojected_standard_error: Option<f64>,
+    /// Its profile-likelihood interval (identifiable parameters only).
+    pub profile: Option<ProfileReport>,
+    /// Whether the data determine it (free parameters not on a bound only).
     pub identifiable: Option<bool>,
+}
+
+/// The profile-likelihood interval of a parameter: where the sum of squares, minimised over
+/// the other free parameters with this one fixed, stays within `level · s²` of its minimum.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ProfileReport {
+    /// The level, `χ²₁(0.683) = 1`: the interval of one standard deviation.
+    pub level: f64,
+    /// The lower end (SI); `None`: the sum of squares stays within the level down to the
+    /// bound or `PROFILE_RANGE` in the fitted coordinate (or a refit failed).
+    pub lower: Option<f64>,
+    /// The upper end (SI), as `lower`.
+    pub upper: Option<f64>,
+    /// Half the interval's width in the fitted coordinate (in `ln p` for a log coordinate:
+    /// comparable with the relative standard error), when both ends are found.
+    pub half_width: Option<f64>,
+    /// The refits: the parameter's value and the sum of squares' rise there.
+    pub points: Vec<ProfilePoint>,
+}
+
+/// One refit of a profile.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ProfilePoint {
+    /// The parameter's value (SI).
+    pub value: f64,
+    /// `(SSR − SSR_min) / s²` with the other free parameters refitted.
+    pub delta_ssr: f64,
 }
 
 /// A parameter the data do not determine.
@@ -111,6 +145,13 @@ pub struct StartReport {
     pub to: Vec<f64>,
     /// Why it stopped.
     pub status: Status,
+    /// Whether it converged: its projected gradient is small (`Status::converged`).
+    pub converged: bool,
+    /// The largest coordinate of the Gauss–Newton step where it stopped (over the
+    /// coordinates not held at a bound).
+    pub gauss_newton_step: Option<f64>,
+    /// The decrease of the sum of squares that step promises, over `s²`.
+    pub promised_decrease: Option<f64>,
     /// Iterations (Jacobians) it took.
     pub iterations: usize,
     /// Its final cost.
@@ -170,8 +211,12 @@ pub struct FitReport {
     pub starts: Vec<StartReport>,
     /// The start that gave the optimum.
     pub best_start: usize,
-    /// Simulations run in all.
+    /// Whether that start converged (its projected gradient is small).
+    pub converged: bool,
+    /// Simulations run in all (the profiles' included).
     pub n_simulations: usize,
+    /// Simulations run for the profiles.
+    pub profile_simulations: usize,
     /// Wall time of the fit (s).
     pub wall_s: f64,
     /// The test's branches.
@@ -318,6 +363,9 @@ impl Problem {
                 from: values(&x0),
                 to: values(&out.x),
                 status: out.status,
+                converged: out.status.converged(),
+                gauss_newton_step: out.stationarity.map(|s| s.step),
+                promised_decrease: out.stationarity.and_then(|s| s.promised),
                 iterations: out.iterations,
                 cost: ok.then_some(out.cost),
                 rms_void_ratio: ok.then(|| rms(&out.r)),
@@ -345,10 +393,41 @@ impl Problem {
                     .into(),
             },
         )?;
-        let analysis = stats::analyse(&jac, &r, config.loss, config.f_scale, &names, &log)
-            .ok_or_else(|| FitError::NotFinite {
-                what: "the SVD of the Jacobian at the optimum".into(),
-            })?;
+        let on_bound: Vec<bool> = (0..coords.len())
+            .map(|j| best.x[j] <= bounds[j].0 || best.x[j] >= bounds[j].1)
+            .collect();
+        let analysis =
+            stats::analyse(&jac, &r, config.loss, config.f_scale, &names, &log, &on_bound)
+                .ok_or_else(|| FitError::NotFinite {
+                    what: "the SVD of the Jacobian at the optimum".into(),
+                })?;
+
+        // The profile of every parameter with a standard error, in parallel.
+        let before_profiles = self.simulations();
+        let cost_hat = crate::problem::cost(config.loss, config.f_scale, &r);
+        let s2 = analysis.sd * analysis.sd;
+        let profiles: Vec<Option<profile::Profile>> = (0..coords.len())
+            .into_par_iter()
+            .map(|j| {
+                let se = analysis.se_x[j]?;
+                let slope: Vec<f64> = (0..coords.len())
+                    .map(|i| analysis.cov_x[i][j] / analysis.cov_x[j][j])
+                    .map(|v| if v.is_finite() { v } else { 0.0 })
+                    .collect();
+                Some(profile::profile(
+                    &residual_fn,
+                    &best.x,
+                    cost_hat,
+                    &bounds,
+                    j,
+                    &settings,
+                    s2,
+                    se,
+                    &slope,
+                ))
+            })
+            .collect();
+        let profile_simulations = self.simulations() - before_profiles;
 
         let mut notes = Vec::new();
         let data = self.data();
@@ -392,6 +471,8 @@ impl Problem {
                 at_bound: false,
                 standard_error: None,
                 relative_standard_error: None,
+                unprojected_standard_error: None,
+                profile: None,
                 identifiable: None,
             };
             if let Some(t) = self.ties().iter().find(|t| t.param == p) {
@@ -405,18 +486,46 @@ impl Problem {
                 let no_lower = c.space == Space::Log && c.lower == 0.0;
                 report.lower = (c.lower.is_finite() && !no_lower).then_some(c.lower);
                 report.upper = c.upper.is_finite().then_some(c.upper);
-                let (lo, hi) = bounds[j];
-                report.at_bound = best.x[j] <= lo || best.x[j] >= hi;
+                report.at_bound = on_bound[j];
                 if report.at_bound {
-                    notes.push(format!("{} ended on its bound ({value:e})", p.name()));
+                    notes.push(format!(
+                        "{} ended on its bound ({value:e}): it is held there, has no standard \
+                         error or profile, and the others' are conditional on it",
+                        p.name()
+                    ));
                 }
-                report.standard_error = analysis.se_x[j].map(|se| match c.space {
+                let to_si = |se: f64| match c.space {
                     Space::Log => value * se,
                     Space::Linear => c.scale * se,
-                });
+                };
+                report.standard_error = analysis.se_x[j].map(to_si);
                 report.relative_standard_error =
                     report.standard_error.filter(|_| value != 0.0).map(|se| se / value.abs());
-                report.identifiable = Some(analysis.unidentified[j].is_none());
+                report.unprojected_standard_error = analysis.unprojected_se_x[j].map(to_si);
+                if let Some(pr) = &profiles[j] {
+                    report.profile = Some(ProfileReport {
+                        level: profile::PROFILE_LEVEL,
+                        lower: pr.lower.map(|x| c.from_x(x)),
+                        upper: pr.upper.map(|x| c.from_x(x)),
+                        half_width: pr.lower.zip(pr.upper).map(|(a, b)| 0.5 * (b - a)),
+                        points: pr
+                            .points
+                            .iter()
+                            .map(|&(x, d)| ProfilePoint { value: c.from_x(x), delta_ssr: d })
+                            .collect(),
+                    });
+                    if let Some((lower, _)) = &pr.lower_cost {
+                        notes.push(format!(
+                            "the profile of {} found a sum of squares {:.3} s² below the \
+                             optimum's: the fit had not reached the minimum",
+                            p.name(),
+                            2.0 * (cost_hat - lower) / s2
+                        ));
+                    }
+                }
+                if !on_bound[j] {
+                    report.identifiable = Some(analysis.unidentified[j].is_none());
+                }
                 if let Some(why) = &analysis.unidentified[j] {
                     not_identifiable
                         .push(NotIdentifiable { name: p.name().into(), why: why.clone() });
@@ -480,6 +589,19 @@ impl Problem {
         for u in &not_identifiable {
             notes.push(format!("{} is not identifiable: {}", u.name, u.why));
         }
+        let converged = best.status.converged();
+        if !converged {
+            let promise = best
+                .stationarity
+                .and_then(|s| s.promised)
+                .map(|p| format!(": the Gauss–Newton step still promises {p:.3} s²"))
+                .unwrap_or_default();
+            notes.push(format!(
+                "the best start ({best_start}) stopped ({}) before its projected gradient was \
+                 small{promise}",
+                best.status.name()
+            ));
+        }
         let scene = self.scene_with(&params);
         let report = FitReport {
             test: data.name.clone(),
@@ -504,7 +626,9 @@ impl Problem {
             outlier_threshold: config.outlier_threshold,
             starts,
             best_start,
+            converged,
             n_simulations: self.simulations() - first_simulation,
+            profile_simulations,
             wall_s: clock.elapsed().as_secs_f64(),
             branches: data.branches.clone(),
             points: point_reports,

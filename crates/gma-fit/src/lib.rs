@@ -12,8 +12,10 @@
 //!   so that an outside optimiser can drive exactly the same residual.
 //! - [`Problem::fit`] (or [`fit`]) runs a seeded multi-start of a bounded
 //!   Levenberg–Marquardt iteration (faer SVD of the Jacobian, Jacobian columns by parallel
-//!   finite differences) and analyses the optimum: standard errors, correlations, singular
-//!   values, parameters the data do not determine, outlying points. [`FitReport`] holds all
+//!   finite differences), which counts a start as converged only where its projected gradient
+//!   is small, and analyses the optimum: standard errors (the directions the data do not
+//!   determine projected out), profile-likelihood intervals, correlations, singular values,
+//!   parameters the data do not determine or that ended on a bound, outlying points. [`FitReport`] holds all
 //!   of it as plain serialisable data; [`FitOutcome`] adds the fitted scene and history.
 //! - [`scene_toml`] writes the fitted scene as a scene file that `gma run` reproduces.
 //!
@@ -35,6 +37,7 @@ mod data;
 mod fit;
 mod lm;
 mod problem;
+mod profile;
 mod scene_toml;
 mod stats;
 
@@ -49,11 +52,12 @@ pub use data::{
     void_ratio_of_strain,
 };
 pub use fit::{
-    FitOutcome, FitReport, NotIdentifiable, Outlier, ParameterReport, PointReport, SplitMix64,
-    StartReport, fit, start_points,
+    FitOutcome, FitReport, NotIdentifiable, Outlier, ParameterReport, PointReport, ProfilePoint,
+    ProfileReport, SplitMix64, StartReport, fit, start_points,
 };
 pub use lm::Status;
 pub use problem::{Coordinate, Problem, Space, TiedParam};
+pub use profile::{PROFILE_LEVEL, PROFILE_RANGE};
 pub use scene_toml::scene_toml;
 pub use stats::{MAX_COORDINATE_ERROR, NULL_COMPONENT, RANK_RCOND, SD_FLOOR, ZERO_COLUMN};
 

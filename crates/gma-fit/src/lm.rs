@@ -18,10 +18,18 @@
 //!   are not a valid law) counts as a failed step.
 //! - Robust losses: residuals and Jacobian are rescaled as SciPy's `least_squares` does
 //!   (`√(ρ' + 2ρ''z)` on the Jacobian rows), so the same loss gives the same iteration.
-//! - Stops: SciPy's `ftol`, `xtol` and `gtol`, and a statistical one: an accepted step that
-//!   lowers the cost by less than `stat_tol` of the noise level `cost/(m − n)`. Without it
-//!   the iteration crawls for many iterations along directions the data barely see (a
-//!   parameter that "switches off" as it goes to 0 or ∞), lowering the cost by parts in 10⁶.
+//! - Stops: converged only where the projected gradient is small, judged without units (see
+//!   [`Stationarity`]): the Gauss–Newton step over the free coordinates is shorter than
+//!   `xtol` in every coordinate, or the decrease of the sum of squares it promises is below
+//!   `stat_tol` of the noise level `s² = 2 cost/(m − n)`, or the residual's cosine with the
+//!   span of the free columns is below `gtol`. Every other stop says why and is not
+//!   "converged": an accepted step that lowered the cost by less than `ftol` of it (`Ftol`)
+//!   or by less than `stat_tol · s²` (`Noise`: without it the iteration crawls for many
+//!   iterations along directions the data barely see, a parameter that "switches off" as it
+//!   goes to 0 or ∞), a damped step shorter than `xtol` in every coordinate (`Xtol`), no
+//!   step lowering the cost however damped (`NoProgress`), the iteration cap. `Ftol` and
+//!   `Noise` are decided at the next point's Jacobian: if that point is stationary, the
+//!   iteration converged there.
 
 use faer::Mat;
 use rayon::prelude::*;
@@ -46,24 +54,32 @@ pub(crate) struct Settings {
     pub dof: usize,
 }
 
-/// Why an iteration stopped.
+/// Why an iteration stopped. Only [`Status::Converged`] and [`Status::ZeroResidual`] are a
+/// (local) optimum; every other status says why the iteration stopped short of one.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Status {
-    /// An accepted step lowered the cost by less than `ftol` of it.
-    Ftol,
-    /// An accepted step lowered the cost by less than `stat_tol` of the noise level
-    /// `cost / (m − n)`.
-    Noise,
-    /// The step became shorter than `xtol` relative to the coordinates.
-    Xtol,
-    /// The scaled gradient fell below `gtol` relative to the residual norm.
-    Gtol,
+    /// The projected gradient is small, in one of three unit-free senses (see
+    /// [`Stationarity`]): the Gauss–Newton step is shorter than `xtol` in every coordinate, or
+    /// the decrease of the sum of squares it promises is below `stat_tol` of the noise
+    /// level `s²`, or the residual's cosine with the span of the free Jacobian columns is
+    /// below `gtol`.
+    Converged,
     /// The residuals are zero.
     ZeroResidual,
-    /// No step lowered the cost, however damped.
+    /// Stopped, not converged: an accepted step lowered the cost by less than `ftol` of it,
+    /// and the projected gradient is not small.
+    Ftol,
+    /// Stopped, not converged: an accepted step lowered the sum of squares by less than
+    /// `stat_tol` of the noise level `s²`, and the projected gradient is not small (the
+    /// iteration crawls along a direction the data barely see).
+    Noise,
+    /// Stopped, not converged: no step longer than `xtol` in some coordinate lowers the cost
+    /// (the damped, bound-projected step shrank below it).
+    Xtol,
+    /// Stopped, not converged: no step lowered the cost, however damped.
     NoProgress,
-    /// The iteration cap was reached.
+    /// Stopped, not converged: the iteration cap was reached.
     MaxIterations,
     /// The Jacobian could not be computed (a simulation failed on both sides of a point).
     JacobianFailed,
@@ -72,17 +88,50 @@ pub enum Status {
 }
 
 impl Status {
-    /// Whether the iteration ended at a (local) optimum.
+    /// Whether the iteration ended at a (local) optimum: the projected gradient is small.
     pub fn converged(self) -> bool {
-        matches!(
-            self,
-            Status::Ftol
-                | Status::Noise
-                | Status::Xtol
-                | Status::Gtol
-                | Status::ZeroResidual
-                | Status::NoProgress
-        )
+        matches!(self, Status::Converged | Status::ZeroResidual)
+    }
+
+    /// Its name in `fit.json`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Status::Converged => "converged",
+            Status::ZeroResidual => "zero_residual",
+            Status::Ftol => "ftol",
+            Status::Noise => "noise",
+            Status::Xtol => "xtol",
+            Status::NoProgress => "no_progress",
+            Status::MaxIterations => "max_iterations",
+            Status::JacobianFailed => "jacobian_failed",
+            Status::StartFailed => "start_failed",
+        }
+    }
+}
+
+/// How far a point is from stationary, measured without units: the Gauss–Newton step
+/// `δ = −J⁺r` over the free coordinates (those not held at a bound) and the non-null
+/// directions of the Jacobian, i.e. the projected gradient `Jᵀr` scaled by the inverse
+/// Gauss–Newton Hessian. Its coordinates are relative changes (log space) or changes relative
+/// to the parameter's scale (linear space), and the decrease it promises is a sum of squares
+/// compared with the noise level: neither depends on the units of the parameters or of the
+/// residuals.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Stationarity {
+    /// The largest coordinate of the Gauss–Newton step.
+    pub step: f64,
+    /// The decrease of the sum of squares `‖Jδ + r‖² − ‖r‖²` it promises, over the noise
+    /// level `s² = 2 cost / (m − n)` (`None` without degrees of freedom).
+    pub promised: Option<f64>,
+    /// The cosine of the residual with the span of the free columns, `‖Jδ‖ / ‖r‖`.
+    pub cosine: f64,
+}
+
+impl Stationarity {
+    fn converged(&self, s: &Settings) -> bool {
+        self.step <= s.xtol
+            || self.cosine <= s.gtol
+            || self.promised.is_some_and(|p| p <= s.stat_tol)
     }
 }
 
@@ -95,6 +144,8 @@ pub(crate) struct Outcome {
     pub cost: f64,
     pub iterations: usize,
     pub status: Status,
+    /// How far `x` is from stationary (`None` when the Jacobian there was not computed).
+    pub stationarity: Option<Stationarity>,
 }
 
 /// The residual function of the coordinates; `None` when it cannot be evaluated there.
@@ -166,6 +217,95 @@ fn robust_scale(loss: Loss, fs: f64, r: &[f64], jac: &Mat<f64>) -> (Vec<f64>, Ma
     (rs, js)
 }
 
+/// The linear model of the residuals over the free coordinates: the thin SVD of their
+/// Jacobian columns and the residual's components along its left singular vectors.
+struct Local {
+    /// The free coordinates (indices into `x`).
+    free: Vec<usize>,
+    v: Mat<f64>,
+    sv: Vec<f64>,
+    /// The directions above the rank threshold.
+    kept: Vec<usize>,
+    /// `u_kᵀ r`.
+    ur: Vec<f64>,
+}
+
+impl Local {
+    fn new(js: &Mat<f64>, rs: &[f64], free: Vec<usize>) -> Option<Self> {
+        let m = rs.len();
+        let reduced = Mat::<f64>::from_fn(m, free.len(), |i, k| js[(i, free[k])]);
+        let svd = reduced.thin_svd().ok()?;
+        let (u, v) = (svd.U(), svd.V().to_owned());
+        let sv: Vec<f64> = (0..free.len()).map(|k| svd.S().column_vector()[k]).collect();
+        let s_max = sv.first().copied().unwrap_or(0.0);
+        // Directions below the rank threshold are numerically null (the Jacobian is a finite
+        // difference): no step is taken along them.
+        let kept: Vec<usize> =
+            (0..sv.len()).filter(|&k| sv[k] > RANK_RCOND * s_max && sv[k] > 0.0).collect();
+        let ur: Vec<f64> =
+            (0..free.len()).map(|k| (0..m).map(|i| u[(i, k)] * rs[i]).sum()).collect();
+        Some(Self { free, v, sv, kept, ur })
+    }
+
+    fn s_max(&self) -> f64 {
+        self.sv.first().copied().unwrap_or(0.0)
+    }
+
+    /// The damped step `δ = −Σ_k v_k s_k/(s_k² + λ) (u_kᵀ r)` over the kept directions, as a
+    /// vector over all `n` coordinates (zero for those not free).
+    fn step(&self, n: usize, lambda: f64) -> Vec<f64> {
+        let mut step = vec![0.0; n];
+        for (a, &j) in self.free.iter().enumerate() {
+            step[j] = -self
+                .kept
+                .iter()
+                .map(|&k| {
+                    self.v[(a, k)] * self.sv[k] / (self.sv[k] * self.sv[k] + lambda) * self.ur[k]
+                })
+                .sum::<f64>();
+        }
+        step
+    }
+
+    /// `‖Pr‖²`: the decrease of `‖r‖²` the Gauss–Newton step promises.
+    fn promised_decrease(&self) -> f64 {
+        self.kept.iter().map(|&k| self.ur[k] * self.ur[k]).sum()
+    }
+}
+
+/// The free coordinates at `x` and their linear model: every coordinate but those at a bound
+/// that the gradient pushes outwards (or whose column is zero); then, as long as the
+/// Gauss–Newton step pushes some free coordinate at a bound outwards, that one is held too and
+/// the model recomputed, so that neither the step nor the stationarity test is judged on a
+/// step that the bounds would clip to nothing.
+fn local_model(js: &Mat<f64>, rs: &[f64], x: &[f64], bounds: &[(f64, f64)]) -> Option<Local> {
+    let (m, n) = (rs.len(), x.len());
+    let gradient: Vec<f64> = (0..n).map(|j| (0..m).map(|i| js[(i, j)] * rs[i]).sum()).collect();
+    let column_norm: Vec<f64> =
+        (0..n).map(|j| (0..m).map(|i| js[(i, j)] * js[(i, j)]).sum::<f64>().sqrt()).collect();
+    let at_lower = |j: usize| x[j] <= bounds[j].0;
+    let at_upper = |j: usize| x[j] >= bounds[j].1;
+    let mut free: Vec<usize> = (0..n)
+        .filter(|&j| {
+            !((at_lower(j) && gradient[j] > 0.0) || (at_upper(j) && gradient[j] < 0.0))
+                && column_norm[j] > 0.0
+        })
+        .collect();
+    loop {
+        let local = Local::new(js, rs, free.clone())?;
+        let step = local.step(n, 0.0);
+        let out: Vec<usize> = free
+            .iter()
+            .copied()
+            .filter(|&j| (at_lower(j) && step[j] < 0.0) || (at_upper(j) && step[j] > 0.0))
+            .collect();
+        if out.is_empty() {
+            return Some(local);
+        }
+        free.retain(|j| !out.contains(j));
+    }
+}
+
 /// Minimises `½ f² Σ ρ((rᵢ/f)²)` from `x0` inside `bounds`.
 pub(crate) fn minimize(
     f: &dyn Residuals,
@@ -183,66 +323,97 @@ pub(crate) fn minimize(
             cost: f64::INFINITY,
             iterations: 0,
             status: Status::StartFailed,
+            stationarity: None,
         };
     };
     let mut cost = cost_of(&r);
+    if n == 0 {
+        // Nothing to move: the point is its own minimum.
+        return Outcome {
+            x,
+            r,
+            cost,
+            iterations: 0,
+            status: Status::Converged,
+            stationarity: None,
+        };
+    }
     let mut lambda = -1.0;
     let mut nu = 2.0;
-    for iteration in 0..s.max_iterations {
+    // A stop on the size of an accepted step (ftol, noise) is only a candidate: the next
+    // iteration's Jacobian decides whether the point is stationary (converged) or not (the
+    // candidate is reported as why it stopped).
+    let mut pending: Option<Status> = None;
+    let mut iteration = 0;
+    loop {
         if cost == 0.0 {
-            return Outcome { x, r, cost, iterations: iteration, status: Status::ZeroResidual };
+            return Outcome {
+                x,
+                r,
+                cost,
+                iterations: iteration,
+                status: Status::ZeroResidual,
+                stationarity: None,
+            };
         }
         let Some(jac) = jacobian(f, &x, &r, bounds, s.diff_step) else {
-            return Outcome { x, r, cost, iterations: iteration, status: Status::JacobianFailed };
+            return Outcome {
+                x,
+                r,
+                cost,
+                iterations: iteration,
+                status: Status::JacobianFailed,
+                stationarity: None,
+            };
         };
         let (rs, js) = robust_scale(s.loss, s.f_scale, &r, &jac);
-        let m = rs.len();
-        let gradient: Vec<f64> = (0..n).map(|j| (0..m).map(|i| js[(i, j)] * rs[i]).sum()).collect();
-        let column_norm: Vec<f64> =
-            (0..n).map(|j| (0..m).map(|i| js[(i, j)] * js[(i, j)]).sum::<f64>().sqrt()).collect();
-        // Coordinates held at a bound this step: at the bound, pushed outwards by −g. A
-        // coordinate the residuals do not depend on at all is held too.
-        let active: Vec<usize> = (0..n)
-            .filter(|&j| {
-                let (lo, hi) = bounds[j];
-                !((x[j] <= lo && gradient[j] > 0.0) || (x[j] >= hi && gradient[j] < 0.0))
-                    && column_norm[j] > 0.0
-            })
-            .collect();
-        let r_norm = rs.iter().map(|v| v * v).sum::<f64>().sqrt();
-        let g_scaled =
-            active.iter().map(|&j| (gradient[j] / column_norm[j]).abs()).fold(0.0, f64::max);
-        if active.is_empty() || g_scaled <= s.gtol * r_norm {
-            return Outcome { x, r, cost, iterations: iteration, status: Status::Gtol };
-        }
-        let reduced = Mat::<f64>::from_fn(m, active.len(), |i, k| js[(i, active[k])]);
-        let Ok(svd) = reduced.thin_svd() else {
-            return Outcome { x, r, cost, iterations: iteration, status: Status::JacobianFailed };
+        let Some(local) = local_model(&js, &rs, &x, bounds) else {
+            return Outcome {
+                x,
+                r,
+                cost,
+                iterations: iteration,
+                status: Status::JacobianFailed,
+                stationarity: None,
+            };
         };
-        let (u, v) = (svd.U(), svd.V());
-        let sv: Vec<f64> = (0..active.len()).map(|k| svd.S().column_vector()[k]).collect();
-        let s_max = sv.first().copied().unwrap_or(0.0);
-        // Directions below the rank threshold are numerically null (the Jacobian is a finite
-        // difference): no step is taken along them.
-        let kept: Vec<usize> = (0..sv.len()).filter(|&k| sv[k] > RANK_RCOND * s_max).collect();
-        let ur: Vec<f64> =
-            (0..active.len()).map(|k| (0..m).map(|i| u[(i, k)] * rs[i]).sum()).collect();
+        let r_norm2 = rs.iter().map(|v| v * v).sum::<f64>();
+        let decrease = local.promised_decrease();
+        let stationarity = Stationarity {
+            step: local.step(n, 0.0).iter().fold(0.0f64, |a, b| a.max(b.abs())),
+            promised: (s.dof > 0).then(|| decrease / (2.0 * cost / s.dof as f64)),
+            cosine: if r_norm2 > 0.0 { (decrease / r_norm2).sqrt().min(1.0) } else { 0.0 },
+        };
+        let done = |status: Status, x: Vec<f64>, r: Vec<f64>| Outcome {
+            x,
+            r,
+            cost,
+            iterations: iteration,
+            status,
+            stationarity: Some(stationarity),
+        };
+        if local.free.is_empty() || stationarity.converged(s) {
+            return done(Status::Converged, x, r);
+        }
+        if let Some(status) = pending {
+            return done(status, x, r);
+        }
+        if iteration >= s.max_iterations {
+            return done(Status::MaxIterations, x, r);
+        }
+        iteration += 1;
+        let m = rs.len();
+        let s_max = local.s_max();
         let lambda_min = f64::EPSILON * s_max * s_max;
         if lambda < 0.0 {
             lambda = 1e-3 * s_max * s_max;
         }
         loop {
             lambda = lambda.max(lambda_min);
-            // δ = −Σ_k v_k s_k/(s_k² + λ) (u_kᵀ r) over the kept directions; a step longer
-            // than MAX_STEP in some coordinate is damped further until it is not.
+            // A step longer than MAX_STEP in some coordinate is damped further until it is
+            // not.
             let step = loop {
-                let mut step = vec![0.0; n];
-                for (a, &j) in active.iter().enumerate() {
-                    step[j] = -kept
-                        .iter()
-                        .map(|&k| v[(a, k)] * sv[k] / (sv[k] * sv[k] + lambda) * ur[k])
-                        .sum::<f64>();
-                }
+                let step = local.step(n, lambda);
                 let longest = step.iter().fold(0.0f64, |a, b| a.max(b.abs()));
                 if longest <= MAX_STEP || !lambda.is_finite() {
                     break step;
@@ -252,18 +423,24 @@ pub(crate) fn minimize(
             let trial: Vec<f64> =
                 (0..n).map(|j| (x[j] + step[j]).clamp(bounds[j].0, bounds[j].1)).collect();
             let taken: Vec<f64> = (0..n).map(|j| trial[j] - x[j]).collect();
-            let step_norm = taken.iter().map(|d| d * d).sum::<f64>().sqrt();
-            let x_norm = x.iter().map(|d| d * d).sum::<f64>().sqrt();
-            if step_norm <= s.xtol * (s.xtol + x_norm) {
-                return Outcome { x, r, cost, iterations: iteration + 1, status: Status::Xtol };
+            // The coordinates are unit-free (a relative change in log space, a change
+            // relative to the parameter's scale in linear space): xtol bounds each one.
+            if taken.iter().all(|d| d.abs() <= s.xtol) {
+                return Outcome {
+                    x,
+                    r,
+                    cost,
+                    iterations: iteration,
+                    status: Status::Xtol,
+                    stationarity: Some(stationarity),
+                };
             }
             // Predicted reduction of the (rescaled) linear model.
             let predicted: f64 = {
                 let lin: Vec<f64> = (0..m)
                     .map(|i| rs[i] + (0..n).map(|j| js[(i, j)] * taken[j]).sum::<f64>())
                     .collect();
-                0.5 * (rs.iter().map(|v| v * v).sum::<f64>()
-                    - lin.iter().map(|v| v * v).sum::<f64>())
+                0.5 * (r_norm2 - lin.iter().map(|v| v * v).sum::<f64>())
             };
             let evaluated = finite(f.eval(&trial));
             let new_cost = evaluated.as_deref().map_or(f64::INFINITY, cost_of);
@@ -278,19 +455,12 @@ pub(crate) fn minimize(
                 lambda *= (1.0 / 3.0f64).max(1.0 - (2.0 * rho - 1.0).powi(3));
                 nu = 2.0;
                 if reduction < s.ftol && rho > 0.25 {
-                    return Outcome { x, r, cost, iterations: iteration + 1, status: Status::Ftol };
-                }
-                // The statistical stop: the step lowered the cost by less than `stat_tol`
-                // of the noise level cost/(m − n) (one residual's share of it), a change the
-                // data cannot tell from noise.
-                if s.dof > 0 && actual < s.stat_tol * cost / s.dof as f64 {
-                    return Outcome {
-                        x,
-                        r,
-                        cost,
-                        iterations: iteration + 1,
-                        status: Status::Noise,
-                    };
+                    pending = Some(Status::Ftol);
+                } else if s.dof > 0 && actual < s.stat_tol * cost / s.dof as f64 {
+                    // The statistical stop: the step lowered the cost by less than
+                    // `stat_tol` of the noise level cost/(m − n) (one residual's share of
+                    // it), a change the data cannot tell from noise.
+                    pending = Some(Status::Noise);
                 }
                 break;
             }
@@ -301,13 +471,13 @@ pub(crate) fn minimize(
                     x,
                     r,
                     cost,
-                    iterations: iteration + 1,
+                    iterations: iteration,
                     status: Status::NoProgress,
+                    stationarity: Some(stationarity),
                 };
             }
         }
     }
-    Outcome { x, r, cost, iterations: s.max_iterations, status: Status::MaxIterations }
 }
 
 #[cfg(test)]
@@ -318,7 +488,7 @@ mod tests {
         Settings {
             max_iterations: 200,
             ftol: 1e-14,
-            xtol: 1e-14,
+            xtol: 1e-10,
             gtol: 1e-14,
             diff_step: 1e-7,
             loss,
@@ -413,5 +583,153 @@ mod tests {
         let out = minimize(&f, &[3.0], &[inf], &settings(Loss::Linear));
         assert!(out.x[0] >= 0.5 && out.x[0] < 0.51, "{:?} {:?}", out.x, out.status);
         assert!(out.cost.is_finite());
+    }
+
+    /// Residuals of noise level about 1 (fixed values, sum of squares 50 over 49 degrees of
+    /// freedom) and one weak residual `k (x − x₀)` pulling x towards a distant minimum.
+    fn valley(k: f64, x0: f64) -> impl Fn(&[f64]) -> Option<Vec<f64>> + Sync {
+        move |x: &[f64]| {
+            let mut r: Vec<f64> = (0..50).map(|i| if i % 2 == 0 { 1.0 } else { -1.0 }).collect();
+            r.push(k * (x[0] - x0));
+            Some(r)
+        }
+    }
+
+    #[test]
+    fn a_crawl_the_data_cannot_see_stops_as_noise_not_converged() {
+        // The minimum is at x = 1000, SSR 50 there and 51 at x = 0 (s² ≈ 1): the linear model
+        // promises the whole rise of 1 s², but steps are capped at MAX_STEP = 2 and each
+        // lowers the SSR by about 4e-3 s², less than stat_tol = 0.01 of it.
+        let s = Settings { stat_tol: 0.01, dof: 50, ..settings(Loss::Linear) };
+        let inf = (f64::NEG_INFINITY, f64::INFINITY);
+        let out = minimize(&valley(1e-3, 1000.0), &[0.0], &[inf], &s);
+        assert_eq!(out.status, Status::Noise);
+        assert!(!out.status.converged());
+        assert!(out.x[0] > 0.0 && out.x[0] <= MAX_STEP, "one capped step: {:?}", out.x);
+        let st = out.stationarity.unwrap();
+        // The promise: k²(x − 1000)² over s² = 2·cost/50.
+        let want = (1e-3f64 * (out.x[0] - 1000.0)).powi(2) / (2.0 * out.cost / 50.0);
+        assert!((st.promised.unwrap() / want - 1.0).abs() < 1e-6, "{st:?} vs {want}");
+        assert!(want > 0.9, "{want}");
+        // To the accuracy of the forward-difference Jacobian (1e-16/diff_step of k).
+        assert!((st.step / (1000.0 - out.x[0]) - 1.0).abs() < 1e-5, "{st:?}");
+    }
+
+    #[test]
+    fn a_small_relative_decrease_is_ftol_not_converged() {
+        // As above with no statistical stop and ftol = 1e-3: the capped step lowers the cost
+        // by 8e-5 of it; the minimum is still 998 away.
+        let s = Settings { ftol: 1e-3, ..settings(Loss::Linear) };
+        let inf = (f64::NEG_INFINITY, f64::INFINITY);
+        let out = minimize(&valley(1e-3, 1000.0), &[0.0], &[inf], &s);
+        assert_eq!(out.status, Status::Ftol);
+        assert!(!out.status.converged());
+        assert!(out.x[0] > 0.0 && out.x[0] <= MAX_STEP, "one capped step: {:?}", out.x);
+    }
+
+    #[test]
+    fn a_minimum_the_data_cannot_tell_from_the_point_is_converged() {
+        // The minimum 0.5 away lowers the sum of squares by 2.5e-7 s²: the start has
+        // converged. One 1.5 away with k = 0.1 promises 0.022 s²: one step reaches it.
+        let s = Settings { stat_tol: 0.01, dof: 50, ..settings(Loss::Linear) };
+        let inf = (f64::NEG_INFINITY, f64::INFINITY);
+        let out = minimize(&valley(1e-3, 0.5), &[0.0], &[inf], &s);
+        assert_eq!((out.status, out.iterations, out.x[0]), (Status::Converged, 0, 0.0));
+        let out = minimize(&valley(0.1, 1.5), &[0.0], &[inf], &s);
+        assert_eq!((out.status, out.iterations), (Status::Converged, 1));
+        assert!((out.x[0] - 1.5).abs() < 2e-3, "{:?}", out.x);
+        assert!(out.stationarity.unwrap().promised.unwrap() <= 0.01);
+    }
+
+    /// `r = |x| + 1`: the minimum is the kink at 0, where the gradient is not zero; from 0
+    /// every step raises the cost.
+    fn kink(x: &[f64]) -> Option<Vec<f64>> {
+        Some(vec![x[0].abs() + 1.0, 1.0])
+    }
+
+    #[test]
+    fn a_damped_step_below_xtol_at_a_kink_is_xtol_not_converged() {
+        let s = Settings { xtol: 1e-6, ..settings(Loss::Linear) };
+        let inf = (f64::NEG_INFINITY, f64::INFINITY);
+        let out = minimize(&kink, &[0.0], &[inf], &s);
+        assert_eq!(out.status, Status::Xtol);
+        assert!(!out.status.converged());
+        assert_eq!(out.x[0], 0.0);
+    }
+
+    #[test]
+    fn no_step_lowering_the_cost_however_damped_is_no_progress() {
+        let s = Settings { xtol: 1e-300, ..settings(Loss::Linear) };
+        let inf = (f64::NEG_INFINITY, f64::INFINITY);
+        let out = minimize(&kink, &[0.0], &[inf], &s);
+        assert_eq!(out.status, Status::NoProgress);
+        assert!(!out.status.converged());
+        assert_eq!(out.x[0], 0.0);
+    }
+
+    #[test]
+    fn the_iteration_cap_is_not_convergence() {
+        let s = Settings { max_iterations: 1, ..settings(Loss::Linear) };
+        let inf = (f64::NEG_INFINITY, f64::INFINITY);
+        let out = minimize(&decay, &[1.0, 0.5, 0.0], &[inf; 3], &s);
+        assert_eq!(out.status, Status::MaxIterations);
+        assert_eq!(out.iterations, 1);
+        assert!(!out.status.converged());
+    }
+
+    #[test]
+    fn a_coordinate_pushed_out_of_its_bound_by_the_gauss_newton_step_is_held() {
+        // r = (x + y − 1, 10(x − y − 0.2)) has its minimum at (0.6, 0.4). With y ≤ 0.1 the
+        // constrained minimum has y = 0.1 and minimises (x − 0.9)² + 100 (x − 0.3)²: x =
+        // 30.9/101. From (0, 0.1) the gradient lets y move inwards, but the Gauss–Newton
+        // step (to (0.6, 0.4)) pushes it out: it is held and x takes the step alone.
+        let f = |x: &[f64]| Some(vec![x[0] + x[1] - 1.0, 10.0 * (x[0] - x[1] - 0.2)]);
+        let b = [(f64::NEG_INFINITY, f64::INFINITY), (f64::NEG_INFINITY, 0.1)];
+        let out = minimize(&f, &[0.0, 0.1], &b, &settings(Loss::Linear));
+        assert!(out.status.converged(), "{:?}", out.status);
+        assert_eq!(out.x[1], 0.1);
+        assert!((out.x[0] - 30.9 / 101.0).abs() < 1e-9, "{:?}", out.x);
+    }
+
+    #[test]
+    fn the_stops_do_not_depend_on_units() {
+        // The decay fitted with its amplitude in log space; a change of unit of the amplitude
+        // (a factor 1e9) shifts its coordinate by ln 1e9, and one of the residuals (1e6)
+        // scales them: neither changes the iterations or the stop.
+        let s = Settings { stat_tol: 0.01, dof: 27, xtol: 1e-8, ..settings(Loss::Linear) };
+        let shift = 1e9f64.ln();
+        let run = |offset: f64, unit: f64| {
+            let f = move |x: &[f64]| {
+                let z = [(x[0] - offset).exp(), x[1], x[2]];
+                decay(&z).map(|r| r.into_iter().map(|v| v * unit).collect::<Vec<f64>>())
+            };
+            let inf = (f64::NEG_INFINITY, f64::INFINITY);
+            minimize(&f, &[offset, 0.5, 0.0], &[inf; 3], &s)
+        };
+        let plain = run(0.0, 1.0);
+        for (offset, unit) in [(shift, 1.0), (0.0, 1e6), (shift, 1e6)] {
+            let other = run(offset, unit);
+            assert_eq!(other.status, plain.status, "offset {offset}, unit {unit}");
+            assert_eq!(other.iterations, plain.iterations, "offset {offset}, unit {unit}");
+            assert!((other.x[0] - offset - plain.x[0]).abs() < 1e-6, "{:?}", other.x);
+        }
+        assert!(plain.status.converged(), "{:?}", plain.status);
+    }
+
+    #[test]
+    fn status_names_are_those_of_fit_json() {
+        for s in [
+            Status::Converged,
+            Status::ZeroResidual,
+            Status::Ftol,
+            Status::Noise,
+            Status::Xtol,
+            Status::NoProgress,
+            Status::MaxIterations,
+            Status::JacobianFailed,
+            Status::StartFailed,
+        ] {
+            assert_eq!(serde_json::to_value(s).unwrap(), s.name());
+        }
     }
 }

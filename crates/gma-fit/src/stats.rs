@@ -14,12 +14,18 @@ pub const RANK_RCOND: f64 = 1e-6;
 /// A column whose norm is below this fraction of the largest column's is "no effect".
 pub const ZERO_COLUMN: f64 = 1e-10;
 
-/// A parameter whose component in a null direction of the Jacobian exceeds this moves freely
-/// along that direction.
+/// A parameter whose component in the directions the data do not determine (the norm of its
+/// row of `V` over those directions) exceeds this moves with them: it is not identifiable.
+/// Below it the parameter's axis lies within 3° of the determined subspace.
 pub const NULL_COMPONENT: f64 = 0.05;
 
-/// A parameter whose standard error in its coordinate exceeds this (a factor e for a log
-/// coordinate, 100 % of the scale for a linear one) is not determined by the data.
+/// The statistical cut-off of the covariance: a singular direction `v_k` of the Jacobian (in
+/// the fitted coordinates) whose standard deviation `s/σ_k` exceeds this — a factor e either
+/// way for a log coordinate, 100 % of the scale for a linear one — is not determined by the
+/// data. Its linearised variance describes a compensation over more than a factor e, where
+/// the linearisation at the optimum no longer holds (a parameter that "switches off" as it goes
+/// to 0 or ∞ does not keep compensating), so it is projected out of the covariance of the
+/// others rather than added to it (`docs/calibration.md`, "What the numbers mean").
 pub const MAX_COORDINATE_ERROR: f64 = 1.0;
 
 /// Below this, a residual standard deviation (void ratio) is round-off of the simulations, and
@@ -29,16 +35,23 @@ pub const SD_FLOOR: f64 = 1e-10;
 /// The analysis of a Jacobian at an optimum.
 #[derive(Debug, Clone)]
 pub(crate) struct Analysis {
-    /// Singular values of the (loss-weighted) Jacobian in the fitted coordinates.
+    /// Singular values of the (loss-weighted) Jacobian in the fitted coordinates, over the
+    /// coordinates not on a bound.
     pub singular_values: Vec<f64>,
     /// Residual standard deviation `s` (loss-weighted).
     pub sd: f64,
     /// Degrees of freedom `m − n`.
     pub dof: usize,
-    /// Standard errors in the fitted coordinates (`None`: not determined).
+    /// Standard errors in the fitted coordinates (`None`: not determined, or on a bound).
     pub se_x: Vec<Option<f64>>,
-    /// Correlations (`None` where either parameter has no standard error: it lies in a null
-    /// direction or the residuals do not depend on it).
+    /// The covariance of the fitted coordinates with the undetermined directions projected out
+    /// (zero rows and columns for parameters on a bound).
+    pub cov_x: Vec<Vec<f64>>,
+    /// The standard errors the plain pseudo-inverse `s²(JᵀJ)⁺` (over the singular values
+    /// above [`RANK_RCOND`] of the largest) would give, for comparison.
+    pub unprojected_se_x: Vec<Option<f64>>,
+    /// Correlations (`None` where either parameter has no standard error: it lies in an
+    /// undetermined direction, the residuals do not depend on it, or it is on a bound).
     pub correlation: Vec<Vec<Option<f64>>>,
     /// For each parameter, why the data do not determine it.
     pub unidentified: Vec<Option<String>>,
@@ -55,7 +68,9 @@ fn svd_parts(a: &Mat<f64>) -> Option<(Mat<f64>, Vec<f64>, Mat<f64>)> {
 }
 
 /// Analyses the Jacobian `jac` (m × n, in the fitted coordinates) of residuals `r`.
-/// `names` name the coordinates in messages; `log` says which are log coordinates.
+/// `names` name the coordinates in messages; `log` says which are log coordinates;
+/// `on_bound` which ended on a bound (held there: their columns are left out, they get no
+/// standard error, and the others' are conditional on them).
 pub(crate) fn analyse(
     jac: &Mat<f64>,
     r: &[f64],
@@ -63,71 +78,113 @@ pub(crate) fn analyse(
     f_scale: f64,
     names: &[&str],
     log: &[bool],
+    on_bound: &[bool],
 ) -> Option<Analysis> {
     let (m, n) = (jac.nrows(), jac.ncols());
     // IRLS weights of the loss at the optimum: w = ρ'(z).
     let w: Vec<f64> =
         r.iter().map(|&ri| loss.rho((ri / f_scale) * (ri / f_scale))[1].max(0.0)).collect();
-    let jw = Mat::<f64>::from_fn(m, n, |i, j| w[i].sqrt() * jac[(i, j)]);
     let dof = m.saturating_sub(n);
     let ssr_w: f64 = r.iter().zip(&w).map(|(ri, wi)| wi * ri * ri).sum();
     let sd = if dof > 0 { (ssr_w / dof as f64).sqrt() } else { f64::NAN };
+    // The interior coordinates (not on a bound), and the weighted Jacobian over them.
+    let cols: Vec<usize> = (0..n).filter(|&j| !on_bound[j]).collect();
+    let jw = Mat::<f64>::from_fn(m, cols.len(), |i, a| w[i].sqrt() * jac[(i, cols[a])]);
+    let nc = cols.len();
 
     let (_, s, v) = svd_parts(&jw)?;
     let s_max = s.first().copied().unwrap_or(0.0);
-    let kept: Vec<bool> = s.iter().map(|&sk| sk > RANK_RCOND * s_max && sk > 0.0).collect();
+    let numerical: Vec<bool> = s.iter().map(|&sk| sk > RANK_RCOND * s_max && sk > 0.0).collect();
+    // The statistical cut-off: directions whose standard deviation exceeds
+    // MAX_COORDINATE_ERROR are not determined (and numerically null ones never are).
+    let determined: Vec<bool> = s
+        .iter()
+        .zip(&numerical)
+        .map(|(&sk, &num)| num && (sd.is_finite() && sd / sk <= MAX_COORDINATE_ERROR))
+        .collect();
     let column_norms: Vec<f64> =
-        (0..n).map(|j| (0..m).map(|i| jw[(i, j)] * jw[(i, j)]).sum::<f64>().sqrt()).collect();
+        (0..nc).map(|a| (0..m).map(|i| jw[(i, a)] * jw[(i, a)]).sum::<f64>().sqrt()).collect();
     let largest = column_norms.iter().copied().fold(0.0, f64::max);
 
     let mut unidentified: Vec<Option<String>> = vec![None; n];
-    for j in 0..n {
+    for (a, &j) in cols.iter().enumerate() {
         let unit = if log[j] { "ln " } else { "" };
-        if column_norms[j] <= ZERO_COLUMN * largest || column_norms[j] == 0.0 {
+        if column_norms[a] <= ZERO_COLUMN * largest || column_norms[a] == 0.0 {
             unidentified[j] = Some(format!(
                 "the residuals do not change with it (|∂r/∂{unit}{}| = {:.1e}, {:.1e} of the \
                  largest column): the test does not see it",
                 names[j],
-                column_norms[j],
-                if largest > 0.0 { column_norms[j] / largest } else { 0.0 }
+                column_norms[a],
+                if largest > 0.0 { column_norms[a] / largest } else { 0.0 }
             ));
             continue;
         }
-        for k in 0..s.len() {
-            if kept[k] || v[(j, k)].abs() <= NULL_COMPONENT {
-                continue;
-            }
-            let partners: Vec<&str> = (0..n)
-                .filter(|&i| i != j && v[(i, k)].abs() > NULL_COMPONENT)
-                .map(|i| names[i])
-                .collect();
-            let with = if partners.is_empty() {
-                String::new()
-            } else {
-                format!(" together with {}", partners.join(", "))
-            };
-            unidentified[j] = Some(format!(
-                "it moves{with} along a direction the residuals do not see (singular value \
-                 {:.1e}, {:.1e} of the largest)",
-                s[k],
-                if s_max > 0.0 { s[k] / s_max } else { 0.0 }
-            ));
-            break;
+        let component =
+            (0..s.len()).filter(|&k| !determined[k]).map(|k| v[(a, k)] * v[(a, k)]).sum::<f64>();
+        if component.sqrt() <= NULL_COMPONENT {
+            continue;
         }
+        // The undetermined direction it has most of its component in, with its partners.
+        let k = (0..s.len())
+            .filter(|&k| !determined[k])
+            .max_by(|&p, &q| v[(a, p)].abs().total_cmp(&v[(a, q)].abs()))
+            .expect("a component in some undetermined direction");
+        let partners: Vec<&str> = (0..nc)
+            .filter(|&b| b != a && v[(b, k)].abs() > NULL_COMPONENT)
+            .map(|b| names[cols[b]])
+            .collect();
+        let with = if partners.is_empty() {
+            String::new()
+        } else {
+            format!(" together with {}", partners.join(", "))
+        };
+        let size = if numerical[k] {
+            format!(
+                "standard deviation {:.2e} along it, more than {MAX_COORDINATE_ERROR} in the \
+                 fitted coordinates",
+                sd / s[k]
+            )
+        } else {
+            "numerically null".to_owned()
+        };
+        unidentified[j] = Some(format!(
+            "it moves{with} along a direction the data do not determine (singular value \
+             {:.1e}, {:.1e} of the largest: {size})",
+            s[k],
+            if s_max > 0.0 { s[k] / s_max } else { 0.0 }
+        ));
     }
 
-    // Covariance s² V S⁺² Vᵀ over the kept singular values.
-    let cov = |a: usize, b: usize| -> f64 {
+    // Covariance s² V S⁻² Vᵀ over the determined directions (projected), and over every
+    // numerically non-null one (the plain pseudo-inverse, for comparison).
+    let cov_over = |a: usize, b: usize, keep: &[bool]| -> f64 {
         (0..s.len())
-            .filter(|&k| kept[k])
+            .filter(|&k| keep[k])
             .map(|k| v[(a, k)] * v[(b, k)] / (s[k] * s[k]))
             .sum::<f64>()
             * sd
             * sd
     };
-    let mut se_x: Vec<Option<f64>> = (0..n)
+    let mut cov_x = vec![vec![0.0; n]; n];
+    for (a, &i) in cols.iter().enumerate() {
+        for (b, &j) in cols.iter().enumerate() {
+            cov_x[i][j] = cov_over(a, b, &determined);
+        }
+    }
+    let position = |j: usize| cols.iter().position(|&c| c == j);
+    let se_x: Vec<Option<f64>> = (0..n)
         .map(|j| {
-            if unidentified[j].is_some() || !sd.is_finite() { None } else { Some(cov(j, j).sqrt()) }
+            if on_bound[j] || unidentified[j].is_some() || !sd.is_finite() {
+                None
+            } else {
+                Some(cov_x[j][j].sqrt())
+            }
+        })
+        .collect();
+    let unprojected_se_x: Vec<Option<f64>> = (0..n)
+        .map(|j| {
+            let a = position(j)?;
+            (sd.is_finite() && unidentified[j].is_none()).then(|| cov_over(a, a, &numerical).sqrt())
         })
         .collect();
     let correlation: Vec<Vec<Option<f64>>> = (0..n)
@@ -135,7 +192,7 @@ pub(crate) fn analyse(
             (0..n)
                 .map(|b| match (se_x[a], se_x[b]) {
                     (Some(sa), Some(sb)) if sa > 0.0 && sb > 0.0 => {
-                        Some((cov(a, b) / (sa * sb)).clamp(-1.0, 1.0))
+                        Some((cov_x[a][b] / (sa * sb)).clamp(-1.0, 1.0))
                     }
                     (Some(_), Some(_)) if a == b => Some(1.0),
                     _ => None,
@@ -143,37 +200,6 @@ pub(crate) fn analyse(
                 .collect()
         })
         .collect();
-    for j in 0..n {
-        let Some(se) = se_x[j] else { continue };
-        if se <= MAX_COORDINATE_ERROR {
-            continue;
-        }
-        let what = if log[j] {
-            format!(
-                "its standard error in ln {} is {se:.2}: known only within a factor e^{se:.1} \
-                 either way",
-                names[j]
-            )
-        } else {
-            format!("its standard error is {:.0} % of its scale", 100.0 * se)
-        };
-        let partner = (0..n)
-            .filter(|&k| k != j)
-            .filter_map(|k| correlation[j][k].map(|c| (k, c)))
-            .max_by(|a, b| a.1.abs().total_cmp(&b.1.abs()));
-        let with = match partner {
-            Some((k, c)) if c.abs() > 0.9 => {
-                format!("; it trades off against {} (correlation {c:+.4})", names[k])
-            }
-            _ => String::new(),
-        };
-        unidentified[j] = Some(format!("{what}{with}"));
-    }
-    for j in 0..n {
-        if unidentified[j].is_some() {
-            se_x[j] = None;
-        }
-    }
 
     // Externally studentized residuals of the plain residuals, with the leverages of the
     // plain Jacobian: tᵢ = rᵢ / (s₍ᵢ₎ √(1 − hᵢᵢ)).
@@ -198,7 +224,17 @@ pub(crate) fn analyse(
         })
         .collect();
 
-    Some(Analysis { singular_values: s, sd, dof, se_x, correlation, unidentified, studentized })
+    Some(Analysis {
+        singular_values: s,
+        sd,
+        dof,
+        se_x,
+        cov_x,
+        unprojected_se_x,
+        correlation,
+        unidentified,
+        studentized,
+    })
 }
 
 #[cfg(test)]
@@ -228,7 +264,9 @@ mod tests {
             let b = (n * sty - st * sy) / det;
             let a = (sy - b * st) / n;
             let r: Vec<f64> = t.iter().zip(&y).map(|(x, v)| a + b * x - v).collect();
-            let an = analyse(&jac, &r, Loss::Linear, 1.0, &["a", "b"], &[false, false]).unwrap();
+            let an =
+                analyse(&jac, &r, Loss::Linear, 1.0, &["a", "b"], &[false, false], &[false; 2])
+                    .unwrap();
             for (k, est) in [a - 1.0, b - 2.0].into_iter().enumerate() {
                 let z = est / an.se_x[k].unwrap();
                 sum_z2[k] += z * z;
