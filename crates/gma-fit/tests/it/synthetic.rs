@@ -155,3 +155,33 @@ fn a_parameter_the_test_cannot_see_is_flagged_not_reported() {
     assert!(r.correlation[j].iter().all(Option::is_none));
     assert_eq!(r.correlation[0][0], Some(1.0));
 }
+
+#[test]
+fn a_parameter_held_on_its_bound_is_flagged_and_gets_no_interior_standard_error() {
+    // σ_cc's lower bound, 6e9, is above the truth's 5e9: the fit ends on it.
+    let base = coarse("", "starts = 1\n[fit.bounds]\nsigma_cc = [6e9, 1e11]");
+    let truth = truth(&base);
+    let mut rng = SplitMix64::new(9);
+    let noise: Vec<f64> = (0..84).map(|_| 3e-5 * rng.normal()).collect();
+    let data = synthetic(&base, &truth, &noise);
+    let mut config = perturbed(base, &truth, 1.2);
+    config.base.params.sigma_cc = 7e9;
+    let out = fit(data, &config).unwrap();
+    let r = &out.report;
+    let cc = r.parameters.iter().find(|p| p.name == "sigma_cc").unwrap();
+    assert!((cc.value / 6e9 - 1.0).abs() < 1e-14, "{}", cc.value);
+    assert!(cc.at_bound);
+    assert_eq!((cc.standard_error, cc.identifiable), (None, None));
+    assert!(cc.profile.is_none() && cc.unprojected_standard_error.is_none());
+    assert!(r.notes.iter().any(|n| n.contains("sigma_cc ended on its bound")), "{:?}", r.notes);
+    let j = r.free.iter().position(|n| n == "sigma_cc").unwrap();
+    assert!(r.correlation[j].iter().all(Option::is_none));
+    // Held there, the rest is an interior optimum: the start converged (the projected gradient
+    // is small), and the others have standard errors and profiles.
+    assert!(r.starts[0].converged, "{:?}", r.starts[0]);
+    assert_eq!(r.singular_values.len(), 5, "its column is left out");
+    for p in r.parameters.iter().filter(|p| p.fitted && p.name != "sigma_cc") {
+        assert!(p.standard_error.is_some(), "{}: {:?}", p.name, r.not_identifiable);
+        assert!(p.profile.is_some(), "{}", p.name);
+    }
+}
