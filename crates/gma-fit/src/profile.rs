@@ -75,7 +75,9 @@ pub(crate) fn profile(
         } else {
             bounds[j].1 - x_hat[j]
         });
-        if !(limit > 0.0) || !(se > 0.0) || !(s2 > 0.0) {
+        // (NaN fails every comparison: no profile then either.)
+        if [limit, se, s2].iter().any(|v| v.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater))
+        {
             continue;
         }
         // The refit at distance t: the others start where the last refit on this side left
