@@ -349,15 +349,6 @@ fn conclusions(
             ))
         })
         .collect();
-    let corr = {
-        let r = &own[anchor].report;
-        let (i, j) =
-            (r.free.iter().position(|n| n == "k_c"), r.free.iter().position(|n| n == "k_nn"));
-        match (i, j) {
-            (Some(i), Some(j)) => r.correlation[i][j],
-            _ => None,
-        }
-    };
     let ratio_b: Vec<f64> = scaled
         .iter()
         .zip(own)
@@ -515,10 +506,8 @@ fn conclusions(
     if nowhere.contains(&Param::KC) && nowhere.contains(&Param::KNn) {
         write!(
             s,
-            " k_c and k_nn trade off against each other (correlation {} in {}): the data see the \
-             cubic stiffness of the Duffing regime, about k_c·k_nn, not k_c alone.",
-            corr.map_or("n/a".into(), |c| format!("{c:+.4}")),
-            names[anchor]
+            " k_c and k_nn trade off against each other: the data see the cubic stiffness of the \
+             Duffing regime, about k_c·k_nn, not k_c alone."
         )?;
     }
     if [Param::BC, Param::SigmaC, Param::KTau].iter().all(|p| nowhere.contains(p)) {
