@@ -27,10 +27,11 @@ pub const DEFAULT_MAX_STEP: f64 = 2e-4;
 pub const DEFAULT_F_SCALE: f64 = 2e-3;
 /// Default iteration cap of each start.
 pub const DEFAULT_MAX_ITERATIONS: usize = 60;
-/// Default tolerances (as SciPy's `least_squares`).
+/// Default tolerances (the values of SciPy's `least_squares`; `xtol` and `gtol` are tests of
+/// stationarity here, see `docs/calibration.md`).
 pub const DEFAULT_TOLERANCE: f64 = 1e-8;
-/// Default statistical tolerance: stop when a step lowers the cost by less than 1 % of one
-/// residual's share of it.
+/// Default statistical tolerance: a step, or a Gauss–Newton promise, below 1 % of the noise
+/// level `s²` (one residual's share of the sum of squares) is a change the data cannot see.
 pub const DEFAULT_STAT_TOL: f64 = 0.01;
 /// Default finite-difference step, in the fitted coordinate (`ln p`, or `p` over its scale).
 pub const DEFAULT_DIFF_STEP: f64 = 1e-6;
@@ -133,14 +134,19 @@ pub struct FitConfig {
     pub f_scale: f64,
     /// Iteration cap of each start.
     pub max_iterations: usize,
-    /// Stop when an accepted step lowers the cost by less than this fraction.
+    /// Stop when an accepted step lowers the cost by less than this fraction (`ftol`, not
+    /// converged unless the point it reaches is stationary).
     pub ftol: f64,
-    /// Stop when an accepted step lowers the cost by less than this fraction of the noise
-    /// level `cost / (m − n)`.
+    /// Stop when an accepted step lowers the sum of squares by less than this fraction of the
+    /// noise level `s² = SSR / (m − n)` (`noise`, not converged unless the point it reaches is
+    /// stationary); converged when the Gauss–Newton step promises less than this times `s²`.
     pub stat_tol: f64,
-    /// Stop when a step is shorter than this relative to the coordinates.
+    /// Converged when the Gauss–Newton step is shorter than this in every fitted coordinate
+    /// (unit-free: `ln p`, or `p` over its scale); stopped (`xtol`) when no damped step longer
+    /// than this lowers the cost.
     pub xtol: f64,
-    /// Stop when the scaled gradient is below this relative to the residual norm.
+    /// Converged when the residual's cosine with the span of the free Jacobian columns (the
+    /// scaled projected gradient) is below this.
     pub gtol: f64,
     /// Finite-difference step in the fitted coordinates.
     pub diff_step: f64,
