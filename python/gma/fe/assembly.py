@@ -1,0 +1,147 @@
+"""The discretised die: the total Lagrangian kinematics, the weak forms of the internal forces
+and of their consistent tangent (material and geometric parts), and the mesh's boundary
+dofs."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import scipy.sparse as sp
+import skfem
+from skfem import BilinearForm, LinearForm
+
+
+def _variation(f: np.ndarray, d: np.ndarray) -> np.ndarray:
+    """Voigt (δG11, δG22, 2δG12) of δG = sym(Fᵀ ∇δu), for F and ∇δu of shape (2, 2, ...)."""
+    return np.array(
+        [
+            f[0, 0] * d[0, 0] + f[1, 0] * d[1, 0],
+            f[0, 1] * d[0, 1] + f[1, 1] * d[1, 1],
+            f[0, 0] * d[0, 1] + f[1, 0] * d[1, 1] + f[0, 1] * d[0, 0] + f[1, 1] * d[1, 0],
+        ]
+    )
+
+
+@LinearForm
+def _internal_form(v: Any, w: Any) -> np.ndarray:
+    """The internal virtual work S : δG of the test function v."""
+    e = _variation(np.asarray(w["F"]), v.grad)
+    s = np.asarray(w["S"])
+    return e[0] * s[0] + e[1] * s[1] + e[2] * s[2]
+
+
+@BilinearForm
+def _tangent_form(u: Any, v: Any, w: Any) -> np.ndarray:
+    """The consistent tangent: δG(v) : ∂S/∂G : δG(u) plus the geometric ∇v S ∇uᵀ."""
+    f = np.asarray(w["F"])
+    c = np.asarray(w["C"])
+    s = np.asarray(w["S"])
+    eu = _variation(f, u.grad)
+    ev = _variation(f, v.grad)
+    material = np.einsum("i...,ij...,j...->...", ev, c, eu)
+    gu = u.grad
+    gv = v.grad
+    # ∇v_kK S_KL ∇u_kL with S = [[S11, S12], [S12, S22]]
+    geometric = (
+        (gv[0, 0] * gu[0, 0] + gv[1, 0] * gu[1, 0]) * s[0]
+        + (gv[0, 1] * gu[0, 1] + gv[1, 1] * gu[1, 1]) * s[1]
+        + (gv[0, 0] * gu[0, 1] + gv[1, 0] * gu[1, 1] + gv[0, 1] * gu[0, 0] + gv[1, 1] * gu[1, 0])
+        * s[2]
+    )
+    return material + geometric
+
+
+# --------------------------------------------------------------------------------------------
+# The discrete problem
+
+
+class _Die:
+    """The discretised die: mesh, basis, boundary dofs and the state-independent data."""
+
+    def __init__(self, mesh: skfem.Mesh, width: float, height: float) -> None:
+        self.mesh = mesh
+        self.width = width
+        self.height = height
+        if isinstance(mesh, skfem.MeshQuad):
+            elem = skfem.ElementVector(skfem.ElementQuad1())
+            self.basis = skfem.Basis(mesh, elem, intorder=2)  # 2 × 2 Gauss points
+            self.cell_type = "quad"
+        else:
+            elem = skfem.ElementVector(skfem.ElementTriP1())
+            # the centroid: P1 strains are constant in an element
+            centroid = (np.array([[1.0 / 3.0], [1.0 / 3.0]]), np.array([0.5]))
+            self.basis = skfem.Basis(mesh, elem, quadrature=centroid)
+            self.cell_type = "triangle"
+        if np.any(self.basis.dx <= 0.0):
+            raise ValueError("mesh: an element has a non-positive Jacobian; expected a valid mesh")
+        self.n_elements = mesh.t.shape[1]
+        self.n_qp = self.basis.dx.shape[1]
+        self.n_points = self.n_elements * self.n_qp
+        self.n_dofs = self.basis.N
+        p = mesh.p
+        tol = 1e-9 * max(width, height)
+        self.xdof = self.basis.nodal_dofs[0]
+        self.ydof = self.basis.nodal_dofs[1]
+        self.bottom = np.flatnonzero(np.abs(p[1]) < tol)
+        self.top = np.flatnonzero(np.abs(p[1] - height) < tol)
+        left = np.abs(p[0]) < tol
+        right = np.abs(p[0] - width) < tol
+        # Wall nodes, each with its outward normal component (−1 left, +1 right).
+        self.wall = np.flatnonzero(left | right)
+        self.wall_side = np.where(left[self.wall], -1.0, 1.0)
+        # Wall nodes whose vertical motion is free of the bottom and the punch: friction acts
+        # on these (the corner nodes' vertical displacement is the bottom's or the punch's).
+        interior = (p[1, self.wall] > tol) & (p[1, self.wall] < height - tol)
+        self.slide = np.flatnonzero(interior)  # indices into self.wall
+        centre = self.bottom[np.argmin(np.abs(p[0, self.bottom] - 0.5 * width))]
+        self.pin = int(self.xdof[centre])
+        self.y_over_h = p[1] / height
+
+    # -- kinematics -----------------------------------------------------------------------
+    def deformation(self, u: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """F (2, 2, ne, nq), the Voigt strains (n_points, 3) and det F (ne, nq) of u."""
+        h = self.basis.interpolate(u).grad
+        f = h + np.eye(2)[:, :, None, None]
+        # G = ½(H + Hᵀ + HᵀH): no cancellation at small displacement gradients H
+        hh = np.einsum("kI...,kJ...->IJ...", h, h)
+        strain = np.stack(
+            [
+                h[0, 0] + 0.5 * hh[0, 0],
+                h[1, 1] + 0.5 * hh[1, 1],
+                h[0, 1] + h[1, 0] + hh[0, 1],
+            ],
+            axis=-1,
+        )
+        det = f[0, 0] * f[1, 1] - f[0, 1] * f[1, 0]
+        return f, strain.reshape(-1, 3), det
+
+    def _fields(self, f: np.ndarray, s: np.ndarray, c: np.ndarray | None) -> dict[str, Any]:
+        ne, nq = self.n_elements, self.n_qp
+        w: dict[str, Any] = {
+            "F": skfem.element.DiscreteField(f),
+            "S": skfem.element.DiscreteField(np.moveaxis(s.reshape(ne, nq, 3), -1, 0)),
+        }
+        if c is not None:
+            w["C"] = skfem.element.DiscreteField(
+                np.moveaxis(c.reshape(ne, nq, 3, 3), (-2, -1), (0, 1))
+            )
+        return w
+
+    def internal_force(self, f: np.ndarray, s: np.ndarray) -> np.ndarray:
+        """The internal force vector ∫ δGᵀ S dA (N), every dof."""
+        return _internal_form.assemble(self.basis, **self._fields(f, s, None))
+
+    def stiffness(
+        self, f: np.ndarray, s: np.ndarray, c: np.ndarray, geometric: bool = True
+    ) -> sp.csr_matrix:
+        """The consistent tangent of the internal forces (N/m), every dof."""
+        w = self._fields(f, s, c)
+        if not geometric:
+            w["S"] = skfem.element.DiscreteField(np.zeros_like(np.asarray(w["S"])))
+        return _tangent_form.assemble(self.basis, **w)
+
+    def element_average(self, q: np.ndarray) -> np.ndarray:
+        """The area average over each element (reference area) of a (ne, nq) field."""
+        dx = self.basis.dx
+        return np.sum(q * dx, axis=1) / np.sum(dx, axis=1)
