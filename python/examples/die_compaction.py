@@ -10,9 +10,10 @@ person looks at: the punch force–displacement curves, the void ratio, D_η and
     python python/examples/die_compaction.py --study convergence --out target/die_compaction
 
 ``--study timing`` measures the time per load step (material integration, assembly, linear
-solve) on the 8 × 16 and 32 × 64 meshes; ``--study convergence`` refines the mesh three times
-and prints the observed order of the peak punch force; ``--study friction`` draws the punch
-force for μ = 0, 0.1, 0.2, 0.4 and the sticking die. Each prints a Markdown table.
+solve) on the 8 × 16 and 32 × 64 meshes; ``--study convergence`` refines the mesh from 2 × 4 to
+32 × 64 and prints the observed order of the peak punch force; ``--study friction`` draws the
+punch force for μ = 0, 0.1, 0.2, 0.4 and the sticking die (``friction-curves.png``, the one
+picture the default run does not make). Each prints a Markdown table.
 """
 
 from __future__ import annotations
@@ -126,12 +127,12 @@ def timing(n_theta: int) -> None:
 
 
 def convergence(n_theta: int, steps: int) -> None:
-    """The peak punch force on three meshes refined by 2, and the observed order."""
+    """The peak punch force on five meshes refined by 2, and the observed orders."""
     mat = material(n_theta)
     forces = []
-    print("| mesh | peak punch force (N) | peak pressure (MPa) | e min | e max |")
-    print("| --- | ---: | ---: | ---: | ---: |")
-    for nx in (4, 8, 16):
+    print("| mesh | peak punch force (N) | peak pressure (MPa) | wall force (N) | e min | e max |")
+    print("| --- | ---: | ---: | ---: | ---: | ---: |")
+    for nx in (2, 4, 8, 16, 32):
         res = fe.die_compaction(
             mat,
             WIDTH,
@@ -146,12 +147,19 @@ def convergence(n_theta: int, steps: int) -> None:
         )
         forces.append(res.punch_force[-1])
         print(
-            f"| {nx} × {2 * nx} | {res.punch_force[-1]:.6e} | {res.punch_pressure_mpa[-1]:.5f} | "
-            f"{res.void_ratio.min():.5f} | {res.void_ratio.max():.5f} |"
+            f"| {nx} × {2 * nx} | {res.punch_force[-1]:.2f} | {res.punch_pressure_mpa[-1]:.5f} | "
+            f"{res.wall_force[-1]:.2f} | {res.void_ratio.min():.5f} | {res.void_ratio.max():.5f} |",
+            flush=True,
         )
-    p = math.log(abs(forces[0] - forces[1]) / abs(forces[1] - forces[2])) / math.log(2.0)
-    richardson = forces[2] + (forces[2] - forces[1]) / (2**p - 1)
-    print(f"\nobserved order p = {p:.2f}; Richardson estimate {richardson:.6e} N")
+    print()
+    for i in range(len(forces) - 2):
+        a, b, c = forces[i : i + 3]
+        p = math.log(abs(a - b) / abs(b - c)) / math.log(2.0)
+        richardson = c + (c - b) / (2**p - 1)
+        print(
+            f"meshes {i}–{i + 2}: observed order p = {p:.2f}; "
+            f"Richardson estimate {richardson:.2f} N"
+        )
 
 
 def friction(out: Path, n_theta: int, nx: int) -> None:

@@ -6,6 +6,8 @@
   frictionless finite-element die must reproduce.
 - :class:`FlakyBatch`: a batch that fails (raises :class:`gma.IntegrationError` or returns
   NaN) on chosen calls, to exercise the step cutting.
+- :class:`RecordingBatch`: a batch that keeps the stresses of its last ``integrate``, so that
+  a test can rebuild the nodal internal forces of a converged state by the assembly alone.
 - :func:`observed_order`: the convergence order of three results on meshes refined by 2.
 """
 
@@ -89,6 +91,36 @@ class FlakyBatch:
             s[0, 1] = np.nan
             return s, k
         return self.inner.integrate(strain)
+
+    def update(self) -> None:
+        """Commit."""
+        self.inner.update()
+
+    def revert(self) -> None:
+        """Discard."""
+        self.inner.revert()
+
+    def field(self, name: str) -> np.ndarray:
+        """The inner batch's field."""
+        return self.inner.field(name)
+
+
+class RecordingBatch:
+    """Wraps a batch and keeps the stresses of its last ``integrate`` (``last_stress``).
+
+    The die's solver integrates last at the state it commits, so after a run ``last_stress``
+    is the committed state's stress at every integration point.
+    """
+
+    def __init__(self, inner: Any) -> None:
+        self.inner = inner
+        self.last_stress: np.ndarray | None = None
+
+    def integrate(self, strain: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The inner batch's integrate, its stresses kept."""
+        s, k = self.inner.integrate(strain)
+        self.last_stress = np.array(s, dtype=float)
+        return s, k
 
     def update(self) -> None:
         """Commit."""

@@ -17,9 +17,9 @@ import numpy as np
 import pytest
 import scipy.sparse as sp
 
-pytest.importorskip("skfem", reason="gma.fe needs the fe extra: scikit-fem, meshio, matplotlib")
-
-from fe_helpers import FlakyBatch, material_point_die, observed_order
+# gma.fe needs the fe extra (scikit-fem, meshio, matplotlib), which the test extra installs: a
+# missing one fails the suite at collection, it does not skip it.
+from fe_helpers import FlakyBatch, RecordingBatch, material_point_die, observed_order
 from standin import StVKBatch, StVKMaterial, stvk_factory
 
 import gma
@@ -34,17 +34,66 @@ def mat16() -> gma.Material:
     return gma.Material(preset="toyoura", n_theta=16)
 
 
+FRICTION_RUN = dict(width=W, height=H, nx=4, ny=8, punch_strain=0.06, steps=12, unload=False)
+
+
 @pytest.fixture(scope="module")
-def friction_runs(mat16: gma.Material) -> dict[str, fe.DieCompactionResult]:
-    """The same die loaded to ū/H = 0.06 with every wall condition (4 × 8 quads, 12 steps)."""
-    common = dict(width=W, height=H, nx=4, ny=8, punch_strain=0.06, steps=12, unload=False)
-    runs = {
-        f"mu={mu}": fe.die_compaction(mat16, wall="coulomb", mu=mu, **common)
-        for mu in (0.0, 0.1, 0.2, 0.4)
-    }
-    runs["frictionless"] = fe.die_compaction(mat16, wall="frictionless", **common)
-    runs["sticking"] = fe.die_compaction(mat16, wall="sticking", **common)
-    return runs
+def friction_data(
+    mat16: gma.Material,
+) -> tuple[dict[str, fe.DieCompactionResult], dict[str, np.ndarray]]:
+    """The same die loaded to ū/H = 0.06 with every wall condition (4 × 8 quads, 12 steps),
+    and the stresses of every run's last (committed) state."""
+    runs, stresses = {}, {}
+    for name, kw in [(f"mu={mu}", {"wall": "coulomb", "mu": mu}) for mu in (0.0, 0.1, 0.2, 0.4)] + [
+        ("frictionless", {"wall": "frictionless"}),
+        ("sticking", {"wall": "sticking"}),
+    ]:
+        box: list[RecordingBatch] = []
+
+        def factory(m: gma.Material, n: int, box: list[RecordingBatch] = box) -> RecordingBatch:
+            box.append(RecordingBatch(gma.Batch(m, n_points=n)))
+            return box[-1]
+
+        runs[name] = fe.die_compaction(mat16, **kw, **FRICTION_RUN, batch_factory=factory)
+        stresses[name] = box[0].last_stress
+    return runs, stresses
+
+
+@pytest.fixture(scope="module")
+def friction_runs(
+    friction_data: tuple[dict[str, fe.DieCompactionResult], dict[str, np.ndarray]],
+) -> dict[str, fe.DieCompactionResult]:
+    """The runs of :func:`friction_data`."""
+    return friction_data[0]
+
+
+def nodal_vector(die: fe._Die, u: np.ndarray) -> np.ndarray:
+    """The dof vector of nodal displacements (n_nodes, 2)."""
+    vec = np.zeros(die.n_dofs)
+    vec[die.xdof], vec[die.ydof] = u[:, 0], u[:, 1]
+    return vec
+
+
+def internal_forces(res: fe.DieCompactionResult, stress: np.ndarray) -> tuple[fe._Die, np.ndarray]:
+    """The nodal internal forces of a run's last state, rebuilt from its displacements and its
+    points' stresses by the assembly alone (no wall or friction code)."""
+    die = fe._Die(res.mesh, res.width, res.height)
+    f, _, _ = die.deformation(nodal_vector(die, res.peak["u"]))
+    return die, die.internal_force(f, stress)
+
+
+def wall_nodes(
+    res: fe.DieCompactionResult,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The wall nodes from the mesh's coordinates: their indices, outward normal component
+    (−1 left, +1 right), and masks of the top corners and of the nodes between the corners."""
+    x, y = res.mesh.p
+    tol = 1e-9 * res.height
+    nodes = np.flatnonzero((np.abs(x) < tol) | (np.abs(x - res.width) < tol))
+    side = np.where(x[nodes] < 0.5 * res.width, -1.0, 1.0)
+    top = np.abs(y[nodes] - res.height) < tol
+    between = (y[nodes] > tol) & ~top
+    return nodes, side, top, between
 
 
 def point_void_ratios(res: fe.DieCompactionResult, state: str = "peak") -> np.ndarray:
@@ -133,6 +182,9 @@ def test_frictionless_gma_die_is_the_material_point(
     # the unloading's tail leaves the walls (S11 > 0 under G11 = 0), in the die and the point
     separated = res.wall_contact == 0
     np.testing.assert_array_equal(separated, f11 != 1.0)
+    # and it does leave them, in the last steps of the unloading only (docs/fe.md)
+    first = int(np.argmax(separated))
+    assert separated.any() and separated[first:].all() and res.unloading[first]
     for state in ("peak", "final"):
         e = point_void_ratios(res, state)
         assert np.ptp(e) <= 1e-12, state
@@ -167,16 +219,17 @@ def test_newton_converges_quadratically_on_the_sticking_die(
     scale = float(np.max(res.punch_force))
     assert all(n[-1] / scale <= 1e-10 for n in res.newton)
 
-    # The same criterion sees a tangent without its geometric part
+    # The same criterion sees a tangent without its geometric part. Newton still converges
+    # on it, linearly, given the iterations (measured: every step, 14.9 iterations a step,
+    # ratios up to 2.7e10), so the criterion is applied to as many steps as above.
     stiffness = fe._Die.stiffness
     monkeypatch.setattr(
         fe._Die, "stiffness", lambda self, f, s, c, geometric=True: stiffness(self, f, s, c, False)
     )
-    try:
-        broken = fe.die_compaction(mat, **kwargs, max_cuts=2)
-    except fe.ConvergenceError as exc:
-        broken = exc.result
-    assert broken.n_steps == 0 or max(_quadratic_ratios(broken)) > 1e4
+    broken = fe.die_compaction(mat, **kwargs, max_iterations=60)
+    assert broken.n_steps >= res.n_steps and broken.cuts == 0
+    assert max(_quadratic_ratios(broken)) > 1e4
+    assert broken.mean_iterations > 2.0 * res.mean_iterations
 
 
 def _loaded_state(
@@ -299,13 +352,81 @@ def test_a_step_that_cannot_converge_raises_with_the_converged_part(mat16: gma.M
 # Friction
 
 
-def test_zero_friction_is_the_frictionless_die(
-    friction_runs: dict[str, fe.DieCompactionResult],
+def test_zero_friction_through_the_coulomb_path_is_the_frictionless_die(
+    mat16: gma.Material,
 ) -> None:
-    a, b = friction_runs["mu=0.0"], friction_runs["frictionless"]
+    # The Coulomb wall at μ = 0 computes its friction forces (all zero) and their tangent rows
+    # and takes the frictionless wall's predictor at the load reversal: the same bits as the
+    # frictionless wall, loading and unloading (to the landing on P = 0).
+    run = dict(nx=3, ny=6, punch_strain=0.06, steps=12, unload=True)
+    a = fe.die_compaction(mat16, wall="coulomb", mu=0.0, **run)
+    b = fe.die_compaction(mat16, wall="frictionless", **run)
+    assert a.unloading.any() and a.unloaded_to_zero and a.n_steps == b.n_steps
     np.testing.assert_array_equal(a.punch_force, b.punch_force)
+    np.testing.assert_array_equal(a.punch_displacement, b.punch_displacement)
     np.testing.assert_array_equal(a.void_ratio, b.void_ratio)
+    np.testing.assert_array_equal(a.void_ratio_final, b.void_ratio_final)
+    np.testing.assert_array_equal(a.wall_force, 0.0)
     assert np.ptp(b.void_ratio) <= 1e-12
+
+
+def test_the_one_element_coulomb_die_has_the_closed_form_corner_friction() -> None:
+    # One element: every dof is prescribed (rollers, punch, walls), the state is the
+    # homogeneous oedometric one, F = diag(1, 1 − ū/H), and the only wall nodes that slide
+    # are the two top corners, which move with the punch: slip Δū per step, so each carries
+    # μ p/√(1 + r²) (r the regularisation), p = −S11 H/2 its share of the lateral stress.
+    m = StVKMaterial()
+    mu, reg = 0.2, 1e-2
+    res = fe.die_compaction(
+        m,
+        nx=1,
+        ny=1,
+        wall="coulomb",
+        mu=mu,
+        punch_strain=0.1,
+        steps=4,
+        unload=False,
+        regularisation=reg,
+        batch_factory=stvk_factory,
+    )
+    f22 = 1.0 - res.punch_displacement / H
+    g22 = 0.5 * (f22**2 - 1.0)
+    s11, s22 = m.lam * g22, (m.lam + 2.0 * m.mu) * g22
+    bottom = -f22 * s22 * W
+    wall = 2.0 * mu * (-s11 * H / 2.0) / math.sqrt(1.0 + reg**2)
+    np.testing.assert_allclose(res.bottom_force, bottom, rtol=1e-12)
+    np.testing.assert_allclose(res.wall_force, wall, rtol=1e-12)
+    np.testing.assert_allclose(res.punch_force, bottom + wall, rtol=1e-12)
+
+
+def test_sliding_wall_nodes_carry_mu_times_their_normal_force(mat16: gma.Material) -> None:
+    # The regularised Coulomb law at every wall node between the corners, with the forces
+    # rebuilt by the assembly alone: the node's vertical internal force is the wall's friction
+    # (equilibrium of a free dof), its lateral one the normal force p, and the slip of the
+    # last step comes from a second run that stops one step earlier.
+    mu, reg = 0.2, 1e-2
+    run = dict(nx=4, ny=8, wall="coulomb", mu=mu, unload=False, regularisation=reg)
+    box: list[RecordingBatch] = []
+
+    def factory(m: gma.Material, n: int) -> RecordingBatch:
+        box.append(RecordingBatch(gma.Batch(m, n_points=n)))
+        return box[-1]
+
+    res = fe.die_compaction(mat16, punch_strain=0.06, steps=12, batch_factory=factory, **run)
+    before = fe.die_compaction(mat16, punch_strain=0.055, steps=11, **run)
+    die, fint = internal_forces(res, box[0].last_stress)
+    nodes, side, _, between = wall_nodes(res)
+    p = -side * fint[die.xdof[nodes]]
+    t = fint[die.ydof[nodes]]
+    slip = (res.peak["u"] - before.peak["u"])[nodes, 1]
+    delta = reg * (res.punch_displacement[-1] - before.punch_displacement[-1])
+    assert np.all(p[between] > 0.0)  # every wall node presses on the wall at the peak
+    expected = -mu * p * slip / np.sqrt(slip**2 + delta**2)
+    assert np.max(np.abs(t - expected)[between]) <= 1e-9 * mu * np.max(p)  # measured 1.3e-13
+    # they slide down the wall (the powder follows the punch), so |T| = μ p to within the
+    # regularisation's 1 − |s|/√(s² + δ²)
+    assert np.all(slip[between] < -10.0 * delta)
+    np.testing.assert_allclose(np.abs(t[between]) / p[between], mu, rtol=5e-3)
 
 
 def test_the_punch_force_grows_with_friction_towards_the_sticking_die(
@@ -327,10 +448,15 @@ def test_a_large_friction_coefficient_approaches_the_sticking_die(
 ) -> None:
     common = dict(width=W, height=H, nx=4, ny=8, punch_strain=0.06, steps=12, unload=False)
     high = fe.die_compaction(mat16, wall="coulomb", mu=5.0, **common)
-    stick = friction_runs["sticking"].punch_force[-1]
-    # measured: μ = 0.4 reaches 35 % of the sticking force, μ = 5 102 %
-    assert abs(high.punch_force[-1] / stick - 1.0) < 0.05
-    assert friction_runs["mu=0.4"].punch_force[-1] / stick < 0.5
+    stick = friction_runs["sticking"]
+    # Between the corners a large μ holds the powder as the sticking wall does: what reaches
+    # the bottom is the same (measured: 100.5 %). The punch force is not: the top corners
+    # slide with the punch whatever μ, and their friction 2μp (which the sticking wall, holding
+    # the nodes between the corners only, leaves out) grows with μ (measured: 116 %).
+    assert abs(high.bottom_force[-1] / stick.bottom_force[-1] - 1.0) < 0.02
+    assert high.punch_force[-1] > stick.punch_force[-1]
+    # measured: μ = 0.4 reaches 36 % of the sticking die's punch force
+    assert friction_runs["mu=0.4"].punch_force[-1] / stick.punch_force[-1] < 0.5
 
 
 def test_friction_makes_the_density_non_uniform(
@@ -342,14 +468,30 @@ def test_friction_makes_the_density_non_uniform(
 
 
 @pytest.mark.parametrize("name", ["mu=0.1", "mu=0.4", "sticking", "frictionless"])
-def test_the_bottom_takes_the_punch_force_less_the_wall_friction(
-    friction_runs: dict[str, fe.DieCompactionResult], name: str
+def test_punch_bottom_and_wall_forces_are_the_sums_of_their_nodal_forces(
+    friction_data: tuple[dict[str, fe.DieCompactionResult], dict[str, np.ndarray]], name: str
 ) -> None:
-    res = friction_runs[name]
-    gap = np.abs(res.punch_force - res.bottom_force - res.wall_force)
-    assert np.max(gap / res.punch_force) <= 1e-8
+    # Each force from the rebuilt internal forces of the last state, by its own sum: the
+    # bottom's over the bottom nodes, the wall's over the wall nodes between the corners (what
+    # the wall holds there) plus, for Coulomb walls, the top corners' friction, closed form:
+    # they slide with the punch (slip Δū ≫ δ), μ p/√(1 + r²); the punch's the top nodes' plus
+    # that friction, which the punch pushes through.
+    res = friction_data[0][name]
+    die, fint = internal_forces(res, friction_data[1][name])
+    nodes, side, top, between = wall_nodes(res)
+    mu = {"mu=0.1": 0.1, "mu=0.4": 0.4}.get(name, 0.0)
+    p = -side * fint[die.xdof[nodes]]
+    corner = mu * p[top] / math.sqrt(1.0 + 1e-2**2)
+    assert top.sum() == 2 and np.all(p[top] > 0.0)
+    bottom = np.sum(fint[die.ydof[die.bottom]])
+    wall = np.sum(fint[die.ydof[nodes[between]]]) + np.sum(corner)
+    punch = -np.sum(fint[die.ydof[die.top]]) + np.sum(corner)
+    scale = res.punch_force[-1]
+    assert abs(res.bottom_force[-1] - bottom) <= 1e-9 * scale
+    assert abs(res.wall_force[-1] - wall) <= 1e-9 * scale
+    assert abs(res.punch_force[-1] - punch) <= 1e-9 * scale
     if name == "frictionless":
-        assert np.all(res.wall_force == 0.0)
+        assert abs(wall) <= 1e-9 * scale  # the rollers hold nothing vertically
     else:
         assert np.all(res.wall_force > 0.0) and np.all(res.bottom_force < res.punch_force)
 

@@ -90,10 +90,15 @@ class _Die:
         # Wall nodes, each with its outward normal component (−1 left, +1 right).
         self.wall = np.flatnonzero(left | right)
         self.wall_side = np.where(left[self.wall], -1.0, 1.0)
-        # Wall nodes whose vertical motion is free of the bottom and the punch: friction acts
-        # on these (the corner nodes' vertical displacement is the bottom's or the punch's).
+        # Wall nodes whose vertical motion is free of the bottom and the punch (indices into
+        # self.wall): a sticking wall holds these.
         interior = (p[1, self.wall] > tol) & (p[1, self.wall] < height - tol)
-        self.slide = np.flatnonzero(interior)  # indices into self.wall
+        self.slide = np.flatnonzero(interior)
+        # Wall nodes that rub on a Coulomb wall: every one above the bottom. The top corners
+        # move with the punch (their vertical dof is the punch's), so they slide by the punch's
+        # travel and their friction is part of the punch's reaction; the bottom corners stay
+        # on the rollers' level and never slip.
+        self.rub = np.flatnonzero(p[1, self.wall] > tol)
         centre = self.bottom[np.argmin(np.abs(p[0, self.bottom] - 0.5 * width))]
         self.pin = int(self.xdof[centre])
         self.y_over_h = p[1] / height

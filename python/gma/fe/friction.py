@@ -26,19 +26,24 @@ class _Walls:
 def _wall_terms(
     die: _Die, walls: _Walls, u: np.ndarray, fint: np.ndarray, k: sp.csr_matrix | None
 ) -> tuple[np.ndarray, np.ndarray, sp.csr_matrix | None]:
-    """The friction forces on the sliding wall nodes, added to the residual and tangent.
+    """The friction forces on the wall nodes of a Coulomb wall, added to the residual and
+    tangent.
 
     A closed wall node's normal reaction is p = −side · f_int,x ≥ 0 (the wall pushes the powder
     inwards); the friction force on the powder is T = −μ p φ(s) with the slip s = u_y − u_y,ref
-    of the step and φ(s) = s / √(s² + δ²), the regularised sign. Returns the residual
-    r = f_int − T (on the y dofs of the sliding nodes), the friction forces T per wall node
-    (0 where none acts) and the tangent ∂r/∂u (when k is given).
+    of the step and φ(s) = s / √(s² + δ²), the regularised sign. It acts at every wall node
+    in contact above the bottom, the top corners included (their y dof is the punch's: there
+    r = f_int − T is the punch's reaction, so the punch pushes the corners' friction too).
+    Returns the residual r = f_int − T (on the y dofs of those nodes), the friction forces T per
+    wall node (0 where none acts) and the tangent ∂r/∂u (when k is given). μ = 0 takes the
+    same path (T = 0); only its tangent rows, μ times a matrix, are not added then (an
+    all-zero matrix would change nothing but the sparse structure the solver orders by).
     """
     r = fint.copy()
     t_wall = np.zeros(die.wall.size)
-    if walls.kind != "coulomb" or walls.mu == 0.0:
+    if walls.kind != "coulomb":
         return r, t_wall, k
-    idx = die.slide[walls.closed[die.slide]]
+    idx = die.rub[walls.closed[die.rub]]
     if idx.size == 0:
         return r, t_wall, k
     nodes = die.wall[idx]
@@ -53,8 +58,8 @@ def _wall_terms(
     t = -walls.mu * p * phi
     t_wall[idx] = t
     r[yd] -= t
-    if k is None:
-        return r, t_wall, None
+    if k is None or walls.mu == 0.0:
+        return r, t_wall, k
     # ∂(−T)/∂u = μ φ ∂p/∂u + μ p φ' ∂s/∂u, with ∂p/∂u = −side · K[x row]
     k = k.tocsr()
     rows_x = k[xd]

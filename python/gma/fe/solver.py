@@ -36,7 +36,8 @@ class ConvergenceError(RuntimeError):
 
 
 def _initial_void_ratio(mat: Any, e0: float | None) -> float:
-    """e₀ given, or from the material (an ``e0`` attribute, or its k_c, k_tau and l)."""
+    """e₀ given, or the material's (an ``e0`` or ``initial_void_ratio`` attribute, else Eqn. 61
+    of its k_c, k_tau and l)."""
     if e0 is not None:
         v = float(e0)
         if not (math.isfinite(v) and v > -1.0):
@@ -141,7 +142,8 @@ def die_compaction(
         Random node displacement of up to this fraction of the element size (see
         :func:`die_mesh`).
     e0
-        The initial void ratio; by default the material's own (``docs/model.md`` §6).
+        The initial void ratio; by default the material's ``initial_void_ratio`` (a scene's
+        or a fit's e₀, else Eqn. 61 of its parameters, ``docs/model.md`` §6).
     regularisation
         The friction's slip length δ as a fraction of the step's punch increment: a wall node
         slipping by s in a step carries the friction μ p s/√(s² + δ²).
@@ -242,6 +244,9 @@ class _Run:
         self.mu = mu
         self.punch = punch
         self.e0 = e0
+        # No friction at the walls: rollers, or a Coulomb wall with μ = 0 (the same predictor
+        # at a load reversal, so the two are the same die to the bit)
+        self.frictionless = wall == "frictionless" or (wall == "coulomb" and mu == 0.0)
         self.regularisation = regularisation
         self.tol = tol
         self.max_iterations = max_iterations
@@ -401,6 +406,7 @@ class _Run:
                     "norms": norms,
                     "iterations": its,
                     "fint": fint,
+                    "r": ev["r"],
                     "t_wall": ev["t_wall"],
                     "s": ev["s"],
                 }
@@ -425,10 +431,8 @@ class _Run:
         """
         die = self.die
         dub = target - self.ubar
-        if self.last_du is not None and (
-            self.last_dubar * dub > 0.0 or self.wall == "frictionless"
-        ):
-            # the last increment, scaled (and reversed at a frictionless reversal)
+        if self.last_du is not None and (self.last_dubar * dub > 0.0 or self.frictionless):
+            # the last increment, scaled (and reversed at a reversal without friction)
             guess = self.u + (dub / self.last_dubar) * self.last_du
         elif self.last_du is None:  # the first step: the homogeneous (frictionless) solution
             guess = self.u.copy()
@@ -443,11 +447,15 @@ class _Run:
             raise
 
     def punch_forces(self, sol: dict[str, Any]) -> tuple[float, float, float]:
-        """The punch force, the bottom's and the walls' (N) of a solved step."""
+        """The punch force, the bottom's and the walls' (N) of a solved step.
+
+        The punch's and the bottom's are the reactions r = f_int − T on their prescribed y
+        dofs: the friction at the top corners (which move with the punch) is the punch's.
+        """
         die = self.die
-        fint = sol["fint"]
-        p_force = -float(np.sum(fint[die.ydof[die.top]]))
-        b_force = float(np.sum(fint[die.ydof[die.bottom]]))
+        fint, r = sol["fint"], sol["r"]
+        p_force = -float(np.sum(r[die.ydof[die.top]]))
+        b_force = float(np.sum(r[die.ydof[die.bottom]]))
         if self.wall == "sticking":
             idx = die.slide[sol["stuck"][die.slide]]
             w_force = float(np.sum(fint[die.ydof[die.wall[idx]]]))
