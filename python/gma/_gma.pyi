@@ -35,7 +35,8 @@ class Material:
     ``effects`` overrides "all on" by name (``duffing``, ``tension_compression``,
     ``normal_damage``, ``tangential_damage``, ``plasticity``); ``params`` and keyword
     ``overrides`` override the preset's parameters (SI units, see ``gma.parameters()``).
-    Without a preset every parameter must be given. Raises ValueError for unknown names (with
+    Without a preset every parameter must be given. ``initial_void_ratio`` is the specimen's
+    e₀ (≥ 0; by default Eqn. 61 of the parameters). Raises ValueError for unknown names (with
     the nearest valid one) and out-of-range values.
     """
 
@@ -46,12 +47,16 @@ class Material:
         effects: Mapping[str, bool] | None = None,
         max_iterations: int | None = 100,
         params: Mapping[str, float] | None = None,
+        initial_void_ratio: float | None = None,
         **overrides: float,
     ) -> None: ...
     @classmethod
     def from_scene(cls, scene: _Scene, overrides: Mapping[str, float] | None = None) -> Material:
         """The material of a scene file or TOML text (parameters, effects, n_theta,
-        solver.max_iterations)."""
+        solver.max_iterations, and the scene's initial void ratio, else Eqn. 61's)."""
+    @property
+    def initial_void_ratio(self) -> float:
+        """The specimen's initial void ratio e₀ (the scene's or the given one, else Eqn. 61)."""
     @property
     def params(self) -> dict[str, float]:
         """Parameter name → value (SI units)."""

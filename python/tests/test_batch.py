@@ -262,3 +262,32 @@ def test_the_gil_is_released_while_rust_integrates():
     gap = max(np.diff(stamps))
     assert min(durations) > 0.02, "the integration must be long enough to tell"
     assert gap < 0.5 * min(durations), f"main thread stalled {gap:.3f} s of {min(durations):.3f} s"
+
+
+def test_the_initial_void_ratio_belongs_to_the_material(short_scene):
+    t = gma.presets()["masado"]
+
+    def eqn61(k_c):  # e₀ = 0.2 + (A/G_2D)^(1/1.8), G_2D = l²/8 (k_c + 4 k_τ), A = 985 J/m²
+        return 0.2 + (985.0 / (t["l"] ** 2 / 8.0 * (k_c + 4.0 * t["k_tau"]))) ** (1.0 / 1.8)
+
+    assert gma.Material("masado").initial_void_ratio == pytest.approx(eqn61(t["k_c"]), rel=1e-15)
+    assert gma.Material("masado", k_c=2e8).initial_void_ratio == pytest.approx(
+        eqn61(2e8), rel=1e-15
+    )
+    m = gma.Material("masado", initial_void_ratio=0.81)
+    assert m.initial_void_ratio == 0.81 and m != gma.Material("masado")
+    back = pickle.loads(pickle.dumps(m))
+    assert back == m and back.initial_void_ratio == 0.81 and "initial_void_ratio=8.1e-1" in repr(m)
+    # a scene's value, else Eqn. 61 of its parameters: the e₀ its run starts from
+    given = short_scene.replace(
+        'preset = "toyoura"', 'preset = "toyoura"\ninitial_void_ratio = 0.75'
+    )
+    for scene, e0 in ((given, 0.75), (short_scene, gma.run_scene(short_scene)["void_ratio"][0])):
+        assert gma.Material.from_scene(scene).initial_void_ratio == e0
+    assert gma.Material.from_scene(short_scene, {"k_c": 2e8}).initial_void_ratio == pytest.approx(
+        0.2 + (985.0 / (0.01**2 / 8.0 * (2e8 + 4.0 * 2.93e7))) ** (1.0 / 1.8), rel=1e-15
+    )
+    for bad in (-0.1, float("nan"), "0.8"):
+        with pytest.raises(ValueError, match="initial_void_ratio") as info:
+            gma.Material(initial_void_ratio=bad)
+        assert "≥ 0" in str(info.value)

@@ -75,3 +75,23 @@ def test_bad_input_raises_the_documented_exceptions(tmp_path):
         problem.residuals(np.array([1.0]))
     with pytest.raises(ValueError, match="finite"):
         problem.residuals(np.array([np.nan, 1.0]))
+
+
+def test_the_fitted_material_carries_the_tests_void_ratio_into_the_die(fitted):
+    # The test's e₀ is its first row's void ratio; the fitted scene carries it, its material
+    # keeps it, and the frictionless die (homogeneous, F = diag(1, 1 − ū/H)) starts from it:
+    # e = (1 + e₀)(1 − ū/H) − 1 in every element.
+    from gma import fe
+
+    e0 = float(np.loadtxt(OE6, delimiter=",", skiprows=1, usecols=2)[0])
+    assert fitted["initial_void_ratio"] == e0
+    mat = gma.Material.from_scene(fitted["fitted_scene"])
+    assert mat.initial_void_ratio == e0
+    # Eqn. 61 of the fitted parameters is another number: the die would not find e₀ by it.
+    assert abs(gma.Material(params=mat.params, preset=None).initial_void_ratio - e0) > 0.05
+    res = fe.die_compaction(
+        mat, nx=1, ny=2, wall="frictionless", punch_strain=0.005, steps=1, unload=False
+    )
+    assert res.e0 == e0
+    expected = (1.0 + e0) * (1.0 - 0.005) - 1.0
+    np.testing.assert_allclose(res.void_ratio, expected, rtol=0, atol=1e-14)

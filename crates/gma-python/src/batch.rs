@@ -243,8 +243,9 @@ impl PyBatch {
         parallel: bool,
     ) -> PyResult<Self> {
         let restored = py.detach(|| Batch::from_bytes(state)).map_err(|e| to_py(py, e))?;
-        let material =
-            Py::new(py, PyMaterial::from_spec(py, restored.material().spec().clone(), None)?)?;
+        // The state holds the law's material, not the specimen's e₀: Eqn. 61's.
+        let spec = restored.material().spec().clone();
+        let material = Py::new(py, PyMaterial::from_spec(py, spec, None, None)?)?;
         let mut b = Self::make(py, material, restored.len(), parallel)?;
         b.batch = restored.with_parallelism(b.batch.parallelism());
         Ok(b)

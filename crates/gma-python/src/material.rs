@@ -1,5 +1,6 @@
 //! `gma.Material`: one material (parameters, effects, N_θ, iteration cap) on the antipodal
-//! grid, immutable, picklable by its constructor arguments.
+//! grid and the specimen's initial void ratio, immutable, picklable by its constructor
+//! arguments.
 
 use gma_batch::{BatchMaterial, BatchSpec, SceneSource, effect_flags, load_scene};
 use gma_law::{Param, Specimen};
@@ -16,7 +17,7 @@ use crate::scene_source;
 /// same — so shear is allowed).
 ///
 /// ``Material(preset="toyoura", n_theta=360, effects=None, max_iterations=100,
-/// params=None, **overrides)``
+/// params=None, initial_void_ratio=None, **overrides)``
 ///
 /// - ``preset``: ``"glass_beads"``, ``"toyoura"`` or ``"masado"`` (Table 1 of the paper), or
 ///   None, in which case ``params`` must give every parameter.
@@ -25,6 +26,10 @@ use crate::scene_source;
 ///   files).
 /// - ``params`` and keyword ``overrides``: parameter values in SI units (see
 ///   ``gma.parameters()``), overriding the preset's.
+/// - ``initial_void_ratio``: the specimen's e₀ (≥ 0); by default Eqn. 61 of the parameters
+///   (``docs/model.md`` §6), as a scene without ``material.initial_void_ratio`` has it.
+///   ``Material.from_scene`` takes the scene's. Front ends that report void ratios
+///   (``gma.fe``) start from it.
 ///
 /// Raises ValueError for an unknown preset, parameter or effect (naming the nearest valid
 /// one), a missing parameter, or a value out of range.
@@ -33,16 +38,28 @@ use crate::scene_source;
 pub struct PyMaterial {
     pub(crate) material: BatchMaterial,
     preset: Option<&'static str>,
+    /// The specimen's initial void ratio e₀ (a scene's, a given one, or Eqn. 61's).
+    initial_void_ratio: f64,
 }
 
 impl PyMaterial {
+    /// The material of `spec`; `initial_void_ratio` None gives Eqn. 61 of its parameters.
     pub(crate) fn from_spec(
         py: Python<'_>,
         spec: BatchSpec,
         preset: Option<&'static str>,
+        initial_void_ratio: Option<f64>,
     ) -> PyResult<Self> {
+        let e0 = initial_void_ratio.unwrap_or_else(|| gma_solver::initial_void_ratio(&spec.params));
+        if !(e0.is_finite() && e0 >= 0.0) {
+            return Err(crate::convert::invalid(
+                "initial_void_ratio",
+                e0,
+                "a finite void ratio ≥ 0",
+            ));
+        }
         let material = BatchMaterial::new(spec).map_err(|e| to_py(py, e))?;
-        Ok(Self { material, preset })
+        Ok(Self { material, preset, initial_void_ratio: e0 })
     }
 
     fn params_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
@@ -65,7 +82,8 @@ impl PyMaterial {
 #[pymethods]
 impl PyMaterial {
     #[new]
-    #[pyo3(signature = (preset=Some("toyoura"), n_theta=None, effects=None, max_iterations=None, params=None, **overrides))]
+    #[pyo3(signature = (preset=Some("toyoura"), n_theta=None, effects=None, max_iterations=None, params=None, initial_void_ratio=None, **overrides))]
+    #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
         preset: Option<&str>,
@@ -73,8 +91,12 @@ impl PyMaterial {
         effects: Option<&Bound<'_, PyDict>>,
         max_iterations: Option<&Bound<'_, PyAny>>,
         params: Option<&Bound<'_, PyDict>>,
+        initial_void_ratio: Option<&Bound<'_, PyAny>>,
         overrides: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<Self> {
+        let e0 = initial_void_ratio
+            .map(|v| number("initial_void_ratio", v, "a finite void ratio ≥ 0"))
+            .transpose()?;
         let n_theta = match n_theta {
             Some(v) => integer("n_theta", v, 4, "an even number of directions ≥ 4")?,
             None => gma_scene::DEFAULT_N_THETA,
@@ -103,11 +125,13 @@ impl PyMaterial {
         let spec = BatchSpec::from_names(preset, &values, &flags, n_theta, max_iterations)
             .map_err(|e| to_py(py, e))?;
         let preset = preset.and_then(Specimen::from_name).map(Specimen::name);
-        Self::from_spec(py, spec, preset)
+        Self::from_spec(py, spec, preset, e0)
     }
 
     /// The material of a scene (a path, or TOML text if the string has a newline): its
-    /// parameters after ``overrides``, its effects, ``n_theta`` and ``solver.max_iterations``.
+    /// parameters after ``overrides``, its effects, ``n_theta``, ``solver.max_iterations`` and
+    /// its initial void ratio (``material.initial_void_ratio``, else Eqn. 61 of the parameters
+    /// after ``overrides``, as ``gma run`` has it).
     #[classmethod]
     #[pyo3(signature = (scene, overrides=None))]
     fn from_scene(
@@ -124,7 +148,12 @@ impl PyMaterial {
             None => SceneSource::Toml(&text),
         };
         let scene = load_scene(source, &over).map_err(|e| to_py(py, e))?;
-        Self::from_spec(py, BatchSpec::from_scene(&scene), scene.preset.map(Specimen::name))
+        Self::from_spec(
+            py,
+            BatchSpec::from_scene(&scene),
+            scene.preset.map(Specimen::name),
+            Some(scene.geometry.initial_void_ratio),
+        )
     }
 
     /// The parameters (dict: name → value in SI units).
@@ -137,6 +166,13 @@ impl PyMaterial {
     #[getter]
     fn effects<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         self.effects_dict(py)
+    }
+
+    /// The specimen's initial void ratio e₀: the scene's or the given one, else Eqn. 61 of the
+    /// parameters (``docs/model.md`` §6).
+    #[getter]
+    fn initial_void_ratio(&self) -> f64 {
+        self.initial_void_ratio
     }
 
     /// The preset the material started from, or None.
@@ -171,12 +207,17 @@ impl PyMaterial {
     }
 
     fn __eq__(&self, other: &Bound<'_, PyAny>) -> bool {
-        other.cast::<PyMaterial>().is_ok_and(|o| o.get().material == self.material)
+        other.cast::<PyMaterial>().is_ok_and(|o| {
+            let o = o.get();
+            o.material == self.material
+                && o.initial_void_ratio.to_bits() == self.initial_void_ratio.to_bits()
+        })
     }
 
     fn __hash__(&self) -> u64 {
         let s = self.material.spec();
         let mut h = s.n_theta as u64 ^ ((s.max_iterations as u64) << 20);
+        h = h.rotate_left(7) ^ self.initial_void_ratio.to_bits();
         for (_, v) in s.params.named() {
             h = h.rotate_left(7) ^ v.to_bits();
         }
@@ -211,6 +252,10 @@ impl PyMaterial {
             parts.push(format!("max_iterations={}", s.max_iterations));
         }
         parts.extend(changed);
+        if self.initial_void_ratio.to_bits() != gma_solver::initial_void_ratio(&s.params).to_bits()
+        {
+            parts.push(format!("initial_void_ratio={:e}", self.initial_void_ratio));
+        }
         format!("gma.Material({})", parts.join(", "))
     }
 
@@ -224,6 +269,7 @@ impl PyMaterial {
             this.effects_dict(py)?,
             this.max_iterations(),
             this.params_dict(py)?,
+            this.initial_void_ratio,
         );
         (slf.get_type(), args).into_pyobject(py)
     }
