@@ -22,8 +22,10 @@ def gma_binary() -> Path:
         assert path.is_file(), f"GMA_BIN = {env} does not exist"
         return path
     path = REPO / "target" / "release" / "gma"
-    if not path.is_file():
-        pytest.skip("no gma binary: run `cargo build --release -p gma-cli` or `cargo xtask test`")
+    # The comparison with the command line is part of the suite: without the binary it fails.
+    assert path.is_file(), (
+        f"no gma binary at {path}: run `cargo build --release -p gma-cli`, or `cargo xtask test`"
+    )
     return path
 
 
@@ -67,8 +69,16 @@ def test_overrides_are_the_scene_file_edited(tmp_path, short_scene):
     for name in gma.HISTORY_COLUMNS:
         assert np.array_equal(a[name], b[name], equal_nan=True), name
         assert np.array_equal(a[name], c[name], equal_nan=True), name
-    assert a["void_ratio"][0] != base["void_ratio"][0], "e0 follows k_c"
-    assert a["sigma22_MPa"].max() == pytest.approx(10.0, rel=1e-9) or a["G"].max() == 0.09
+    # e₀ follows k_c: Eqn. 61, e₀ = 0.2 + (A/G_2D)^(1/1.8), G_2D = l²/8 (k_c + 4 k_τ), A = 985
+    t = gma.presets()["toyoura"]
+    g2d = t["l"] ** 2 / 8.0 * (4.0e8 + 4.0 * t["k_tau"])
+    assert a["void_ratio"][0] == pytest.approx(0.2 + (985.0 / g2d) ** (1.0 / 1.8), rel=1e-14)
+    assert base["void_ratio"][0] == pytest.approx(gma.Material().initial_void_ratio, rel=1e-15)
+    # the overridden run ran the scene's whole program: each stage stops where it says
+    stage = a["stage"]
+    assert a["sigma22_MPa"][stage == 0][-1] == pytest.approx(10.0, rel=1e-9)
+    assert abs(a["S22_N_per_m"][stage == 1][-1]) <= 1e-9 * abs(a["S22_N_per_m"]).max()
+    assert a["G"][-1] == pytest.approx(0.09, rel=1e-12)
 
 
 def test_presets_and_parameters_are_table_1():

@@ -6,9 +6,6 @@ import pytest
 
 import gma
 
-distributed = pytest.importorskip("distributed")
-
-
 GRID = {"k_c": [2.5e8, 3.5e8], "b_c": [0.05, 0.07]}
 
 
@@ -26,6 +23,10 @@ def test_combinations_are_the_product_in_order_or_the_given_list():
 
 
 def test_a_local_cluster_sweep_equals_the_sequential_sweep_exactly(short_scene):
+    # Dask's distributed scheduler is in the test extra; only this test needs it, and without
+    # it this test fails (it does not skip).
+    import distributed
+
     sequential = gma.sweep(short_scene, GRID)
     assert [r.overrides for r in sequential] == gma.combinations(GRID)
     with (
