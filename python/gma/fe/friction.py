@@ -36,8 +36,7 @@ def _wall_terms(
     r = f_int − T is the punch's reaction, so the punch pushes the corners' friction too).
     Returns the residual r = f_int − T (on the y dofs of those nodes), the friction forces T per
     wall node (0 where none acts) and the tangent ∂r/∂u (when k is given). μ = 0 takes the
-    same path (T = 0); only its tangent rows, μ times a matrix, are not added then (an
-    all-zero matrix would change nothing but the sparse structure the solver orders by).
+    same path: T = 0, and its tangent rows are zero.
     """
     r = fint.copy()
     t_wall = np.zeros(die.wall.size)
@@ -58,8 +57,8 @@ def _wall_terms(
     t = -walls.mu * p * phi
     t_wall[idx] = t
     r[yd] -= t
-    if k is None or walls.mu == 0.0:
-        return r, t_wall, k
+    if k is None:
+        return r, t_wall, None
     # ∂(−T)/∂u = μ φ ∂p/∂u + μ p φ' ∂s/∂u, with ∂p/∂u = −side · K[x row]
     k = k.tocsr()
     rows_x = k[xd]
