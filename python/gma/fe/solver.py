@@ -1,85 +1,23 @@
-"""Die compaction as a finite-element problem, with the GMA law at every integration point.
-
-A rectangular powder column (width × height, plane model) sits in a rigid die: the bottom on
-rollers, a rigid punch pressing the top down by a prescribed displacement, and rigid side walls
-that the powder cannot cross, with Coulomb friction (regularised), without friction, or
-sticking. The problem is solved in the total Lagrangian form that matches the law (the
-Green–St-Venant strain G in, the second Piola–Kirchhoff stress S and ∂S/∂G out) with
-scikit-fem's bilinear quadrilaterals (or linear triangles) and Newton's method on the
-consistent tangent, its geometric part included. Every integration point is one point of a
-single :class:`gma.Batch`; each load step starts from the committed states, and a step that
-does not converge (or whose batch reports failed points) is reverted and cut.
-
-The entry point is :func:`die_compaction`; :func:`plot_force_displacement`,
-:func:`plot_fields` and :meth:`DieCompactionResult.write_vtk` draw and write what it returns.
-The method, its checks and its pictures are described in ``docs/fe.md``.
-
-Units are SI; the plane model's stresses are N/m and its forces N (per unit of the plane's
-thickness, the model's convention), and the equivalent 3D pressure divides by the
-pseudo-thickness t = √(π r²), r = 25.7 mm (``docs/model.md`` §6).
-"""
+"""The die-compaction run: arguments, the initial void ratio, Newton's method with the contact
+set, step cutting, the load program (loading, then unloading to zero punch force) and its
+record."""
 
 from __future__ import annotations
 
 import math
 import time
-from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
-from pathlib import Path
-from typing import Any, Protocol
+from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
-import skfem
-from skfem import BilinearForm, LinearForm
 
-__all__ = [
-    "DEFAULT_N_THETA",
-    "PSEUDO_THICKNESS",
-    "WALLS",
-    "BatchLike",
-    "ConvergenceError",
-    "DieCompactionResult",
-    "die_compaction",
-    "die_mesh",
-    "plot_fields",
-    "plot_force_displacement",
-]
-
-#: The pseudo-thickness t = √(π r²) with r = 25.7 mm (m), ``docs/model.md`` §6.
-PSEUDO_THICKNESS: float = math.sqrt(math.pi * 0.0257**2)
-
-#: The N_θ recommended for finite-element runs: the cheapest grid of ``docs/accuracy.md``
-#: whose largest relative error over every quantity of the study is below 1e-3 (2.6e-4),
-#: well below the discretisation error of the meshes a die is solved on (``docs/fe.md``).
-DEFAULT_N_THETA: int = 64
-
-#: The wall conditions :func:`die_compaction` knows.
-WALLS: tuple[str, ...] = ("coulomb", "frictionless", "sticking")
-
-#: The constant A of the initial void ratio (J/m², Eqns. 60–61 of the paper).
-_VOID_A = 985.0
-
-
-class BatchLike(Protocol):
-    """What :func:`die_compaction` needs of a batch of material points (:class:`gma.Batch`)."""
-
-    def integrate(self, strain: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Stress (n, 3) and tangent (n, 3, 3) at Voigt strains (n, 3), from committed states."""
-        ...
-
-    def update(self) -> None:
-        """Commit the trial states of the last successful :meth:`integrate`."""
-        ...
-
-    def revert(self) -> None:
-        """Discard the trial states."""
-        ...
-
-    def field(self, name: str) -> np.ndarray:
-        """A per-direction field (n, n_directions) of the committed states."""
-        ...
+from .assembly import _Die
+from .common import _VOID_A, PSEUDO_THICKNESS, WALLS, BatchLike, _count, _positive
+from .friction import _wall_terms, _Walls
+from .mesh import die_mesh
+from .result import DieCompactionResult
 
 
 class ConvergenceError(RuntimeError):
@@ -97,411 +35,9 @@ class ConvergenceError(RuntimeError):
         self.result = result
 
 
-# --------------------------------------------------------------------------------------------
-# Validation
-
-
-def _positive(name: str, value: Any) -> float:
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} = {value!r}: expected a positive number") from None
-    if not (math.isfinite(v) and v > 0.0):
-        raise ValueError(f"{name} = {value!r}: expected a positive finite number")
-    return v
-
-
-def _count(name: str, value: Any, lowest: int = 1, highest: int = 100_000) -> int:
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
-        raise ValueError(f"{name} = {value!r}: expected an integer in [{lowest}, {highest}]")
-    if not lowest <= int(value) <= highest:
-        raise ValueError(f"{name} = {value!r}: expected an integer in [{lowest}, {highest}]")
-    return int(value)
-
-
-# --------------------------------------------------------------------------------------------
-# Mesh
-
-
-def die_mesh(
-    width: float,
-    height: float,
-    nx: int,
-    ny: int,
-    *,
-    element: str = "quad",
-    distortion: float = 0.0,
-    seed: int = 0,
-) -> skfem.Mesh:
-    """The die's powder column [0, width] × [0, height] as a scikit-fem mesh.
-
-    Parameters
-    ----------
-    width, height
-        The column's size (m).
-    nx, ny
-        Elements across the width and along the height.
-    element
-        ``"quad"`` (bilinear quadrilaterals) or ``"tri"`` (each rectangle cut in two
-        triangles).
-    distortion
-        Moves every node by a reproducible random amount of up to this fraction of the element
-        size in each direction (nodes on an edge only along it; corners stay). 0 gives the
-        regular grid; at most 0.3, which keeps every element convex.
-    seed
-        The seed of the distortion.
-
-    Returns
-    -------
-    skfem.MeshQuad or skfem.MeshTri
-
-    Raises
-    ------
-    ValueError
-        Naming the argument, the value and what was expected.
-    """
-    width = _positive("width", width)
-    height = _positive("height", height)
-    nx = _count("nx", nx)
-    ny = _count("ny", ny)
-    if element not in ("quad", "tri"):
-        raise ValueError(f'element = {element!r}: expected "quad" or "tri"')
-    d = float(distortion)
-    if not (math.isfinite(d) and 0.0 <= d <= 0.3):
-        raise ValueError(f"distortion = {distortion!r}: expected a fraction in [0, 0.3]")
-    xs = np.linspace(0.0, width, nx + 1)
-    ys = np.linspace(0.0, height, ny + 1)
-    cls = skfem.MeshQuad if element == "quad" else skfem.MeshTri
-    mesh = cls.init_tensor(xs, ys)
-    if d > 0.0:
-        p = mesh.p.copy()
-        rng = np.random.default_rng(seed)
-        shift = rng.uniform(-d, d, size=p.shape) * np.array([[width / nx], [height / ny]])
-        tol = 1e-9 * max(width, height)
-        on_x = (np.abs(p[0]) < tol) | (np.abs(p[0] - width) < tol)
-        on_y = (np.abs(p[1]) < tol) | (np.abs(p[1] - height) < tol)
-        shift[0, on_x] = 0.0
-        shift[1, on_y] = 0.0
-        mesh = cls(p + shift, mesh.t)
-    return mesh
-
-
-# --------------------------------------------------------------------------------------------
-# Kinematics and the weak forms
-
-
-def _variation(f: np.ndarray, d: np.ndarray) -> np.ndarray:
-    """Voigt (δG11, δG22, 2δG12) of δG = sym(Fᵀ ∇δu), for F and ∇δu of shape (2, 2, ...)."""
-    return np.array(
-        [
-            f[0, 0] * d[0, 0] + f[1, 0] * d[1, 0],
-            f[0, 1] * d[0, 1] + f[1, 1] * d[1, 1],
-            f[0, 0] * d[0, 1] + f[1, 0] * d[1, 1] + f[0, 1] * d[0, 0] + f[1, 1] * d[1, 0],
-        ]
-    )
-
-
-@LinearForm
-def _internal_form(v: Any, w: Any) -> np.ndarray:
-    """The internal virtual work S : δG of the test function v."""
-    e = _variation(np.asarray(w["F"]), v.grad)
-    s = np.asarray(w["S"])
-    return e[0] * s[0] + e[1] * s[1] + e[2] * s[2]
-
-
-@BilinearForm
-def _tangent_form(u: Any, v: Any, w: Any) -> np.ndarray:
-    """The consistent tangent: δG(v) : ∂S/∂G : δG(u) plus the geometric ∇v S ∇uᵀ."""
-    f = np.asarray(w["F"])
-    c = np.asarray(w["C"])
-    s = np.asarray(w["S"])
-    eu = _variation(f, u.grad)
-    ev = _variation(f, v.grad)
-    material = np.einsum("i...,ij...,j...->...", ev, c, eu)
-    gu = u.grad
-    gv = v.grad
-    # ∇v_kK S_KL ∇u_kL with S = [[S11, S12], [S12, S22]]
-    geometric = (
-        (gv[0, 0] * gu[0, 0] + gv[1, 0] * gu[1, 0]) * s[0]
-        + (gv[0, 1] * gu[0, 1] + gv[1, 1] * gu[1, 1]) * s[1]
-        + (gv[0, 0] * gu[0, 1] + gv[1, 0] * gu[1, 1] + gv[0, 1] * gu[0, 0] + gv[1, 1] * gu[1, 0])
-        * s[2]
-    )
-    return material + geometric
-
-
-# --------------------------------------------------------------------------------------------
-# The discrete problem
-
-
-class _Die:
-    """The discretised die: mesh, basis, boundary dofs and the state-independent data."""
-
-    def __init__(self, mesh: skfem.Mesh, width: float, height: float) -> None:
-        self.mesh = mesh
-        self.width = width
-        self.height = height
-        if isinstance(mesh, skfem.MeshQuad):
-            elem = skfem.ElementVector(skfem.ElementQuad1())
-            self.basis = skfem.Basis(mesh, elem, intorder=2)  # 2 × 2 Gauss points
-            self.cell_type = "quad"
-        else:
-            elem = skfem.ElementVector(skfem.ElementTriP1())
-            # the centroid: P1 strains are constant in an element
-            centroid = (np.array([[1.0 / 3.0], [1.0 / 3.0]]), np.array([0.5]))
-            self.basis = skfem.Basis(mesh, elem, quadrature=centroid)
-            self.cell_type = "triangle"
-        if np.any(self.basis.dx <= 0.0):
-            raise ValueError("mesh: an element has a non-positive Jacobian; expected a valid mesh")
-        self.n_elements = mesh.t.shape[1]
-        self.n_qp = self.basis.dx.shape[1]
-        self.n_points = self.n_elements * self.n_qp
-        self.n_dofs = self.basis.N
-        p = mesh.p
-        tol = 1e-9 * max(width, height)
-        self.xdof = self.basis.nodal_dofs[0]
-        self.ydof = self.basis.nodal_dofs[1]
-        self.bottom = np.flatnonzero(np.abs(p[1]) < tol)
-        self.top = np.flatnonzero(np.abs(p[1] - height) < tol)
-        left = np.abs(p[0]) < tol
-        right = np.abs(p[0] - width) < tol
-        # Wall nodes, each with its outward normal component (−1 left, +1 right).
-        self.wall = np.flatnonzero(left | right)
-        self.wall_side = np.where(left[self.wall], -1.0, 1.0)
-        # Wall nodes whose vertical motion is free of the bottom and the punch: friction acts
-        # on these (the corner nodes' vertical displacement is the bottom's or the punch's).
-        interior = (p[1, self.wall] > tol) & (p[1, self.wall] < height - tol)
-        self.slide = np.flatnonzero(interior)  # indices into self.wall
-        centre = self.bottom[np.argmin(np.abs(p[0, self.bottom] - 0.5 * width))]
-        self.pin = int(self.xdof[centre])
-        self.y_over_h = p[1] / height
-
-    # -- kinematics -----------------------------------------------------------------------
-    def deformation(self, u: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """F (2, 2, ne, nq), the Voigt strains (n_points, 3) and det F (ne, nq) of u."""
-        h = self.basis.interpolate(u).grad
-        f = h + np.eye(2)[:, :, None, None]
-        # G = ½(H + Hᵀ + HᵀH): no cancellation at small displacement gradients H
-        hh = np.einsum("kI...,kJ...->IJ...", h, h)
-        strain = np.stack(
-            [
-                h[0, 0] + 0.5 * hh[0, 0],
-                h[1, 1] + 0.5 * hh[1, 1],
-                h[0, 1] + h[1, 0] + hh[0, 1],
-            ],
-            axis=-1,
-        )
-        det = f[0, 0] * f[1, 1] - f[0, 1] * f[1, 0]
-        return f, strain.reshape(-1, 3), det
-
-    def _fields(self, f: np.ndarray, s: np.ndarray, c: np.ndarray | None) -> dict[str, Any]:
-        ne, nq = self.n_elements, self.n_qp
-        w: dict[str, Any] = {
-            "F": skfem.element.DiscreteField(f),
-            "S": skfem.element.DiscreteField(np.moveaxis(s.reshape(ne, nq, 3), -1, 0)),
-        }
-        if c is not None:
-            w["C"] = skfem.element.DiscreteField(
-                np.moveaxis(c.reshape(ne, nq, 3, 3), (-2, -1), (0, 1))
-            )
-        return w
-
-    def internal_force(self, f: np.ndarray, s: np.ndarray) -> np.ndarray:
-        """The internal force vector ∫ δGᵀ S dA (N), every dof."""
-        return _internal_form.assemble(self.basis, **self._fields(f, s, None))
-
-    def stiffness(
-        self, f: np.ndarray, s: np.ndarray, c: np.ndarray, geometric: bool = True
-    ) -> sp.csr_matrix:
-        """The consistent tangent of the internal forces (N/m), every dof."""
-        w = self._fields(f, s, c)
-        if not geometric:
-            w["S"] = skfem.element.DiscreteField(np.zeros_like(np.asarray(w["S"])))
-        return _tangent_form.assemble(self.basis, **w)
-
-    def element_average(self, q: np.ndarray) -> np.ndarray:
-        """The area average over each element (reference area) of a (ne, nq) field."""
-        dx = self.basis.dx
-        return np.sum(q * dx, axis=1) / np.sum(dx, axis=1)
-
-
-@dataclass
-class _Walls:
-    """The state of the side walls during a step: contact, friction and slip reference."""
-
-    kind: str
-    mu: float
-    closed: np.ndarray  # bool per wall node: in contact (no normal motion)
-    stuck: np.ndarray  # bool per wall node: no slip either (sticking walls only)
-    u_ref: np.ndarray  # the committed displacement (slip is measured from it)
-    delta: float  # the slip regularisation length of this step (m)
-
-
-def _wall_terms(
-    die: _Die, walls: _Walls, u: np.ndarray, fint: np.ndarray, k: sp.csr_matrix | None
-) -> tuple[np.ndarray, np.ndarray, sp.csr_matrix | None]:
-    """The friction forces on the sliding wall nodes, added to the residual and tangent.
-
-    A closed wall node's normal reaction is p = −side · f_int,x ≥ 0 (the wall pushes the powder
-    inwards); the friction force on the powder is T = −μ p φ(s) with the slip s = u_y − u_y,ref
-    of the step and φ(s) = s / √(s² + δ²), the regularised sign. Returns the residual
-    r = f_int − T (on the y dofs of the sliding nodes), the friction forces T per wall node
-    (0 where none acts) and the tangent ∂r/∂u (when k is given).
-    """
-    r = fint.copy()
-    t_wall = np.zeros(die.wall.size)
-    if walls.kind != "coulomb" or walls.mu == 0.0:
-        return r, t_wall, k
-    idx = die.slide[walls.closed[die.slide]]
-    if idx.size == 0:
-        return r, t_wall, k
-    nodes = die.wall[idx]
-    side = die.wall_side[idx]
-    xd = die.xdof[nodes]
-    yd = die.ydof[nodes]
-    p = -side * fint[xd]
-    s = u[yd] - walls.u_ref[yd]
-    q = np.sqrt(s * s + walls.delta**2)
-    phi = s / q
-    dphi = walls.delta**2 / q**3
-    t = -walls.mu * p * phi
-    t_wall[idx] = t
-    r[yd] -= t
-    if k is None:
-        return r, t_wall, None
-    # ∂(−T)/∂u = μ φ ∂p/∂u + μ p φ' ∂s/∂u, with ∂p/∂u = −side · K[x row]
-    k = k.tocsr()
-    rows_x = k[xd]
-    coef = sp.diags(walls.mu * phi * (-side))
-    add = sp.csr_matrix((walls.mu * p * dphi, (yd, yd)), shape=k.shape)
-    sel = sp.csr_matrix((np.ones(yd.size), (yd, np.arange(yd.size))), shape=(k.shape[0], yd.size))
-    return r, t_wall, (k + sel @ (coef @ rows_x) + add).tocsr()
-
-
-# --------------------------------------------------------------------------------------------
-# Results
-
-
-@dataclass
-class DieCompactionResult:
-    """What :func:`die_compaction` computed: the punch curve, the fields, the solver's record.
-
-    Every per-step array has one value per converged (sub)step, in order; loading first, then
-    unloading. Forces are those of the plane model (N; its stresses are N/m), compression
-    positive.
-
-    Attributes
-    ----------
-    punch_displacement
-        The punch's displacement ū (m, compression positive).
-    punch_force
-        The punch's reaction P (N).
-    punch_pressure_mpa
-        The equivalent 3D pressure P / (width · t) in MPa, t the pseudo-thickness.
-    bottom_force
-        The die bottom's reaction (N).
-    wall_force
-        The force the side walls take by friction (N, both walls); P = bottom + wall.
-    void_ratio
-        (n_elements,) the element-averaged void ratio e = (1 + e₀) det F − 1 at the end of
-        loading.
-    void_ratio_final
-        (n_elements,) the same after unloading (equal to ``void_ratio`` without unloading).
-    newton
-        Per step, the residual norms (N, Euclidean over the free dofs) of its Newton
-        iterations in the last contact round, the predictor's first.
-    iterations
-        Per step, the Newton iterations (linear solves) of the step, every contact round.
-    unloading
-        Per step, whether it belongs to the unloading.
-    wall_contact
-        Per step, how many of the ``n_wall_nodes`` wall nodes touch the walls.
-    step_time
-        Per step, its wall-clock time (s), every attempt and cut included.
-    peak
-        The fields at the end of loading, per element (area averages of the integration
-        points): ``"S"`` (ne, 3) N/m, ``"sigma_mpa"`` (ne, 3) = −S/t in MPa, ``"void_ratio"``,
-        ``"D_eta_max"``/``"D_eta_mean"`` (largest and mean over the directions),
-        ``"lambda_c_max"``/``"lambda_c_mean"`` (m), and ``"u"`` (n_nodes, 2) m.
-    final
-        The same at the end of the run.
-    """
-
-    width: float
-    height: float
-    wall: str
-    mu: float
-    punch: str
-    e0: float
-    mesh: skfem.Mesh
-    cell_type: str
-    punch_displacement: np.ndarray
-    punch_force: np.ndarray
-    punch_pressure_mpa: np.ndarray
-    bottom_force: np.ndarray
-    wall_force: np.ndarray
-    void_ratio: np.ndarray
-    void_ratio_final: np.ndarray
-    newton: list[np.ndarray]
-    iterations: np.ndarray
-    unloading: np.ndarray
-    wall_contact: np.ndarray
-    n_wall_nodes: int
-    step_time: np.ndarray
-    peak: dict[str, np.ndarray]
-    final: dict[str, np.ndarray]
-    cuts: int
-    unloaded_to_zero: bool
-    n_points: int
-    timings: dict[str, float] = field(default_factory=dict)
-
-    @property
-    def n_steps(self) -> int:
-        """The number of converged steps."""
-        return int(self.punch_displacement.size)
-
-    @property
-    def mean_iterations(self) -> float:
-        """The mean number of Newton iterations per converged step."""
-        return float(np.mean(self.iterations)) if self.iterations.size else 0.0
-
-    def write_vtk(self, path: str | Path, state: str = "peak") -> Path:
-        """Write the mesh with the fields of ``state`` (``"peak"`` or ``"final"``) for ParaView.
-
-        Point data: ``displacement`` (m). Cell data: ``S`` (N/m, S11 S22 S12), ``sigma_mpa``
-        (−S/t, MPa), ``void_ratio``, ``D_eta_max``, ``D_eta_mean``, ``lambda_c_max``,
-        ``lambda_c_mean`` (m). The format follows the file name's extension (meshio).
-
-        Returns
-        -------
-        pathlib.Path
-            The path written.
-        """
-        import meshio
-
-        if state not in ("peak", "final"):
-            raise ValueError(f'state = {state!r}: expected "peak" or "final"')
-        f = self.peak if state == "peak" else self.final
-        points = np.column_stack([self.mesh.p.T, np.zeros(self.mesh.p.shape[1])])
-        u = f["u"]
-        cell_data = {k: [np.asarray(v)] for k, v in f.items() if k != "u" and np.ndim(v) in (1, 2)}
-        out = meshio.Mesh(
-            points,
-            [(self.cell_type, self.mesh.t.T.astype(np.int64))],
-            point_data={"displacement": np.column_stack([u, np.zeros(u.shape[0])])},
-            cell_data=cell_data,
-        )
-        path = Path(path)
-        out.write(path)
-        return path
-
-
-# --------------------------------------------------------------------------------------------
-# The solver
-
-
 def _initial_void_ratio(mat: Any, e0: float | None) -> float:
-    """e₀ given, or from the material (an ``e0`` attribute, or its k_c, k_tau and l)."""
+    """e₀ given, or the material's (an ``e0`` or ``initial_void_ratio`` attribute, else Eqn. 61
+    of its k_c, k_tau and l)."""
     if e0 is not None:
         v = float(e0)
         if not (math.isfinite(v) and v > -1.0):
@@ -606,7 +142,8 @@ def die_compaction(
         Random node displacement of up to this fraction of the element size (see
         :func:`die_mesh`).
     e0
-        The initial void ratio; by default the material's own (``docs/model.md`` §6).
+        The initial void ratio; by default the material's ``initial_void_ratio`` (a scene's
+        or a fit's e₀, else Eqn. 61 of its parameters, ``docs/model.md`` §6).
     regularisation
         The friction's slip length δ as a fraction of the step's punch increment: a wall node
         slipping by s in a step carries the friction μ p s/√(s² + δ²).
@@ -707,6 +244,9 @@ class _Run:
         self.mu = mu
         self.punch = punch
         self.e0 = e0
+        # No friction at the walls: rollers, or a Coulomb wall with μ = 0 (the same predictor
+        # at a load reversal, so the two are the same die to the bit)
+        self.frictionless = wall == "frictionless" or (wall == "coulomb" and mu == 0.0)
         self.regularisation = regularisation
         self.tol = tol
         self.max_iterations = max_iterations
@@ -866,6 +406,7 @@ class _Run:
                     "norms": norms,
                     "iterations": its,
                     "fint": fint,
+                    "r": ev["r"],
                     "t_wall": ev["t_wall"],
                     "s": ev["s"],
                 }
@@ -890,10 +431,8 @@ class _Run:
         """
         die = self.die
         dub = target - self.ubar
-        if self.last_du is not None and (
-            self.last_dubar * dub > 0.0 or self.wall == "frictionless"
-        ):
-            # the last increment, scaled (and reversed at a frictionless reversal)
+        if self.last_du is not None and (self.last_dubar * dub > 0.0 or self.frictionless):
+            # the last increment, scaled (and reversed at a reversal without friction)
             guess = self.u + (dub / self.last_dubar) * self.last_du
         elif self.last_du is None:  # the first step: the homogeneous (frictionless) solution
             guess = self.u.copy()
@@ -908,11 +447,15 @@ class _Run:
             raise
 
     def punch_forces(self, sol: dict[str, Any]) -> tuple[float, float, float]:
-        """The punch force, the bottom's and the walls' (N) of a solved step."""
+        """The punch force, the bottom's and the walls' (N) of a solved step.
+
+        The punch's and the bottom's are the reactions r = f_int − T on their prescribed y
+        dofs: the friction at the top corners (which move with the punch) is the punch's.
+        """
         die = self.die
-        fint = sol["fint"]
-        p_force = -float(np.sum(fint[die.ydof[die.top]]))
-        b_force = float(np.sum(fint[die.ydof[die.bottom]]))
+        fint, r = sol["fint"], sol["r"]
+        p_force = -float(np.sum(r[die.ydof[die.top]]))
+        b_force = float(np.sum(r[die.ydof[die.bottom]]))
         if self.wall == "sticking":
             idx = die.slide[sol["stuck"][die.slide]]
             w_force = float(np.sum(fint[die.ydof[die.wall[idx]]]))
@@ -1112,169 +655,3 @@ class _Run:
 
 #: What a run records per committed step.
 _RECORD = ("ubar", "P", "B", "W", "newton", "iterations", "unloading", "step_time", "contact")
-
-
-# --------------------------------------------------------------------------------------------
-# Pictures
-
-
-def plot_force_displacement(
-    results: Sequence[DieCompactionResult],
-    path: str | Path,
-    labels: Sequence[str] | None = None,
-    title: str = "Die compaction: punch force against punch displacement",
-) -> Path:
-    """Draw the punch pressure (MPa) and force against the punch displacement, one curve each.
-
-    Parameters
-    ----------
-    results
-        The runs to draw.
-    path
-        The PNG to write.
-    labels
-        One label per run (by default its wall condition).
-    title
-        The figure's title.
-
-    Returns
-    -------
-    pathlib.Path
-    """
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(figsize=(7.0, 4.8), dpi=120)
-    styles = ["-", "--", ":", "-.", (0, (5, 1, 1, 1))]
-    for i, res in enumerate(results):
-        label = labels[i] if labels else _wall_label(res)
-        x = np.concatenate([[0.0], res.punch_displacement]) * 1e3
-        y = np.concatenate([[0.0], res.punch_pressure_mpa])
-        ax.plot(x, y, label=label, lw=1.6, ls=styles[i % len(styles)])
-        if i == 0 and res.unloading.any():
-            k = int(np.argmax(res.unloading))  # the first unloading step
-            j = max(k // 2, 1)
-            ax.annotate(
-                "loading",
-                (x[j], y[j]),
-                (x[j] - 0.25 * x[k], y[j] + 0.25 * y[k]),
-                arrowprops={"arrowstyle": "->"},
-                fontsize=9,
-            )
-            m = k + (res.n_steps - k) // 2
-            ax.annotate(
-                "unloading",
-                (x[m], y[m]),
-                (x[m] + 0.02 * x[k], y[m] - 0.05 * y[k]),
-                arrowprops={"arrowstyle": "->"},
-                fontsize=9,
-            )
-    ax.set_xlabel("punch displacement ū (mm)")
-    ax.set_ylabel("punch pressure P / (width · t) (MPa)")
-    ax.set_title(title, fontsize=10)
-    ax.grid(True, alpha=0.3)
-    ax.legend()
-    if results:
-        res = results[0]
-        area = res.width * PSEUDO_THICKNESS  # m²: MPa · m² = MN
-        sec = ax.secondary_yaxis(
-            "right", functions=(lambda p: p * area * 1e3, lambda f: f / (area * 1e3))
-        )
-        sec.set_ylabel("punch force P of the plane model (kN)")
-    fig.tight_layout()
-    path = Path(path)
-    fig.savefig(path)
-    plt.close(fig)
-    return path
-
-
-def _wall_label(res: DieCompactionResult) -> str:
-    label = f"Coulomb wall, μ = {res.mu:g}" if res.wall == "coulomb" else f"{res.wall} wall"
-    return label + (", rough punch" if res.punch == "rough" else "")
-
-
-def plot_fields(
-    res: DieCompactionResult,
-    path: str | Path,
-    state: str = "peak",
-    names: Sequence[str] = ("void_ratio", "D_eta_max", "lambda_c_max"),
-    deformed: bool = True,
-) -> Path:
-    """Draw element fields of one run side by side on the (deformed) mesh.
-
-    Parameters
-    ----------
-    res
-        The run.
-    path
-        The PNG to write.
-    state
-        ``"peak"`` (end of loading) or ``"final"`` (after unloading).
-    names
-        The fields, keys of ``res.peak``.
-    deformed
-        Draw on the deformed configuration (true scale).
-
-    Returns
-    -------
-    pathlib.Path
-    """
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    from matplotlib.collections import PolyCollection
-
-    if state not in ("peak", "final"):
-        raise ValueError(f'state = {state!r}: expected "peak" or "final"')
-    f = res.peak if state == "peak" else res.final
-    names = [n for n in names if n in f]
-    titles = {
-        "void_ratio": "void ratio e (dark: dense)",
-        "D_eta_max": "D_η, largest over θ",
-        "D_eta_mean": "D_η, mean over θ",
-        "lambda_c_max": "λ_c (mm), largest over θ",
-        "lambda_c_mean": "λ_c (mm), mean over θ",
-    }
-    scale = {"lambda_c_max": 1e3, "lambda_c_mean": 1e3}
-    xy = res.mesh.p.T + (f["u"] if deformed else 0.0)
-    polys = xy[res.mesh.t.T] * 1e3
-    fig, axes = plt.subplots(1, len(names), figsize=(3.0 * len(names), 4.6), dpi=120)
-    axes = np.atleast_1d(axes)
-    for ax, name in zip(axes, names, strict=True):
-        vals = np.asarray(f[name]) * scale.get(name, 1.0)
-        coll = PolyCollection(polys, array=vals, cmap="viridis", edgecolors="face")
-        ax.add_collection(coll)
-        title = titles.get(name, name)
-        mid = float(np.mean(vals))
-        if np.ptp(vals) <= 1e-9 * max(abs(mid), 1e-300):  # uniform to round-off
-            half = max(abs(mid), 1e-300) * 1e-3
-            coll.set_clim(mid - half, mid + half)
-            title += f"\nuniform: {mid:.5g}"
-        ax.set_xlim(-0.05 * res.width * 1e3, 1.05 * res.width * 1e3)
-        ax.set_ylim(-0.02 * res.height * 1e3, 1.02 * res.height * 1e3)
-        ax.set_aspect("equal")
-        ax.set_title(title, fontsize=9)
-        ax.set_xlabel("x (mm)")
-        bar = fig.colorbar(coll, ax=ax, shrink=0.8)
-        bar.formatter.set_useOffset(False)
-        bar.update_ticks()
-    axes[0].set_ylabel("height (mm)")
-    where = "at the peak" if state == "peak" else "after unloading"
-    fig.suptitle(f"{_wall_label(res)}, {where} (ū = {_state_ubar(res, state) * 1e3:.2f} mm)")
-    fig.tight_layout()
-    path = Path(path)
-    fig.savefig(path)
-    plt.close(fig)
-    return path
-
-
-def _state_ubar(res: DieCompactionResult, state: str) -> float:
-    if res.n_steps == 0:
-        return 0.0
-    if state == "final":
-        return float(res.punch_displacement[-1])
-    loading = ~res.unloading
-    return float(res.punch_displacement[loading][-1]) if loading.any() else 0.0
