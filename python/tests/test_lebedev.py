@@ -8,10 +8,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
-integrate = pytest.importorskip("scipy.integrate")
-if not hasattr(integrate, "lebedev_rule"):
-    pytest.skip("scipy.integrate.lebedev_rule needs SciPy >= 1.15", allow_module_level=True)
+from scipy import integrate  # the test extra pins SciPy >= 1.15, which has lebedev_rule
 
 DATA = Path(__file__).resolve().parents[2] / "crates" / "gma-homogenizer" / "data" / "lebedev"
 
