@@ -43,7 +43,9 @@ pub const HISTORY_COLUMNS: [(&str, HistoryColumn); 17] = [
     ("G_V", |q| q.g_v),
     ("elastic_energy_J_per_m2", |q| q.elastic_energy),
     ("work_J_per_m2", |q| q.work),
+    ("hardening_energy_J_per_m2", |q| q.hardening_energy),
     ("dissipated_J_per_m2", |q| q.dissipated()),
+    ("energy_defect_J_per_m2", |q| q.energy_defect()),
 ];
 
 /// A run's history as named columns (those of [`HISTORY_COLUMNS`]).

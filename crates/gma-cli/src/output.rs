@@ -54,7 +54,9 @@ pub fn write_all(dir: &Path, scene: &Scene, run: &RunOutput, elapsed: f64) -> Re
             .numbers("G_V", col(&|q| q.g_v))
             .numbers("elastic_energy_J_per_m2", col(&|q| q.elastic_energy))
             .numbers("work_J_per_m2", col(&|q| q.work))
-            .numbers("dissipated_J_per_m2", col(&|q| q.dissipated()));
+            .numbers("hardening_energy_J_per_m2", col(&|q| q.hardening_energy))
+            .numbers("dissipated_J_per_m2", col(&|q| q.dissipated()))
+            .numbers("energy_defect_J_per_m2", col(&|q| q.energy_defect()));
         table.write_csv(dir.join("history.csv"))?;
         files.push("history.csv".to_owned());
     }

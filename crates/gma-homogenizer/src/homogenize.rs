@@ -230,6 +230,27 @@ impl<'a, L: PairLaw, G: Grid> Homogenizer<'a, L, G> {
         self.grid.symmetrize(sum)
     }
 
+    /// The energy the step `old → new` at strain `g` dissipated, `Σ w ΔE_d` (≥ 0, docs/model.md
+    /// §3 "Dissipation per step"), and the hardening energy `Σ w (1 − D_η)² Q` stored in the
+    /// internal variables of `new`, both in the units of the energy density (sequential, in
+    /// grid order; for the history, not for the stepping loop).
+    ///
+    /// # Panics
+    /// If `old` or `new` does not have one entry per computed node.
+    #[track_caller]
+    pub fn dissipation(&self, g: &TensorOf<G>, old: &[L::State], new: &[L::State]) -> (f64, f64) {
+        let nodes = self.grid.nodes();
+        assert!(old.len() == nodes.len() && new.len() == nodes.len(), "one state per node");
+        let l = self.law.pair_length();
+        let (mut dissipated, mut hardening) = (0.0, 0.0);
+        for ((node, o), n) in nodes.iter().zip(old).zip(new) {
+            let (u_eta, u_tau_sq) = node.direction.pair_displacements(g, l);
+            dissipated += node.weight * self.law.dissipation(o, n, u_eta, u_tau_sq);
+            hardening += node.weight * self.law.hardening_energy(n);
+        }
+        (dissipated, hardening)
+    }
+
     /// Per-direction displacements, states and responses of converged `states` at `g`.
     ///
     /// # Panics

@@ -80,6 +80,18 @@ pub trait Material<G: Grid = OrientationGrid>: Send + Sync + Debug {
         g: &TensorOf<G>,
         states: &[PairState],
     ) -> Vec<DirectionField<PairState, G::Direction>>;
+
+    /// The energy the step `committed → trial` at `g` dissipated (≥ 0) and the hardening
+    /// energy stored in `trial` ([`Homogenizer::dissipation`]).
+    ///
+    /// # Panics
+    /// If a slice does not have one entry per computed node.
+    fn dissipation(
+        &self,
+        g: &TensorOf<G>,
+        committed: &[PairState],
+        trial: &[PairState],
+    ) -> (f64, f64);
 }
 
 /// Anything that lends a [`Homogenizer`] over a law of [`PairState`]s: a borrowed
@@ -165,6 +177,15 @@ impl<S: HomogenizerSource> Material<S::Grid> for S {
         states: &[PairState],
     ) -> Vec<DirectionField<PairState, <S::Grid as Grid>::Direction>> {
         self.homogenizer().fields(g, states)
+    }
+
+    fn dissipation(
+        &self,
+        g: &TensorOf<S::Grid>,
+        committed: &[PairState],
+        trial: &[PairState],
+    ) -> (f64, f64) {
+        self.homogenizer().dissipation(g, committed, trial)
     }
 }
 
@@ -381,6 +402,20 @@ impl DirectionStates {
     #[track_caller]
     pub fn tangent<G: Grid>(&self, material: &dyn Material<G>, g: &TensorOf<G>) -> TangentOf<G> {
         material.tangent(g, &self.committed, self.trial())
+    }
+
+    /// The dissipation of the pending step (committed → trial) at `g` and the hardening
+    /// energy of its trial states ([`Material::dissipation`]); zeros when none is pending.
+    ///
+    /// # Panics
+    /// If the states do not belong to `material`'s grid.
+    #[track_caller]
+    pub fn dissipation<G: Grid>(&self, material: &dyn Material<G>, g: &TensorOf<G>) -> (f64, f64) {
+        if self.pending {
+            material.dissipation(g, &self.committed, &self.trial)
+        } else {
+            (0.0, material.dissipation(g, &self.committed, &self.committed).1)
+        }
     }
 
     /// Makes the pending trial states the committed ones (nothing if none is pending).

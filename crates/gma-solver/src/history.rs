@@ -30,6 +30,13 @@ pub struct HistoryPoint {
     pub g_v: f64,
     /// Elastic energy density (J/m²).
     pub elastic_energy: f64,
+    /// Energy density stored in the internal variables besides the elastic energy, the
+    /// hardening part of the plastic potential (J/m²; docs/model.md §3).
+    pub hardening_energy: f64,
+    /// Energy dissipated so far, the sum over steps and directions of the conjugate forces
+    /// times the increments of the internal variables (J/m²; never negative, never
+    /// decreasing; docs/model.md §3).
+    pub dissipated: f64,
     /// Work done on the material since the start, `∫ S : dG` by the trapezoid rule (J/m²).
     pub work: f64,
 }
@@ -49,13 +56,24 @@ impl HistoryPoint {
             void_ratio: initial_void_ratio,
             g_v: 0.0,
             elastic_energy: 0.0,
+            hardening_energy: 0.0,
+            dissipated: 0.0,
             work: 0.0,
         }
     }
 
-    /// Energy dissipated so far: work minus stored elastic energy (J/m²).
+    /// Energy dissipated so far (J/m²): the field [`HistoryPoint::dissipated`].
     pub fn dissipated(&self) -> f64 {
-        self.work - self.elastic_energy
+        self.dissipated
+    }
+
+    /// The formulation's energy defect (J/m²): work − elastic energy − hardening energy −
+    /// dissipated energy. Zero for a stress that is the derivative of the stored energy; the
+    /// paper's frozen-coefficient stress (Eqn. 47) is not, and the backward-Euler dissipation
+    /// is first order in the step, so this is what the bookkeeping does not close
+    /// (docs/model.md §3, §6).
+    pub fn energy_defect(&self) -> f64 {
+        self.work - self.elastic_energy - self.hardening_energy - self.dissipated
     }
 }
 

@@ -184,6 +184,7 @@ impl<'a> MaterialPoint<'a> {
         let k0 = (sigma22_mpa.abs() > K0_FLOOR * peak).then(|| sigma11_mpa / sigma22_mpa);
         let d_strain = strain.sub(&self.point.strain);
         let work = self.point.work + 0.5 * self.point.stress.add(&h.stress).ddot(&d_strain);
+        let (dissipated, hardening_energy) = self.states.dissipation(self.material, strain);
         HistoryPoint {
             stage,
             ubar,
@@ -196,6 +197,8 @@ impl<'a> MaterialPoint<'a> {
             void_ratio: (1.0 + self.geometry.initial_void_ratio) * jacobian - 1.0,
             g_v: strain.trace(),
             elastic_energy: h.energy,
+            hardening_energy,
+            dissipated: self.point.dissipated + dissipated,
             work,
         }
     }
