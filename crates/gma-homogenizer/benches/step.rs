@@ -20,7 +20,7 @@ use std::time::Duration;
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group};
 use gma_homogenizer::Homogenized;
 use gma_homogenizer::{
-    Homogenizer, OrientationGrid, Parallelism, SolidGrid, SphereGrid, SphereReduction,
+    Grid, Homogenizer, OrientationGrid, Parallelism, SolidGrid, SphereGrid, SphereReduction,
 };
 use gma_kinematics::{Sym2, Sym3};
 use gma_law::{Full, GmaLaw, PairState, Specimen};

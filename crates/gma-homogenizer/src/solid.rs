@@ -19,7 +19,8 @@ pub const PAPER_THICKNESS: f64 = 0.045_552_063_968_271_765;
 pub const DEFAULT_PAIR_DENSITY: f64 = 1.0 / PAPER_THICKNESS;
 
 /// A quadrature of the sphere and the grain-pair density ρ: the nodes the homogenizer sums,
-/// with weights `ρ w_j` (`docs/model.md` §10.2; `S` in Pa, the energy density in J/m³).
+/// with weights `ρ w_j` (`docs/model.md` §10.2; `S` in Pa, the energy density in J/m³). Its
+/// nodes, their count and the symmetry checks are those of [`Grid`].
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(try_from = "SolidGridSpec", into = "SolidGridSpec")]
 pub struct SolidGrid {
@@ -83,21 +84,6 @@ impl SolidGrid {
     /// The reduction in use.
     pub fn reduction(&self) -> SphereReduction {
         self.sphere.reduction()
-    }
-
-    /// The computed nodes (weights `ρ w_j`).
-    pub fn nodes(&self) -> &[Node<UnitVector>] {
-        &self.nodes
-    }
-
-    /// The number of computed nodes.
-    pub fn len(&self) -> usize {
-        self.nodes.len()
-    }
-
-    /// Whether the grid has no node (never true for a constructed grid).
-    pub fn is_empty(&self) -> bool {
-        self.nodes.is_empty()
     }
 
     /// A per-node quantity over the full rule: `(n, value)` for each of its nodes, with reduced

@@ -7,8 +7,9 @@
 #![allow(clippy::needless_range_loop)]
 
 use gma_homogenizer::{
-    DEFAULT_PAIR_DENSITY, Homogenizer, MaterialSpec, OrientationGrid, PAPER_THICKNESS, Parallelism,
-    Reduction, SolidGrid, SphereGrid, SphereNode, SphereReduction, StepError, Tangent6, build,
+    DEFAULT_PAIR_DENSITY, Grid, Homogenizer, MaterialSpec, OrientationGrid, PAPER_THICKNESS,
+    Parallelism, Reduction, SolidGrid, SphereGrid, SphereNode, SphereReduction, StepError,
+    Tangent6, build,
 };
 use gma_kinematics::{Mat3, Sym2, Sym3};
 use gma_law::{EffectFlags, EffectSet, Effects, Full, GmaLaw, PairLaw, Specimen};
