@@ -26,7 +26,7 @@ pub type HistoryColumn = fn(&HistoryPoint) -> f64;
 /// The columns of `gma run`'s `history.csv`, in its order, with what each holds: one row per
 /// history point (the initial point, then every converged step). `K0` is NaN where the CSV
 /// leaves it empty (|σ22| too small for the ratio to mean anything).
-pub const HISTORY_COLUMNS: [(&str, HistoryColumn); 17] = [
+pub const HISTORY_COLUMNS: [(&str, HistoryColumn); 19] = [
     ("stage", |q| q.stage as f64),
     ("G", |q| q.g),
     ("G11", |q| q.strain.xx),
