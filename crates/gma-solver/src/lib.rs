@@ -42,7 +42,10 @@ mod program;
 pub use geometry::{Geometry, PAPER_RADIUS, PAPER_SIDE, VOID_RATIO_A, initial_void_ratio};
 pub use gma_homogenizer::Tangent3;
 pub use history::{History, HistoryPoint, Snapshot};
-pub use mixed::{Control, MAX_STRAIN_COMPONENT, MixedError, MixedPoint, MixedStage, PathStage};
+pub use mixed::{
+    Control, MAX_STAGE_TRAVEL, MAX_STRAIN_COMPONENT, MixedError, MixedPoint, MixedStage, PathStage,
+    Stall,
+};
 pub use point::{
     DEFAULT_MAX_CUTS, MAX_STAGE_STEPS, MAX_VERTICAL_STRAIN, MIN_MAX_STEP, MIN_VERTICAL_STRAIN,
     MaterialPoint,

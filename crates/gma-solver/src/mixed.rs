@@ -14,6 +14,29 @@
 //! increment of a step (`max_step`): a step whose solution moved further is cut in half and
 //! retried, a bounded number of times.
 //!
+//! # Step control of a path stage
+//!
+//! The *nominal* step is `1 / ⌈span / max_step⌉` of the stage, where `span` is the largest
+//! change of a strain-controlled component; when every loaded component is
+//! stress-controlled it is the whole stage. Each step starts from the smaller of the nominal
+//! step and twice the last accepted one; the predictor (the last converged tangent) shrinks
+//! it so that its predicted strain increment is `0.9 max_step` (a resize, not a cut); a step
+//! whose Newton iteration fails is halved, at most `max_cuts` times
+//! ([`MixedError::NotConverged`] after that, with the last attempt's residual).
+//!
+//! A converged step is accepted only if it makes progress: it moves `t` by at least
+//! `0.5^max_cuts` of the nominal step, or some strain component by at least `0.5^max_cuts`
+//! of `max_step` (steps cut short by the end of the stage or by a snapshot are exempt); and
+//! the stage's strain travel, the sum over its steps of the largest component increment,
+//! stays within [`MAX_STAGE_TRAVEL`]. Otherwise the stage ends with
+//! [`MixedError::Stalled`]. So a stage takes at most
+//! `2^max_cuts / nominal + 2^max_cuts · MAX_STAGE_TRAVEL / max_step + snapshots + 1` steps,
+//! however its steps shrink, while a stress-controlled stage from the unloaded state, whose
+//! first steps are a few 1e-5 of the stage but each moves the strain by `0.9 max_step`,
+//! takes them as full steps. (A floor on `t` alone, `nominal · 0.5^max_cuts`, refused
+//! those: with the whole stage as the nominal step no step could be shorter than 2.4e-4 of
+//! it at the default 12 cuts.)
+//!
 //! An [`MixedStage::Oedometric`] stage runs the piston exactly as [`crate::MaterialPoint`]
 //! does (the same steps, the same exact stops), so that a run resumed from saved states with
 //! [`MixedPoint::from_states`] continues the run it was saved from.
@@ -73,10 +96,12 @@ pub enum MixedError {
     /// The errors shared with [`crate::MaterialPoint`].
     #[error(transparent)]
     Solver(#[from] SolverError),
-    /// The Newton iteration of a mixed step did not converge, even after cutting the step.
+    /// The Newton iteration of a mixed step did not converge, even after `max_cuts` halvings
+    /// of the step.
     #[error(
         "stage {stage}, step {step}: the stress-controlled components did not converge \
-         (t {t_from} -> {t_to}, after {cuts} halvings): {reason}, residual {residual:e} N/m"
+         (t {t_from} -> {t_to}, after {cuts} halvings of the step): {reason}, residual \
+         {residual:e} N/m"
     )]
     NotConverged {
         /// Index of the stage.
@@ -87,13 +112,75 @@ pub enum MixedError {
         t_from: f64,
         /// The path parameter of the last attempt.
         t_to: f64,
-        /// Halvings tried.
+        /// Halvings tried (the point's `max_cuts`).
         cuts: usize,
         /// Why the last attempt failed.
         reason: &'static str,
         /// The smallest residual (largest component, N/m) of the last attempt.
         residual: f64,
     },
+    /// A mixed stage stopped making progress: a converged step moved neither the path
+    /// parameter nor any strain component by `0.5^max_cuts` of its unit (the nominal step,
+    /// `max_step`), or the strain travelled further than any admissible path needs
+    /// ([`MAX_STAGE_TRAVEL`]). See [`MixedPoint`] for the bound on a stage's steps.
+    #[error(
+        "stage {stage}, step {step}: the stage stalled at t = {t_from} of 1 ({why}); the \
+         stress-controlled components are still {gap:e} N/m from the stage's target \
+         (a target beyond what the material can reach?)"
+    )]
+    Stalled {
+        /// Index of the stage.
+        stage: usize,
+        /// The global step number (1-based) of the step that was refused.
+        step: usize,
+        /// The path parameter of the last converged state.
+        t_from: f64,
+        /// What stalled, with its numbers.
+        why: Stall,
+        /// The largest difference (N/m) between a stress-controlled component at the last
+        /// converged state and its target at the end of the stage.
+        gap: f64,
+    },
+}
+
+/// Why a mixed stage stalled ([`MixedError::Stalled`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Stall {
+    /// A converged step's progress fell below the floor.
+    ShortStep {
+        /// The path parameter the step reached.
+        t_to: f64,
+        /// Its increment of `t` over the stage's nominal step.
+        t_progress: f64,
+        /// Its largest strain increment over `max_step`.
+        strain_progress: f64,
+        /// The floor `0.5^max_cuts` both fell below.
+        floor: f64,
+    },
+    /// The strain travelled further than [`MAX_STAGE_TRAVEL`].
+    Travel {
+        /// The stage's strain travel so far (the sum over its steps of the largest
+        /// component increment).
+        travel: f64,
+    },
+}
+
+impl std::fmt::Display for Stall {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match *self {
+            Stall::ShortStep { t_to, t_progress, strain_progress, floor } => write!(
+                f,
+                "the step to t = {t_to} moved t by {t_progress:.3e} of the nominal step and \
+                 the strain by {strain_progress:.3e} of max_step, both below \
+                 0.5^max_cuts = {floor:e}"
+            ),
+            Stall::Travel { travel } => write!(
+                f,
+                "the strain travelled {travel:.4} in total, more than the {MAX_STAGE_TRAVEL} \
+                 that three monotone components within |G| <= {MAX_STRAIN_COMPONENT} need"
+            ),
+        }
+    }
 }
 
 /// A failed attempt of one mixed step.
@@ -132,6 +219,17 @@ fn set(s: &mut Sym2, k: usize, v: f64) {
 /// spans at most 1.5, so a stage needs at most `1.5 / max_step` steps, and a stress that is
 /// never reached ends the stage instead of stretching the strain for ever.
 pub const MAX_STRAIN_COMPONENT: f64 = 1.0;
+
+/// The most strain a mixed stage may travel: the sum over its steps of the largest component
+/// increment. Three components that each move monotonically within
+/// `±`[`MAX_STRAIN_COMPONENT`] travel at most `3 · 2 · 1 = 6`; a stage that travels further
+/// is going back and forth without reaching its target and ends with
+/// [`MixedError::Stalled`].
+pub const MAX_STAGE_TRAVEL: f64 = 6.0 * MAX_STRAIN_COMPONENT;
+
+/// How many times the predictor may resize one step to the strain bound (it is linear in the
+/// step, so once is enough but for rounding); resizing is not a cut.
+const MAX_RESIZE: usize = 3;
 
 /// Whether `G` is the Green strain of a deformation (`C = I + 2G` positive definite) within
 /// the range a stage may reach (every `|G_ij| ≤` [`MAX_STRAIN_COMPONENT`]).
@@ -329,8 +427,9 @@ impl<'a> MixedPoint<'a> {
         snapshots.dedup();
         let mut next_snapshot = 0;
 
-        // The nominal step from the strain-controlled components; stress-only stages start
-        // from one step and are cut to the strain bound by the predictor.
+        // The nominal step from the strain-controlled components; a stage whose loaded
+        // components are all stress-controlled has the whole stage as its nominal step, and
+        // the predictor sizes its steps to the strain bound.
         let largest = known.iter().map(|&i| (target(i) - get(&g0, i)).abs()).fold(0.0, f64::max);
         let nominal = 1.0 / (largest / stage.max_step).ceil().max(1.0);
         let mut dt = nominal;
@@ -342,26 +441,18 @@ impl<'a> MixedPoint<'a> {
             .map(|&i| target(i).abs().max(get(&s0, i).abs()))
             .fold(modulus * stage.max_step, f64::max);
         let tol = NEWTON_TOL * stress_scale;
-        // No step is shorter than the nominal one cut max_cuts times: a stage whose steps keep
-        // shrinking (a target beyond what the material or the kinematics allow) ends with an
-        // error after at most 2^max_cuts / nominal steps instead of creeping towards it.
-        let shortest = nominal * 0.5f64.powi(self.core.max_cuts.min(60) as i32);
+        // The progress floor (the step control of `MixedPoint`'s documentation): a converged
+        // step must move t by `floor · nominal` or a strain component by `floor · max_step`.
+        let floor = 0.5f64.powi(self.core.max_cuts.min(60) as i32);
+        let mut travel = 0.0;
+        let gap = |point: &HistoryPoint| {
+            unknown.iter().map(|&i| (get(&point.stress, i) - target(i)).abs()).fold(0.0, f64::max)
+        };
 
         while t < 1.0 {
             let mut cuts = 0;
+            let mut resized = 0;
             loop {
-                if dt < shortest && t + dt < 1.0 {
-                    return Err(MixedError::NotConverged {
-                        stage: k,
-                        step: self.core.steps + 1,
-                        t_from: t,
-                        t_to: t + dt,
-                        cuts,
-                        reason: "the step fell below the nominal step cut max_cuts times \
-                                 (a target beyond what the material can reach?)",
-                        residual: 0.0,
-                    });
-                }
                 let mut t_to = (t + dt).min(1.0);
                 if let Some(&s) = snapshots.get(next_snapshot) {
                     t_to = t_to.min(s);
@@ -404,10 +495,10 @@ impl<'a> MixedPoint<'a> {
                 };
                 if let Some(dx) = predicted {
                     let largest = dx.iter().map(|v| v.abs()).fold(0.0, f64::max);
-                    if largest > stage.max_step && cuts <= self.core.max_cuts {
+                    if largest > stage.max_step && resized < MAX_RESIZE {
                         // Shrink the step so that the predicted increment fits, then retry.
                         dt = (t_to - t) * 0.9 * stage.max_step / largest;
-                        cuts += 1;
+                        resized += 1;
                         continue;
                     }
                     for (a, &i) in unknown.iter().enumerate() {
@@ -416,6 +507,31 @@ impl<'a> MixedPoint<'a> {
                 }
                 match self.solve_step(&unknown, g_guess, &s_target, tol, stage.max_step) {
                     Ok((g, h, j)) => {
+                        let from = self.core.point.strain;
+                        let moved =
+                            (0..3).map(|i| (get(&g, i) - get(&from, i)).abs()).fold(0.0, f64::max);
+                        // A step cut short by the end of the stage or a snapshot is exempt:
+                        // there are finitely many of those.
+                        let at_mark = t_to == 1.0 || snapshots.get(next_snapshot) == Some(&t_to);
+                        let (t_progress, strain_progress) =
+                            ((t_to - t) / nominal, moved / stage.max_step);
+                        let why = if t_progress < floor && strain_progress < floor && !at_mark {
+                            Some(Stall::ShortStep { t_to, t_progress, strain_progress, floor })
+                        } else if travel + moved > MAX_STAGE_TRAVEL {
+                            Some(Stall::Travel { travel: travel + moved })
+                        } else {
+                            None
+                        };
+                        if let Some(why) = why {
+                            return Err(MixedError::Stalled {
+                                stage: k,
+                                step: self.core.steps + 1,
+                                t_from: t,
+                                why,
+                                gap: gap(&self.core.point),
+                            });
+                        }
+                        travel += moved;
                         let p = self.general_point(k, &g, &h);
                         self.core.commit(p, history);
                         observer(&p);
