@@ -1,7 +1,9 @@
 //! Tests of scenes: bit-identity with the core, the bad fixtures, symmetry reductions, polar
-//! snapshots and the failure path with its saved state.
+//! snapshots and the failure path with its saved state; `fixtures.rs` runs every fixture scene.
 
 use std::path::{Path, PathBuf};
+
+mod fixtures;
 
 use gma_homogenizer::{Homogenizer, OrientationGrid, Reduction};
 use gma_law::{Full, GmaLaw, Specimen};
