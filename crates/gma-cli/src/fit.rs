@@ -139,17 +139,8 @@ fn write_all(dir: &Path, outcome: &FitOutcome, data_path: &Path) -> Result<()> {
     };
     std::fs::write(dir.join("fitted.toml"), scene_toml(&scene, &comments, &note))?;
 
-    let h = &outcome.history.points;
-    let col = |f: &dyn Fn(&gma_solver::HistoryPoint) -> f64| h.iter().map(f).collect::<Vec<f64>>();
-    Table::new()
-        .numbers("stage", col(&|q| q.stage as f64))
-        .numbers("G", col(&|q| q.g))
-        .numbers("strain", col(&|q| axial_strain(q.g)))
-        .numbers("sigma22_kPa", col(&|q| q.sigma22_mpa * 1e3))
-        .numbers("sigma11_kPa", col(&|q| q.sigma11_mpa * 1e3))
-        .numbers("K0", col(&|q| q.k0.unwrap_or(f64::NAN)))
-        .numbers("void_ratio", col(&|q| q.void_ratio))
-        .write_csv(dir.join("history.csv"))?;
+    // The same columns and units as `gma run` writes for the same history.
+    crate::output::history_table(&outcome.history.points).write_csv(dir.join("history.csv"))?;
 
     let p = &r.points;
     let outlier_lines: Vec<usize> = r.outliers.iter().map(|o| o.line).collect();

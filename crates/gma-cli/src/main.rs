@@ -15,7 +15,7 @@ use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
 use gma_law::{Param, Params, Specimen};
 use gma_scene::{RunError, RunOutput, SavedState, Scene, SceneError};
-use gma_solver::{HistoryPoint, MixedStage};
+use gma_solver::HistoryPoint;
 
 mod fit;
 mod output;
@@ -38,7 +38,8 @@ struct Cli {
 enum Command {
     /// Run a scene and write the history CSV, polar snapshots, summary.json and figures.
     #[command(
-        after_help = "Example:\n  gma run fixtures/scenes/fig3-toyoura.toml --out results/fig3-toyoura\n\n\
+        after_help = "Examples:\n  gma run fixtures/scenes/fig3-toyoura.toml --out results/fig3-toyoura\n  \
+        gma run fixtures/scenes/fig3-toyoura.toml --set k_c=3.1e8 --set scale_with_k_c=true\n\n\
         Output: DIR/history.csv (units in the header), DIR/polar/*.csv, DIR/summary.json,\n\
         DIR/figures/*.{svg,png}. On a solver failure nothing is written to DIR; the reproducer\n\
         goes to DIR.failed/reproducer and the command that replays it is printed."
@@ -49,15 +50,28 @@ enum Command {
         /// The output directory [default: results/<scene name>].
         #[arg(long)]
         out: Option<PathBuf>,
+        /// Override a key of the scene: KEY=VALUE, a [material] key (k_c=3.1e8,
+        /// scale_with_k_c=true) or section.key (grid.n_theta=720); repeatable.
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        sets: Vec<String>,
     },
     /// Validate a scene without running it.
     #[command(after_help = "Example:\n  gma check fixtures/scenes/fig11-two-cycles-s22-zero.toml")]
     Check {
         /// The scene file.
         scene: PathBuf,
+        /// Override a key of the scene, as for `gma run`; repeatable.
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        sets: Vec<String>,
     },
     /// Print the material presets with every parameter (SI units).
-    #[command(after_help = "Example:\n  gma presets\n  gma presets --json")]
+    #[command(
+        after_help = "The presets are Table 1 at three values of k_c: k_t, k_tau, sigma_t, sigma_c,\n\
+        sigma_tt, sigma_cc and sigma_tc are multiples of k_c and differ in the same ratio; l,\n\
+        b_c, b_t, b_tau0, alpha, alpha1 and k_nn are shared (docs/scenes.md). A scene's\n\
+        material.scale_with_k_c = true scales them with a given k_c.\n\n\
+        Example:\n  gma presets\n  gma presets --json"
+    )]
     Presets {
         /// Machine-readable JSON instead of a table.
         #[arg(long)]
@@ -99,8 +113,8 @@ fn bad_input(e: SceneError, path: &Path) -> Failure {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
-        Command::Run { scene, out } => cmd_run(&scene, out),
-        Command::Check { scene } => cmd_check(&scene),
+        Command::Run { scene, out, sets } => cmd_run(&scene, out, &sets),
+        Command::Check { scene, sets } => cmd_check(&scene, &sets),
         Command::Presets { json } => cmd_presets(json).map_err(Failure::from),
         Command::Replay { dir, out } => cmd_replay(&dir, out),
         Command::Fit(args) => fit::run(&args),
@@ -114,30 +128,30 @@ fn main() -> ExitCode {
     }
 }
 
-fn read_scene(path: &Path) -> Result<(Scene, String), Failure> {
+/// Reads a scene with the `--set` overrides applied; the text returned is the scene that
+/// runs (the file's own text without overrides, else the overridden TOML with a comment
+/// saying so), for the reproducer.
+fn read_scene(path: &Path, sets: &[String]) -> Result<(Scene, String), Failure> {
     let text = std::fs::read_to_string(path).map_err(|e| {
         bad_input(SceneError::Io { path: path.display().to_string(), message: e.to_string() }, path)
     })?;
+    let text = if sets.is_empty() {
+        text
+    } else {
+        // The file's own errors come first, then those of the overrides.
+        Scene::from_toml(&text).map_err(|e| bad_input(e, path))?;
+        let set = gma_scene::apply_sets(&text, sets).map_err(|e| bad_input(e, path))?;
+        let args: Vec<String> = sets.iter().map(|s| format!("--set {s}")).collect();
+        format!("# {} with {}\n{set}", path.display(), args.join(" "))
+    };
     let scene = Scene::from_toml(&text).map_err(|e| bad_input(e, path))?;
     Ok((scene, text))
 }
 
-fn cmd_check(path: &Path) -> Result<(), Failure> {
-    let (scene, _) = read_scene(path)?;
-    let grid = scene.grid().map_err(|e| bad_input(e, path))?;
-    let stages = scene.stages.len();
-    let mixed = scene.stages.iter().filter(|s| matches!(s, MixedStage::Path(_))).count();
-    println!(
-        "{}: ok — scene \"{}\", {} stage(s) ({} mixed), N_θ = {} ({:?}, {} computed directions), effects {:?}",
-        path.display(),
-        scene.name,
-        stages,
-        mixed,
-        grid.n_theta(),
-        grid.reduction(),
-        grid.len(),
-        scene.effects
-    );
+fn cmd_check(path: &Path, sets: &[String]) -> Result<(), Failure> {
+    let (scene, _) = read_scene(path, sets)?;
+    let report = scene.check_report().map_err(|e| bad_input(e, path))?;
+    println!("{}: ok\n{report}", path.display());
     Ok(())
 }
 
@@ -153,16 +167,23 @@ fn cmd_presets(json: bool) -> Result<()> {
         return Ok(());
     }
     let names: Vec<&str> = Specimen::ALL.iter().map(|s| s.name()).collect();
-    println!("{:<10} {:>14} {:>14} {:>14}  unit", "parameter", names[0], names[1], names[2]);
+    println!(
+        "{:<10} {:>14} {:>14} {:>14}  {:<6} across presets",
+        "parameter", names[0], names[1], names[2], "unit"
+    );
     let all: Vec<Params> = Specimen::ALL.iter().map(|s| s.params()).collect();
     for param in Param::ALL {
         let v: Vec<f64> = all.iter().map(|p| param.get(p)).collect();
+        let how = if param.scales_with_k_c() { "scales with k_c" } else { "shared" };
+        // Every digit Table 1 gives, without the round-off of the k_c multiples
+        // (`--json` has the exact values).
+        let r = |x: f64| gma_scene::readable(x);
         println!(
-            "{:<10} {:>14.6e} {:>14.6e} {:>14.6e}  {}",
+            "{:<10} {:>14} {:>14} {:>14}  {:<6} {how}",
             param.name(),
-            v[0],
-            v[1],
-            v[2],
+            r(v[0]),
+            r(v[1]),
+            r(v[2]),
             param.unit()
         );
     }
@@ -224,8 +245,8 @@ fn default_out(scene: &Scene) -> PathBuf {
     Path::new("results").join(&scene.name)
 }
 
-fn cmd_run(path: &Path, out: Option<PathBuf>) -> Result<(), Failure> {
-    let (scene, text) = read_scene(path)?;
+fn cmd_run(path: &Path, out: Option<PathBuf>, sets: &[String]) -> Result<(), Failure> {
+    let (scene, text) = read_scene(path, sets)?;
     let out = out.unwrap_or_else(|| default_out(&scene));
     let mut progress = Progress::new();
     let start = Instant::now();
@@ -237,7 +258,7 @@ fn cmd_run(path: &Path, out: Option<PathBuf>) -> Result<(), Failure> {
 fn cmd_replay(dir: &Path, out: Option<PathBuf>) -> Result<(), Failure> {
     let scene_path = dir.join("scene.toml");
     let state_path = dir.join("state.json");
-    let (scene, text) = read_scene(&scene_path)?;
+    let (scene, text) = read_scene(&scene_path, &[])?;
     let state_text = std::fs::read_to_string(&state_path).map_err(|e| {
         bad_input(
             SceneError::Io { path: state_path.display().to_string(), message: e.to_string() },

@@ -6,7 +6,6 @@ use std::path::Path;
 use anyhow::Result;
 use gma_report::{Axis, LineFigure, LinePanel, PolarGrid, PolarPanel, Series, Table};
 use gma_scene::{Field, PolarRow, RunOutput, Scene};
-use gma_solver::{MixedStage, StageKind};
 
 fn field_value(f: Field, r: &PolarRow) -> f64 {
     match f {
@@ -19,14 +18,31 @@ fn field_value(f: Field, r: &PolarRow) -> f64 {
 }
 
 fn stage_label(scene: &Scene, k: usize) -> String {
-    match scene.stages.get(k) {
-        Some(MixedStage::Oedometric(s)) => {
-            let kind = if s.kind == StageKind::Load { "load" } else { "unload" };
-            format!("stage {k}: {kind} to {}", s.until)
-        }
-        Some(MixedStage::Path(_)) => format!("stage {k}: mixed"),
-        None => format!("stage {k}"),
-    }
+    format!("stage {k}: {}", scene.describe_stage(k))
+}
+
+/// The history table of `gma run` (and of `gma fit`, for the same columns and units): one row
+/// per point, units in the header.
+pub fn history_table(p: &[gma_solver::HistoryPoint]) -> Table {
+    let col = |f: &dyn Fn(&gma_solver::HistoryPoint) -> f64| p.iter().map(f).collect::<Vec<f64>>();
+    Table::new()
+        .numbers("stage", col(&|q| q.stage as f64))
+        .numbers("G", col(&|q| q.g))
+        .numbers("G11", col(&|q| q.strain.xx))
+        .numbers("G22", col(&|q| q.strain.yy))
+        .numbers("G12", col(&|q| q.strain.xy))
+        .numbers("ubar_m", col(&|q| q.ubar))
+        .numbers("S11_N_per_m", col(&|q| q.stress.xx))
+        .numbers("S22_N_per_m", col(&|q| q.stress.yy))
+        .numbers("S12_N_per_m", col(&|q| q.stress.xy))
+        .numbers("sigma11_MPa", col(&|q| q.sigma11_mpa))
+        .numbers("sigma22_MPa", col(&|q| q.sigma22_mpa))
+        .numbers("K0", col(&|q| q.k0.unwrap_or(f64::NAN)))
+        .numbers("void_ratio", col(&|q| q.void_ratio))
+        .numbers("G_V", col(&|q| q.g_v))
+        .numbers("elastic_energy_J_per_m2", col(&|q| q.elastic_energy))
+        .numbers("work_J_per_m2", col(&|q| q.work))
+        .numbers("dissipated_J_per_m2", col(&|q| q.dissipated()))
 }
 
 /// Writes every output of `run` into the (new) directory `dir`.
@@ -35,27 +51,7 @@ pub fn write_all(dir: &Path, scene: &Scene, run: &RunOutput, elapsed: f64) -> Re
     let mut files = Vec::new();
     let p = &run.points;
     if scene.output.history {
-        let col =
-            |f: &dyn Fn(&gma_solver::HistoryPoint) -> f64| p.iter().map(f).collect::<Vec<f64>>();
-        let table = Table::new()
-            .numbers("stage", col(&|q| q.stage as f64))
-            .numbers("G", col(&|q| q.g))
-            .numbers("G11", col(&|q| q.strain.xx))
-            .numbers("G22", col(&|q| q.strain.yy))
-            .numbers("G12", col(&|q| q.strain.xy))
-            .numbers("ubar_m", col(&|q| q.ubar))
-            .numbers("S11_N_per_m", col(&|q| q.stress.xx))
-            .numbers("S22_N_per_m", col(&|q| q.stress.yy))
-            .numbers("S12_N_per_m", col(&|q| q.stress.xy))
-            .numbers("sigma11_MPa", col(&|q| q.sigma11_mpa))
-            .numbers("sigma22_MPa", col(&|q| q.sigma22_mpa))
-            .numbers("K0", col(&|q| q.k0.unwrap_or(f64::NAN)))
-            .numbers("void_ratio", col(&|q| q.void_ratio))
-            .numbers("G_V", col(&|q| q.g_v))
-            .numbers("elastic_energy_J_per_m2", col(&|q| q.elastic_energy))
-            .numbers("work_J_per_m2", col(&|q| q.work))
-            .numbers("dissipated_J_per_m2", col(&|q| q.dissipated()));
-        table.write_csv(dir.join("history.csv"))?;
+        history_table(p).write_csv(dir.join("history.csv"))?;
         files.push("history.csv".to_owned());
     }
     let fields: Vec<Field> =
@@ -132,12 +128,20 @@ pub fn write_all(dir: &Path, scene: &Scene, run: &RunOutput, elapsed: f64) -> Re
             if rows.is_empty() {
                 continue;
             }
-            let mut grid = PolarGrid::new(format!("{}: {}", scene.name, f.name()), rows.len(), 1)
-                .radial_label(f.column());
+            // Two panels a row, each stage's snapshots light to dark in the order taken, with
+            // a key of their strains.
+            let cols = rows.len().min(2);
+            let mut grid = PolarGrid::new(
+                format!("{}: {}", scene.name, f.name()),
+                rows.len().div_ceil(cols),
+                cols,
+            )
+            .radial_label(f.column());
             for &stage in &rows {
                 let mut panel = PolarPanel::new(stage_label(scene, stage));
                 for s in run.snapshots.iter().filter(|s| s.stage == stage) {
-                    panel = panel.curve(
+                    panel = panel.labelled_curve(
+                        format!("G = {}", gma_scene::readable_to(s.g, 4)),
                         s.rows.iter().map(|r| (r.theta, field_value(f, r))).collect::<Vec<_>>(),
                     );
                 }

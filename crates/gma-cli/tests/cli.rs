@@ -158,3 +158,112 @@ fn help_shows_examples_and_presets_list_every_parameter() {
     let o = gma(&["presets"]);
     assert!(text(&o.stdout).contains("sigma_tc"));
 }
+
+/// A short scene for the override tests.
+const SHORT: &str = "name = \"short\"\n[material]\npreset = \"toyoura\"\n[grid]\nn_theta = 16\n\
+                     [[stage]]\nkind = \"load\"\nuntil = { strain = 0.01 }\nmax_step = 1e-3\n\
+                     [output]\nplots = false\n";
+
+#[test]
+fn set_overrides_act_as_the_edited_file_and_bad_ones_name_key_and_value() {
+    let dir = scratch("set");
+    let scene = dir.join("short.toml");
+    std::fs::write(&scene, SHORT).unwrap();
+    let edited = dir.join("edited.toml");
+    let edited_text = SHORT
+        .replace("preset = \"toyoura\"", "preset = \"toyoura\"\nk_c = 3.1e8\nscale_with_k_c = true")
+        .replace("n_theta = 16", "n_theta = 24");
+    std::fs::write(&edited, edited_text).unwrap();
+    let (a, b) = (dir.join("a"), dir.join("b"));
+    let s = scene.to_str().unwrap();
+    let o = gma(&[
+        "run",
+        s,
+        "--out",
+        a.to_str().unwrap(),
+        "--set",
+        "k_c=3.1e8",
+        "--set",
+        "scale_with_k_c=true",
+        "--set",
+        "grid.n_theta=24",
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    let o = gma(&["run", edited.to_str().unwrap(), "--out", b.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    let history = |d: &Path| std::fs::read_to_string(d.join("history.csv")).unwrap();
+    assert_eq!(history(&a), history(&b), "--set is the edited file, bit for bit");
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(a.join("summary.json")).unwrap()).unwrap();
+    let r = 3.1e8 / 2.93e8;
+    assert_eq!(summary["params"]["k_tau"].as_f64().unwrap(), r * (0.1 * 2.93e8));
+
+    for (arg, message) in [
+        ("k_c", "`--set` = \"k_c\": expected KEY=VALUE"),
+        ("k_c=abc", "`material.k_c` = \"abc\""),
+        ("k_c=-1", "`material.k_c` = -1"),
+        ("kc=3e8", "did you mean `material.k_c`"),
+        ("gird.n_theta=72", "`--set` = \"gird.n_theta=72\""),
+    ] {
+        let out = dir.join("bad");
+        let o = gma(&["run", s, "--out", out.to_str().unwrap(), "--set", arg]);
+        assert_eq!(o.status.code(), Some(2), "--set {arg}");
+        assert!(text(&o.stderr).contains(message), "--set {arg}: {}", text(&o.stderr));
+        assert!(!out.exists(), "--set {arg}: nothing written");
+    }
+}
+
+#[test]
+fn check_prints_readable_text_with_numbers_free_of_round_off() {
+    // Every parameter of Masado written out as `gma presets --json` gives it: its sigma_c is
+    // 597720.0000000001 in f64, and `gma check` prints it as 597720.
+    let dir = scratch("check");
+    let o = gma(&["presets", "--json"]);
+    let v: serde_json::Value = serde_json::from_str(&text(&o.stdout)).unwrap();
+    let masado = v["masado"].as_object().unwrap();
+    assert_eq!(masado["sigma_c"].to_string(), "597720.0000000001");
+    let params: String = masado.iter().map(|(k, v)| format!("{k} = {v}\n")).collect();
+    let scene = dir.join("full.toml");
+    std::fs::write(
+        &scene,
+        format!(
+            "name = \"full\"\n[material]\n{params}[effects]\nplasticity = false\n\
+             [[stage]]\nkind = \"mixed\"\ns11 = -2e5\ns22 = -2e5\ng12 = 0.0\n"
+        ),
+    )
+    .unwrap();
+    let o = gma(&["check", scene.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    let out = text(&o.stdout);
+    assert!(out.contains("sigma_c = 597720 N/m^2"), "{out}");
+    assert!(!out.contains("0000000001") && !out.contains("EffectFlags") && !out.contains('{'));
+    assert!(
+        out.contains(
+            "on: duffing, tension_compression, normal_damage, tangential_damage; off: plasticity"
+        ),
+        "{out}"
+    );
+    assert!(out.contains("stage 0     mixed: S11 → -200000 N/m (σ11 4.391 MPa)"), "{out}");
+    // The set value shows in the report.
+    let fig = root().join("fixtures/scenes/fig3-toyoura.toml");
+    let o = gma(&["check", fig.to_str().unwrap(), "--set", "k_c=3.1e8"]);
+    let out = text(&o.stdout);
+    assert!(out.contains("preset toyoura with k_c = 3.1e8 J/m^4"), "{out}");
+    assert!(out.contains("stage 0     load to σ22 = 22.5 MPa"), "{out}");
+}
+
+#[test]
+fn the_shipped_mixed_scenes_run_and_say_what_their_stages_do() {
+    let dir = scratch("mixed");
+    let out = dir.join("iso");
+    let scene = root().join("fixtures/scenes/isotropic-compression.toml");
+    let o = gma(&["run", scene.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let d = summary["stages"][1]["description"].as_str().unwrap();
+    assert_eq!(d, "stage 1: mixed: σ11 → 0 MPa, σ22 → 0 MPa, G12 → 0");
+    for f in ["sigma22_vs_G", "S11_vs_S22", "polar_D_eta", "polar_lambda_c"] {
+        assert!(out.join(format!("figures/{f}.png")).exists(), "{f}");
+    }
+}

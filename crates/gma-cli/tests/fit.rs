@@ -52,14 +52,6 @@ impl Drop for Scratch {
 const COARSE: &str = "[material]\npreset = \"toyoura\"\n[grid]\nn_theta = 36\n\
                       [fit]\nstarts = 1\nmax_step = 1e-3\n";
 
-/// One column of a CSV file written by gma, by name.
-fn column(csv: &str, name: &str) -> Vec<String> {
-    let mut lines = csv.lines();
-    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
-    let k = header.iter().position(|h| *h == name).unwrap_or_else(|| panic!("no {name}"));
-    lines.map(|l| l.split(',').nth(k).unwrap().to_owned()).collect()
-}
-
 #[test]
 fn a_fit_writes_a_complete_result_that_gma_run_reproduces() {
     let dir = Scratch::new("ok");
@@ -111,8 +103,9 @@ fn a_fit_writes_a_complete_result_that_gma_run_reproduces() {
     assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
     let fitted_history = std::fs::read_to_string(out.join("history.csv")).unwrap();
     let run_history = std::fs::read_to_string(rerun.join("history.csv")).unwrap();
-    assert_eq!(column(&fitted_history, "void_ratio"), column(&run_history, "void_ratio"));
-    assert_eq!(column(&fitted_history, "G"), column(&run_history, "G"));
+    // The same columns, units and numbers: the fit writes `gma run`'s history table.
+    assert_eq!(fitted_history.lines().next(), run_history.lines().next());
+    assert_eq!(fitted_history, run_history);
 }
 
 #[test]

@@ -48,7 +48,11 @@ pub struct Params {
     pub l: f64,
 }
 
-/// The three specimens of the paper; they differ only in `k_c` (docs/model.md §5).
+/// The three specimens of the paper: Table 1 at three values of `k_c` (docs/model.md §5).
+/// The parameters Table 1 gives as multiples of `k_c` ([`Param::scales_with_k_c`]: `k_t`,
+/// `k_tau`, `sigma_t`, `sigma_c`, `sigma_tt`, `sigma_cc`, `sigma_tc`) differ with it, in the
+/// same ratio ([`Params::scaled_to_k_c`] maps one preset onto another); the lengths `l`,
+/// `b_c`, `b_t`, `b_tau0`, `alpha` and the numbers `alpha1`, `k_nn` are shared.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Specimen {

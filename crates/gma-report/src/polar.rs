@@ -22,6 +22,7 @@ use crate::style::ramp_colors;
 pub struct PolarPanel {
     title: String,
     curves: Vec<Vec<(f64, f64)>>,
+    labels: Vec<Option<String>>,
     note: Option<String>,
 }
 
@@ -40,6 +41,20 @@ impl PolarPanel {
     /// Adds the next curve, (θ in radians, r) over the full circle, darker than the previous.
     pub fn curve(mut self, points: impl Into<Vec<(f64, f64)>>) -> Self {
         self.curves.push(points.into());
+        self.labels.push(None);
+        self
+    }
+
+    /// Adds the next curve with a label (e.g. `"G = 0.05"`): a panel with labelled curves
+    /// gets a key under its plot, each label in its curve's colour (the first and the last
+    /// two when there are more than six).
+    pub fn labelled_curve(
+        mut self,
+        label: impl Into<String>,
+        points: impl Into<Vec<(f64, f64)>>,
+    ) -> Self {
+        self.curves.push(points.into());
+        self.labels.push(Some(label.into()));
         self
     }
 }
@@ -97,7 +112,8 @@ impl PolarGrid {
         Self { ramp_label: label.into(), ..self }
     }
 
-    /// Sets the image size in pixels (by default 360×360 a panel, plus the header and key).
+    /// Sets the image size in pixels (by default 360×360 a panel, plus the header and key,
+    /// and at least 480 pixels wide so that the title has room).
     pub fn size(self, width: u32, height: u32) -> Self {
         Self { size: Some((width, height)), ..self }
     }
@@ -181,6 +197,56 @@ fn outer_radius(r: f64) -> (f64, f64) {
 
 /// Height of the title and subtitle band at a panel size of 360 pixels.
 const HEADER: f64 = 76.0;
+/// Height of a panel's key of curve labels at a panel size of 360 pixels.
+const PANEL_KEY: f64 = 40.0;
+
+/// `text` broken at spaces into lines no wider than `width` pixels in `style` (a word wider
+/// than the line stays whole); at most `max_lines`, the last one ending in `…` if cut.
+fn wrap<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    text: &str,
+    style: &TextStyle,
+    width: f64,
+    max_lines: usize,
+) -> Result<Vec<String>, String> {
+    let fits = |t: &str| -> Result<bool, String> {
+        Ok(f64::from(area.estimate_text_size(t, style).map_err(msg)?.0) <= width)
+    };
+    let mut lines: Vec<String> = Vec::new();
+    let mut line = String::new();
+    for word in text.split(' ').filter(|w| !w.is_empty()) {
+        let candidate = if line.is_empty() { word.to_owned() } else { format!("{line} {word}") };
+        if line.is_empty() || fits(&candidate)? {
+            line = candidate;
+        } else {
+            lines.push(std::mem::replace(&mut line, word.to_owned()));
+        }
+    }
+    if !line.is_empty() {
+        lines.push(line);
+    }
+    if lines.len() > max_lines {
+        lines.truncate(max_lines);
+        let last = lines.last_mut().expect("max_lines >= 1");
+        while !last.is_empty() && !fits(&format!("{last} …"))? {
+            last.pop();
+        }
+        last.push_str(" …");
+    }
+    Ok(lines)
+}
+
+/// The largest font size up to `size` at which `text` fits `width` pixels (at least `min`).
+fn fitting_font<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    text: &str,
+    size: f64,
+    min: f64,
+    width: f64,
+) -> Result<TextStyle<'static>, String> {
+    let w = f64::from(area.estimate_text_size(text, &font(size)).map_err(msg)?.0);
+    Ok(font(if w > width { (size * width / w).max(min) } else { size }))
+}
 
 /// A panel with its curves in Cartesian coordinates, its outer radius and ring step.
 struct PreparedPolar<'a> {
@@ -210,25 +276,38 @@ fn text<DB: DrawingBackend>(
 impl Drawing for PreparedGrid<'_> {
     fn size(&self) -> (u32, u32) {
         let (g, key) = (self.grid, if self.grid.ramp_label.is_empty() { 0 } else { 44 });
-        g.size.unwrap_or((360 * g.cols as u32, 360 * g.rows as u32 + HEADER as u32 + key))
+        let keyed = self.panels.iter().any(|p| p.panel.labels.iter().any(Option::is_some));
+        let cell_h = if keyed { 360 + PANEL_KEY as u32 } else { 360 };
+        g.size.unwrap_or((
+            (360 * g.cols as u32).max(480),
+            cell_h * g.rows as u32 + HEADER as u32 + key,
+        ))
     }
 
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
         let g = self.grid;
         let (w, h) = root.dim_in_pixel();
         // Sizes scale with the panels, so that an image keeps its look at any size.
-        let cell = (f64::from(w) / g.cols as f64).min((f64::from(h) - HEADER) / g.rows as f64);
+        let keyed = self.panels.iter().any(|p| p.panel.labels.iter().any(Option::is_some));
+        let key_h = if keyed { PANEL_KEY } else { 0.0 };
+        let cell = (f64::from(w) / g.cols as f64)
+            .min((f64::from(h) - HEADER) / g.rows as f64 - key_h)
+            .min(f64::from(w) / g.cols as f64);
         let s = (cell.max(60.0) / 360.0).clamp(0.5, 3.0);
         let top = (HPos::Center, VPos::Top);
-        text(root, &g.title, &font((24.0 * s).max(16.0)), top, (f64::from(w) / 2.0, 10.0 * s))?;
-        let sub_font = font((15.0 * s).max(12.0)).color(&RGBColor(70, 70, 70));
+        // Titles shrink to the width of the image rather than run off its edges.
+        let room = f64::from(w) - 16.0;
+        let title_font = fitting_font(root, &g.title, (24.0 * s).max(16.0), 10.0, room)?;
+        text(root, &g.title, &title_font, top, (f64::from(w) / 2.0, 10.0 * s))?;
+        let sub_font = fitting_font(root, &self.subtitle, (15.0 * s).max(12.0), 9.0, room)?
+            .color(&RGBColor(70, 70, 70));
         text(root, &self.subtitle, &sub_font, top, (f64::from(w) / 2.0, 46.0 * s))?;
         let (header, key) =
             ((HEADER * s) as u32, if g.ramp_label.is_empty() { 0 } else { (44.0 * s) as u32 });
         let (_, rest) = root.split_vertically(header);
         let (body, footer) = rest.split_vertically(h.saturating_sub(header + key));
         for (panel, area) in self.panels.iter().zip(&body.split_evenly((g.rows, g.cols))) {
-            draw_panel(area, panel, s)?;
+            draw_panel(area, panel, s, key_h * s)?;
         }
         if key == 0 {
             return Ok(());
@@ -256,13 +335,21 @@ fn draw_panel<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     p: &PreparedPolar,
     s: f64,
+    key_h: f64,
 ) -> Result<(), String> {
-    let (w, h) = area.dim_in_pixel();
-    let (w, h) = (f64::from(w), f64::from(h));
+    let (w, full_h) = area.dim_in_pixel();
+    let (w, full_h) = (f64::from(w), f64::from(full_h));
+    let h = full_h - key_h;
     let title_font = font((14.0 * s).max(12.0));
     let text_size = |t: &str, f: &TextStyle| area.estimate_text_size(t, f).map_err(msg);
-    let title_h = f64::from(text_size("Gg", &title_font)?.1) + 10.0 * s;
-    text(area, &p.panel.title, &title_font, (HPos::Center, VPos::Top), (w / 2.0, 4.0 * s))?;
+    // A long title wraps onto up to three lines within the panel.
+    let lines = wrap(area, &p.panel.title, &title_font, w - 12.0 * s, 3)?;
+    let line_h = f64::from(text_size("Gg", &title_font)?.1) + 2.0 * s;
+    let title_h = line_h * lines.len() as f64 + 8.0 * s;
+    for (i, line) in lines.iter().enumerate() {
+        let at = (w / 2.0, 4.0 * s + line_h * i as f64);
+        text(area, line, &title_font, (HPos::Center, VPos::Top), at)?;
+    }
     let grey = RGBColor(110, 110, 110);
     if let (Some(note), true) = (&p.panel.note, p.curves.is_empty()) {
         let note_font = font((13.0 * s).max(11.0)).color(&grey);
@@ -333,6 +420,62 @@ fn draw_panel<DB: DrawingBackend>(
     ] {
         let (dx, dy) = cartesian(f64::from(deg).to_radians(), radius_px + off);
         text(area, &format!("{deg}°"), &angle_font, anchor, (cx + dx, cy - dy))?;
+    }
+    if key_h > 0.0 {
+        draw_key(area, p, s, (w, full_h - key_h + 6.0 * s))?;
+    }
+    Ok(())
+}
+
+/// The key of a panel's labelled curves: a stroke in each curve's colour and its label, on
+/// one line centred at `(w / 2, y)` (the first and the last two when there are more than six).
+fn draw_key<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    p: &PreparedPolar,
+    s: f64,
+    (w, y): (f64, f64),
+) -> Result<(), String> {
+    let colors = ramp_colors(p.curves.len());
+    let all: Vec<(usize, &str)> = p
+        .panel
+        .labels
+        .iter()
+        .enumerate()
+        .filter_map(|(i, l)| l.as_deref().map(|l| (i, l)))
+        .collect();
+    let shown: Vec<Option<(usize, &str)>> = if all.len() > 6 {
+        vec![Some(all[0]), None, Some(all[all.len() - 2]), Some(all[all.len() - 1])]
+    } else {
+        all.iter().copied().map(Some).collect()
+    };
+    let key_font = font((11.5 * s).max(10.0));
+    let (seg, gap) = (16.0 * s, 10.0 * s);
+    let widths: Vec<f64> = shown
+        .iter()
+        .map(|e| {
+            let t = e.map_or("…", |(_, l)| l);
+            let tw = f64::from(area.estimate_text_size(t, &key_font).map_err(msg)?.0);
+            Ok(if e.is_some() { seg + 4.0 * s + tw } else { tw })
+        })
+        .collect::<Result<_, String>>()?;
+    let total = widths.iter().sum::<f64>() + gap * (widths.len().saturating_sub(1)) as f64;
+    // A key wider than the panel is drawn smaller.
+    let k = if total > w - 8.0 * s { (w - 8.0 * s) / total } else { 1.0 };
+    let key_font = font(((11.5 * s).max(10.0) * k).max(7.0));
+    let mut x = (w - total * k) / 2.0;
+    let stroke = (1.6 * s).round().max(2.0) as u32;
+    for (e, width) in shown.iter().zip(&widths) {
+        match e {
+            Some((i, label)) => {
+                let y = y.round() as i32;
+                let line = [(x as i32, y), ((x + seg * k) as i32, y)];
+                area.draw(&PathElement::new(line, colors[*i].stroke_width(stroke))).map_err(msg)?;
+                let at = (x + (seg + 4.0 * s) * k, f64::from(y));
+                text(area, label, &key_font, (HPos::Left, VPos::Center), at)?;
+            }
+            None => text(area, "…", &key_font, (HPos::Left, VPos::Center), (x, y))?,
+        }
+        x += (width + gap) * k;
     }
     Ok(())
 }

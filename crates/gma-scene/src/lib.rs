@@ -16,20 +16,28 @@
 //! - Validation happens once, here: [`Scene::from_toml`] checks every key before a run, and
 //!   the few conditions only a run can find (a stress that is never reached) come back from
 //!   the solver as typed errors, mapped to their keys by type.
+//! - [`apply_sets`] applies command-line `KEY=VALUE` overrides (`gma run --set k_c=3.1e8`)
+//!   to a scene's text before it is read, so they are validated like the file's own keys.
+//! - [`Scene::describe_stage`], [`Scene::check_report`] and [`readable`] are the text meant
+//!   for reading (legends, `gma check`), with numbers free of round-off noise.
 //!
 //! Not for: writing files or drawing (the command line does that with `gma-report`).
 #![deny(missing_docs)]
 
+mod describe;
 mod read;
 mod run;
 mod scene;
+mod set;
 
+pub use describe::{READABLE_DIGITS, readable, readable_to};
 pub use read::nearest;
 pub use run::{PolarRow, PolarSnapshot, RunError, RunOutput, SavedState, replay, run};
 pub use scene::{
     DEFAULT_MAX_STEP, DEFAULT_N_THETA, Field, MAX_ITERATIONS, MAX_N_THETA, Output, PolarOutput,
     Scene, SolverSettings, Symmetry,
 };
+pub use set::{SET_SECTIONS, apply_sets};
 
 fn hint(suggestion: &Option<String>) -> String {
     match suggestion {

@@ -406,7 +406,7 @@ fn read_material(
 ) -> Result<(Option<Specimen>, Params, Option<f64>), SceneError> {
     let names: Vec<&str> = Param::ALL.iter().map(|p| p.name()).collect();
     let mut valid = names.clone();
-    valid.extend(["preset", "initial_void_ratio"]);
+    valid.extend(["preset", "scale_with_k_c", "initial_void_ratio"]);
     m.only(&valid)?;
     let presets = preset_names();
     let preset = match m.choice("preset", &presets)? {
@@ -415,6 +415,31 @@ fn read_material(
     };
     let mut values =
         preset.map(|s| s.params()).unwrap_or_else(|| Params::table1(gma_law::TOYOURA_K_C));
+    // The fit's k_c scaling (`FitConfig::with_k_c_scaling`): every parameter that Table 1
+    // makes proportional to k_c follows a given k_c (`Params::scaled_to_k_c`); parameters
+    // given explicitly still override.
+    if m.bool("scale_with_k_c")? == Some(true) {
+        if preset.is_none() {
+            return Err(SceneError::Invalid {
+                key: join(m.path, "scale_with_k_c"),
+                value: "true".into(),
+                expected: format!(
+                    "a preset to scale from (material.preset = one of {})",
+                    presets.join(", ")
+                ),
+            });
+        }
+        if let Some(k_c) = m.f64("k_c", "k_c in J/m⁴")? {
+            if k_c <= 0.0 {
+                return Err(SceneError::Invalid {
+                    key: join(m.path, "k_c"),
+                    value: k_c.to_string(),
+                    expected: "k_c > 0 (the preset's parameters are scaled by it)".into(),
+                });
+            }
+            values = values.scaled_to_k_c(k_c);
+        }
+    }
     for param in Param::ALL {
         let (name, unit) = (param.name(), param.unit());
         match m.f64(name, &format!("{name} in {unit}"))? {
