@@ -35,8 +35,10 @@ class Material:
     ``effects`` overrides "all on" by name (``duffing``, ``tension_compression``,
     ``normal_damage``, ``tangential_damage``, ``plasticity``); ``params`` and keyword
     ``overrides`` override the preset's parameters (SI units, see ``gma.parameters()``).
-    Without a preset every parameter must be given. Raises ValueError for unknown names (with
-    the nearest valid one) and out-of-range values.
+    Without a preset every parameter must be given. ``scale_with_k_c=True`` scales the
+    preset's k_c-tied parameters (k_t, k_tau, sigma_t, sigma_c, sigma_tt, sigma_cc, sigma_tc)
+    with a given ``k_c``, as the fit's k_c scaling does; explicit values still override.
+    Raises ValueError for unknown names (with the nearest valid one) and out-of-range values.
     """
 
     def __init__(
@@ -46,6 +48,8 @@ class Material:
         effects: Mapping[str, bool] | None = None,
         max_iterations: int | None = 100,
         params: Mapping[str, float] | None = None,
+        *,
+        scale_with_k_c: bool = False,
         **overrides: float,
     ) -> None: ...
     @classmethod

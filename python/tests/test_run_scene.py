@@ -68,7 +68,13 @@ def test_overrides_are_the_scene_file_edited(tmp_path, short_scene):
         assert np.array_equal(a[name], b[name], equal_nan=True), name
         assert np.array_equal(a[name], c[name], equal_nan=True), name
     assert a["void_ratio"][0] != base["void_ratio"][0], "e0 follows k_c"
-    assert a["sigma22_MPa"].max() == pytest.approx(10.0, rel=1e-9) or a["G"].max() == 0.09
+    # Each stage met its own stop: the loading at 10 MPa, the unloading at S22 = 0 (to the
+    # stop tolerance, 1e-12 of the stress it started from) and the reloading at G = 0.09.
+    stage = a["stage"]
+    first, second = np.flatnonzero(stage == 0)[-1], np.flatnonzero(stage == 1)[-1]
+    assert a["sigma22_MPa"][first] == pytest.approx(10.0, rel=1e-12)
+    assert abs(a["S22_N_per_m"][second]) <= 1e-12 * abs(a["S22_N_per_m"][first])
+    assert stage[-1] == 2 and a["G"][-1] == 0.09
 
 
 def test_presets_and_parameters_are_table_1():
@@ -82,3 +88,22 @@ def test_presets_and_parameters_are_table_1():
     assert gma.parameters()["b_c"] == "m" and gma.parameters()["k_nn"] == "1"
     m = gma.Material("toyoura")
     assert m.params == t and all(m.effects.values())
+
+
+#: The parameters Table 1 makes proportional to k_c (docs/model.md §5), besides k_c.
+K_C_TIED = ["k_t", "k_tau", "sigma_t", "sigma_c", "sigma_tt", "sigma_cc", "sigma_tc"]
+
+
+def test_scaling_with_k_c_scales_the_tied_parameters_in_scenes_and_materials(short_scene):
+    t = gma.presets()["toyoura"]
+    r = 4.0e8 / t["k_c"]
+    expected = {k: (r * v if k in K_C_TIED else v) for k, v in t.items()} | {"k_c": 4.0e8}
+    scaled = gma.Material("toyoura", k_c=4.0e8, scale_with_k_c=True)
+    assert scaled.params == expected
+    scene = short_scene.replace('preset = "toyoura"', 'preset = "toyoura"\nscale_with_k_c = true')
+    assert gma.Material.from_scene(scene, {"k_c": 4.0e8}).params == expected
+    # Without the switch only k_c changes; an explicit value still overrides a scaled one.
+    assert gma.Material("toyoura", k_c=4.0e8).params == t | {"k_c": 4.0e8}
+    assert gma.Material("toyoura", k_c=4.0e8, k_t=1e7, scale_with_k_c=True).params["k_t"] == 1e7
+    with pytest.raises(ValueError, match="scale_with_k_c = True: expected a preset"):
+        gma.Material(None, params=t, scale_with_k_c=True)

@@ -1,13 +1,10 @@
 """Parameter sweeps: a 2-worker Dask LocalCluster gives exactly the sequential results, in
-the order of the combinations."""
+the order of the combinations. Only the cluster test needs Dask's `distributed`."""
 
 import numpy as np
 import pytest
 
 import gma
-
-distributed = pytest.importorskip("distributed")
-
 
 GRID = {"k_c": [2.5e8, 3.5e8], "b_c": [0.05, 0.07]}
 
@@ -26,6 +23,7 @@ def test_combinations_are_the_product_in_order_or_the_given_list():
 
 
 def test_a_local_cluster_sweep_equals_the_sequential_sweep_exactly(short_scene):
+    distributed = pytest.importorskip("distributed")
     sequential = gma.sweep(short_scene, GRID)
     assert [r.overrides for r in sequential] == gma.combinations(GRID)
     with (

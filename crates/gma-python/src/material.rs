@@ -16,7 +16,7 @@ use crate::scene_source;
 /// same — so shear is allowed).
 ///
 /// ``Material(preset="toyoura", n_theta=360, effects=None, max_iterations=100,
-/// params=None, **overrides)``
+/// params=None, *, scale_with_k_c=False, **overrides)``
 ///
 /// - ``preset``: ``"glass_beads"``, ``"toyoura"`` or ``"masado"`` (Table 1 of the paper), or
 ///   None, in which case ``params`` must give every parameter.
@@ -25,6 +25,10 @@ use crate::scene_source;
 ///   files).
 /// - ``params`` and keyword ``overrides``: parameter values in SI units (see
 ///   ``gma.parameters()``), overriding the preset's.
+/// - ``scale_with_k_c``: with a preset and a given ``k_c``, every parameter that Table 1
+///   makes proportional to ``k_c`` (``k_t``, ``k_tau``, ``sigma_t``, ``sigma_c``,
+///   ``sigma_tt``, ``sigma_cc``, ``sigma_tc``) is scaled with it, as the fit's k_c scaling and
+///   a scene's ``material.scale_with_k_c`` do; parameters given explicitly still override.
 ///
 /// Raises ValueError for an unknown preset, parameter or effect (naming the nearest valid
 /// one), a missing parameter, or a value out of range.
@@ -62,10 +66,44 @@ impl PyMaterial {
     }
 }
 
+/// The parameter values with the preset's k_c-tied parameters scaled to the given `k_c`
+/// ([`gma_law::Params::scaled_to_k_c`]) put first, so that explicit values still override.
+/// Without a given `k_c` nothing is scaled; an unknown preset is left to the constructor's
+/// own error.
+fn scaled_to_k_c(preset: Option<&str>, values: Vec<(String, f64)>) -> PyResult<Vec<(String, f64)>> {
+    let Some(name) = preset else {
+        return Err(crate::convert::invalid(
+            "scale_with_k_c",
+            "True",
+            "a preset to scale from (preset=\"glass_beads\", \"toyoura\" or \"masado\")",
+        ));
+    };
+    let Some(specimen) = Specimen::from_name(name) else { return Ok(values) };
+    let Some(k_c) = values.iter().rev().find(|(k, _)| k == "k_c").map(|(_, v)| *v) else {
+        return Ok(values);
+    };
+    if k_c.is_nan() || k_c <= 0.0 {
+        return Err(crate::convert::invalid(
+            "k_c",
+            k_c,
+            "k_c > 0 (the preset's k_c-tied parameters are scaled by it)",
+        ));
+    }
+    let scaled = specimen.params().scaled_to_k_c(k_c);
+    let mut out: Vec<(String, f64)> = Param::ALL
+        .into_iter()
+        .filter(|p| p.scales_with_k_c() && *p != Param::KC)
+        .map(|p| (p.name().to_owned(), p.get(&scaled)))
+        .collect();
+    out.extend(values);
+    Ok(out)
+}
+
 #[pymethods]
 impl PyMaterial {
     #[new]
-    #[pyo3(signature = (preset=Some("toyoura"), n_theta=None, effects=None, max_iterations=None, params=None, **overrides))]
+    #[pyo3(signature = (preset=Some("toyoura"), n_theta=None, effects=None, max_iterations=None, params=None, *, scale_with_k_c=false, **overrides))]
+    #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
         preset: Option<&str>,
@@ -73,6 +111,7 @@ impl PyMaterial {
         effects: Option<&Bound<'_, PyDict>>,
         max_iterations: Option<&Bound<'_, PyAny>>,
         params: Option<&Bound<'_, PyDict>>,
+        scale_with_k_c: bool,
         overrides: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<Self> {
         let n_theta = match n_theta {
@@ -98,6 +137,9 @@ impl PyMaterial {
                 )
             })
         })?;
+        if scale_with_k_c {
+            values = scaled_to_k_c(preset, values)?;
+        }
         let values: Vec<(&str, f64)> = values.iter().map(|(k, v)| (k.as_str(), *v)).collect();
         let flags: Vec<(&str, bool)> = flags.iter().map(|(k, v)| (k.as_str(), *v)).collect();
         let spec = BatchSpec::from_names(preset, &values, &flags, n_theta, max_iterations)
