@@ -193,6 +193,39 @@ fn polar_grid_writes_svg_and_png() {
 }
 
 #[test]
+fn labelled_polar_curves_get_a_key_and_long_titles_wrap_inside_the_panel() {
+    let circle = |r: f64| -> Vec<(f64, f64)> {
+        (0..36).map(|k| (2.0 * PI * f64::from(k) / 36.0, r)).collect()
+    };
+    let title = "stage 1: mixed: σ11 → 2 MPa, σ22 → 2 MPa, G12 → 0, and more words to wrap";
+    let few = PolarPanel::new(title)
+        .labelled_curve("G = 0.01", circle(1.0))
+        .labelled_curve("G = 0.02", circle(2.0));
+    let mut many = PolarPanel::new("eight levels");
+    for k in 1..=8 {
+        many = many.labelled_curve(format!("G = 0.00{k}"), circle(f64::from(k)));
+    }
+    let grid = PolarGrid::new("a scene: D_eta", 1, 2).panel(few).panel(many);
+    let svg = grid.to_svg_string().unwrap();
+    // Every label of a short key, the first and last two of a long one with an ellipsis.
+    for text in ["G = 0.01", "G = 0.02", "G = 0.001", "G = 0.007", "G = 0.008", "…"] {
+        assert!(svg.contains(&format!(">\n{text}\n<")), "missing {text}");
+    }
+    assert!(!svg.contains(">\nG = 0.004\n<"), "a long key shows its ends only");
+    // The long title is broken into lines, none of them the whole title.
+    assert!(!svg.contains(&format!(">\n{title}\n<")));
+    assert!(svg.contains(">\nstage 1: mixed: σ11") && svg.contains(" words to wrap\n<"), "{svg}");
+    // The default size leaves room for the keys under the 360-pixel panels.
+    let dir = scratch("polar-key");
+    let files = grid.write(dir.join("keyed")).unwrap();
+    assert_eq!(png_size(&std::fs::read(&files.png).unwrap()), (720, 400 + 76));
+    // A single panel is still wide enough for its title.
+    let one = PolarGrid::new("one", 1, 1).panel(PolarPanel::new("p").curve(circle(1.0)));
+    let files = one.write(dir.join("one")).unwrap();
+    assert_eq!(png_size(&std::fs::read(&files.png).unwrap()).0, 480);
+}
+
+#[test]
 fn io_errors_name_the_path() {
     let dir = scratch("io");
     let blocker = dir.join("file");
