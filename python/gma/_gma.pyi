@@ -36,8 +36,10 @@ class Material:
     ``normal_damage``, ``tangential_damage``, ``plasticity``); ``params`` and keyword
     ``overrides`` override the preset's parameters (SI units, see ``gma.parameters()``).
     Without a preset every parameter must be given. ``initial_void_ratio`` is the specimen's
-    e₀ (≥ 0; by default Eqn. 61 of the parameters). Raises ValueError for unknown names (with
-    the nearest valid one) and out-of-range values.
+    e₀ (≥ 0; by default Eqn. 61 of the parameters). ``scale_with_k_c=True`` scales the
+    preset's k_c-tied parameters (k_t, k_tau, sigma_t, sigma_c, sigma_tt, sigma_cc, sigma_tc)
+    with a given ``k_c``, as the fit's k_c scaling does; explicit values still override.
+    Raises ValueError for unknown names (with the nearest valid one) and out-of-range values.
     """
 
     def __init__(
@@ -48,6 +50,8 @@ class Material:
         max_iterations: int | None = 100,
         params: Mapping[str, float] | None = None,
         initial_void_ratio: float | None = None,
+        *,
+        scale_with_k_c: bool = False,
         **overrides: float,
     ) -> None: ...
     @classmethod

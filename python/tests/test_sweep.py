@@ -1,5 +1,5 @@
 """Parameter sweeps: a 2-worker Dask LocalCluster gives exactly the sequential results, in
-the order of the combinations."""
+the order of the combinations. Only the cluster test needs Dask's `distributed`."""
 
 import numpy as np
 import pytest
