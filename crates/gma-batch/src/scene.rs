@@ -190,7 +190,7 @@ max_step = 1e-3
     fn the_history_has_the_csv_columns_and_one_row_per_point() {
         let scene = load_scene(SceneSource::Toml(SCENE), &[]).unwrap();
         let h = run_scene(&scene).unwrap();
-        assert_eq!(h.columns.len(), 17);
+        assert_eq!(h.columns.len(), 19);
         assert_eq!(h.len(), 5, "the initial point and four steps of 1e-3");
         let g = h.column("G").unwrap();
         assert_eq!(g[4], 0.004);
