@@ -184,7 +184,6 @@ impl<'a> MaterialPoint<'a> {
         let k0 = (sigma22_mpa.abs() > K0_FLOOR * peak).then(|| sigma11_mpa / sigma22_mpa);
         let d_strain = strain.sub(&self.point.strain);
         let work = self.point.work + 0.5 * self.point.stress.add(&h.stress).ddot(&d_strain);
-        let (dissipated, hardening_energy) = self.states.dissipation(self.material, strain);
         HistoryPoint {
             stage,
             ubar,
@@ -197,8 +196,9 @@ impl<'a> MaterialPoint<'a> {
             void_ratio: (1.0 + self.geometry.initial_void_ratio) * jacobian - 1.0,
             g_v: strain.trace(),
             elastic_energy: h.energy,
-            hardening_energy,
-            dissipated: self.point.dissipated + dissipated,
+            // Filled in by `commit`, for the steps that are kept only.
+            hardening_energy: 0.0,
+            dissipated: self.point.dissipated,
             work,
         }
     }
@@ -216,7 +216,12 @@ impl<'a> MaterialPoint<'a> {
         self.states.step(self.material, g)
     }
 
-    pub(crate) fn commit(&mut self, point: HistoryPoint, history: &mut History) {
+    pub(crate) fn commit(&mut self, mut point: HistoryPoint, history: &mut History) {
+        // The energies of the step's internal variables, from the pending trial states: done
+        // here, once per kept step, not for every trial of a stop's root search.
+        let (dissipated, hardening) = self.states.dissipation(self.material, &point.strain);
+        point.dissipated = self.point.dissipated + dissipated;
+        point.hardening_energy = hardening;
         self.states.commit();
         self.peak_sigma22 = self.peak_sigma22.max(point.sigma22_mpa.abs());
         self.point = point;
