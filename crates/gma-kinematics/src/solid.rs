@@ -215,6 +215,82 @@ impl Sym3 {
     pub fn is_finite(&self) -> bool {
         self.components().iter().all(|v| v.is_finite())
     }
+
+    /// The eigenvalues and the orthonormal eigenvectors (the columns of the matrix) by cyclic
+    /// Jacobi rotations. A diagonal tensor takes no rotation: its eigenvalues are its diagonal
+    /// bit for bit.
+    pub fn eigen(&self) -> ([f64; 3], Mat3) {
+        let mut a = self.matrix();
+        let mut v = Mat3::IDENTITY.a;
+        for _sweep in 0..32 {
+            let off = a[0][1].abs() + a[0][2].abs() + a[1][2].abs();
+            let scale = a[0][0].abs() + a[1][1].abs() + a[2][2].abs();
+            if off == 0.0 || off <= 1e-17 * scale {
+                break;
+            }
+            for (p, q) in [(0, 1), (0, 2), (1, 2)] {
+                if a[p][q] == 0.0 {
+                    continue;
+                }
+                // The rotation that zeroes a[p][q] (Golub & Van Loan, Alg. 8.4.1).
+                let tau = (a[q][q] - a[p][p]) / (2.0 * a[p][q]);
+                let t = tau.signum() / (tau.abs() + (1.0 + tau * tau).sqrt());
+                let c = 1.0 / (1.0 + t * t).sqrt();
+                let s = t * c;
+                for row in &mut a {
+                    let (akp, akq) = (row[p], row[q]);
+                    row[p] = c * akp - s * akq;
+                    row[q] = s * akp + c * akq;
+                }
+                let (rp, rq) = (a[p], a[q]);
+                for k in 0..3 {
+                    a[p][k] = c * rp[k] - s * rq[k];
+                    a[q][k] = s * rp[k] + c * rq[k];
+                }
+                for row in &mut v {
+                    let (vp, vq) = (row[p], row[q]);
+                    row[p] = c * vp - s * vq;
+                    row[q] = s * vp + c * vq;
+                }
+            }
+        }
+        ([a[0][0], a[1][1], a[2][2]], Mat3 { a: v })
+    }
+
+    /// The right stretch `U = √(I + 2G)` of the strain (`F = U`: the deformation without
+    /// rotation), or `None` if `G` is not the strain of a deformation.
+    pub fn right_stretch(&self) -> Option<Sym3> {
+        let c = Sym3::new([
+            1.0 + 2.0 * self.xx,
+            1.0 + 2.0 * self.yy,
+            1.0 + 2.0 * self.zz,
+            2.0 * self.xy,
+            2.0 * self.xz,
+            2.0 * self.yz,
+        ]);
+        let (lambda, v) = c.eigen();
+        if !lambda.iter().all(|&l| l > 0.0 && l.is_finite()) {
+            return None;
+        }
+        let mut u = [[0.0; 3]; 3];
+        for (i, row) in u.iter_mut().enumerate() {
+            for (j, uij) in row.iter_mut().enumerate() {
+                *uij = (0..3).map(|k| v.a[i][k] * lambda[k].sqrt() * v.a[j][k]).sum();
+            }
+        }
+        Some(Sym3::from_matrix(&u))
+    }
+
+    /// The Cauchy stress `σ = J⁻¹ U S U` of the second Piola–Kirchhoff stress `s` (this
+    /// tensor) at strain `g`, for the deformation `F = U` without rotation (any rotation `R`
+    /// turns it into `R σ Rᵀ`, with the same invariants). `None` if `g` is not the strain of
+    /// a deformation.
+    pub fn cauchy(&self, g: &Sym3) -> Option<Sym3> {
+        let u = g.right_stretch()?;
+        let jacobian = g.stretch_determinant().sqrt();
+        let (um, sm) = (Mat3 { a: u.matrix() }, Mat3 { a: self.matrix() });
+        Some(Sym3::from_matrix(&um.mul(&sm).mul(&um).a).scale(1.0 / jacobian))
+    }
 }
 
 /// A unit grain-pair direction `n` on the sphere.

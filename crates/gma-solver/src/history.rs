@@ -1,7 +1,7 @@
 //! What a run records: one point per converged step, and per-direction snapshots on request.
 
 use gma_homogenizer::DirectionField;
-use gma_kinematics::Sym2;
+use gma_kinematics::{Sym2, UnitDirection};
 use gma_law::PairState;
 use serde::{Deserialize, Serialize};
 
@@ -77,33 +77,36 @@ impl HistoryPoint {
     }
 }
 
-/// Per-direction fields of one converged state.
+/// Per-direction fields of one converged state (`D` the direction type: the plane's by
+/// default, [`gma_kinematics::UnitVector`] in space).
 #[derive(Debug, Clone, PartialEq)]
-pub struct Snapshot {
+pub struct Snapshot<D = UnitDirection> {
     /// The stage it was taken in.
     pub stage: usize,
-    /// The vertical strain it was taken at.
+    /// The strain it was taken at: the vertical strain `G = −G22` in the plane, the axial
+    /// strain `−G11` in space (compression positive).
     pub g: f64,
     /// One entry per computed node of the grid.
-    pub fields: Vec<DirectionField<PairState>>,
+    pub fields: Vec<DirectionField<PairState, D>>,
 }
 
-/// The record of a run.
+/// The record of a run (`P` the point type: [`HistoryPoint`] in the plane by default,
+/// [`crate::SolidHistoryPoint`] in space).
 #[derive(Debug, Clone, PartialEq)]
-pub struct History {
+pub struct History<P = HistoryPoint, D = UnitDirection> {
     /// The initial point followed by one point per converged step.
-    pub points: Vec<HistoryPoint>,
+    pub points: Vec<P>,
     /// For each stage, the index into `points` of its last point.
     pub stage_ends: Vec<usize>,
     /// Snapshots in the order they were taken.
-    pub snapshots: Vec<Snapshot>,
+    pub snapshots: Vec<Snapshot<D>>,
     /// For each stage, the converged state of every computed direction at its end.
     pub stage_states: Vec<Vec<PairState>>,
 }
 
-impl History {
+impl<P, D> History<P, D> {
     /// A history that starts at `point`, with no stage run yet.
-    pub fn starting_at(point: HistoryPoint) -> Self {
+    pub fn starting_at(point: P) -> Self {
         Self {
             points: vec![point],
             stage_ends: Vec::new(),
@@ -117,7 +120,7 @@ impl History {
     /// # Panics
     /// If `k` is not a stage of the run.
     #[track_caller]
-    pub fn stage(&self, k: usize) -> &[HistoryPoint] {
+    pub fn stage(&self, k: usize) -> &[P] {
         let start = if k == 0 { 0 } else { self.stage_ends[k - 1] };
         &self.points[start..=self.stage_ends[k]]
     }
@@ -127,10 +130,12 @@ impl History {
     /// # Panics
     /// If `k` is not a stage of the run.
     #[track_caller]
-    pub fn stage_end(&self, k: usize) -> &HistoryPoint {
+    pub fn stage_end(&self, k: usize) -> &P {
         &self.points[self.stage_ends[k]]
     }
+}
 
+impl History {
     /// `∮ S22 dG22` over stages `from..=to` by the trapezoid rule (J/m²): the work of the
     /// vertical stress, positive for a dissipating load–unload cycle.
     pub fn vertical_work(&self, from: usize, to: usize) -> f64 {

@@ -33,24 +33,30 @@
 #![deny(missing_docs)]
 
 mod brent;
+mod control;
 mod geometry;
 mod history;
 mod mixed;
 mod point;
 mod program;
+mod solid;
 
+pub use control::{
+    Condition, MAX_STAGE_TRAVEL, MAX_STRAIN_COMPONENT, Measure, Stall, Target, stage_travel,
+};
 pub use geometry::{Geometry, PAPER_RADIUS, PAPER_SIDE, VOID_RATIO_A, initial_void_ratio};
 pub use gma_homogenizer::Tangent3;
 pub use history::{History, HistoryPoint, Snapshot};
-pub use mixed::{
-    Control, MAX_STAGE_TRAVEL, MAX_STRAIN_COMPONENT, MixedError, MixedPoint, MixedStage, PathStage,
-    Stall,
-};
+pub use mixed::{Control, MixedError, MixedPoint, MixedStage, PathStage};
 pub use point::{
     DEFAULT_MAX_CUTS, MAX_STAGE_STEPS, MAX_VERTICAL_STRAIN, MIN_MAX_STEP, MIN_VERTICAL_STRAIN,
     MaterialPoint,
 };
 pub use program::{Program, Stage, StageKind, Stop};
+pub use solid::{
+    COMPONENTS, Quantity, SolidError, SolidField, SolidHistoryPoint, SolidPoint, SolidStage,
+    SolidStop,
+};
 
 use gma_homogenizer::MaterialError;
 use gma_kinematics::KinematicsError;

@@ -45,18 +45,14 @@
 //! against faer.
 
 use gma_homogenizer::{Homogenized, Material, MaterialError, Reduction, Tangent3};
-use gma_kinematics::{KinematicsError, Sym2, solve_small};
+use gma_kinematics::Sym2;
 use gma_law::PairState;
 
+use crate::control::{
+    self, Attempt, Condition, Driven, MAX_STRAIN_COMPONENT, Path, PathFailure, Stall,
+};
 use crate::point::MIN_MAX_STEP;
 use crate::{Geometry, History, HistoryPoint, MaterialPoint, SolverError, Stage, StageQuantity};
-
-/// Stress residuals of a mixed step are iterated down to this fraction of the stress scale.
-const NEWTON_TOL: f64 = 1e-10;
-/// Newton iterations per step before the step is cut.
-const MAX_NEWTON: usize = 40;
-/// Backtracking halvings of one Newton step.
-const MAX_BACKTRACK: usize = 30;
 
 /// How one component pair is controlled over a [`PathStage`]: its value at the end of the
 /// stage (the path is linear from the stage's starting value).
@@ -143,100 +139,12 @@ pub enum MixedError {
     },
 }
 
-/// Why a mixed stage stalled ([`MixedError::Stalled`]).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum Stall {
-    /// A converged step's progress fell below the floor.
-    ShortStep {
-        /// The path parameter the step reached.
-        t_to: f64,
-        /// Its increment of `t` over the stage's nominal step.
-        t_progress: f64,
-        /// Its largest strain increment over `max_step`.
-        strain_progress: f64,
-        /// The floor `0.5^max_cuts` both fell below.
-        floor: f64,
-    },
-    /// The strain travelled further than [`MAX_STAGE_TRAVEL`].
-    Travel {
-        /// The stage's strain travel so far (the sum over its steps of the largest
-        /// component increment).
-        travel: f64,
-    },
-}
-
-impl std::fmt::Display for Stall {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match *self {
-            Stall::ShortStep { t_to, t_progress, strain_progress, floor } => write!(
-                f,
-                "the step to t = {t_to} moved t by {t_progress:.3e} of the nominal step and \
-                 the strain by {strain_progress:.3e} of max_step, both below \
-                 0.5^max_cuts = {floor:e}"
-            ),
-            Stall::Travel { travel } => write!(
-                f,
-                "the strain travelled {travel:.4} in total, more than the {MAX_STAGE_TRAVEL} \
-                 that three monotone components within |G| <= {MAX_STRAIN_COMPONENT} need"
-            ),
-        }
-    }
-}
-
-/// A failed attempt of one mixed step.
-enum Attempt {
-    Law(MaterialError),
-    Kinematics(KinematicsError),
-    Newton { reason: &'static str, residual: f64 },
-}
-
 /// A material point under general mixed strain/stress control.
 #[derive(Debug)]
 pub struct MixedPoint<'a> {
     /// The converged state, the oedometric stages and the bookkeeping are the material
     /// point's; this type adds the stages under mixed control.
     core: MaterialPoint<'a>,
-}
-
-fn get(s: &Sym2, k: usize) -> f64 {
-    match k {
-        0 => s.xx,
-        1 => s.yy,
-        _ => s.xy,
-    }
-}
-
-fn set(s: &mut Sym2, k: usize, v: f64) {
-    match k {
-        0 => s.xx = v,
-        1 => s.yy = v,
-        _ => s.xy = v,
-    }
-}
-
-/// The largest `|G_ij|` a mixed stage may reach: the extension at which a piston-driven
-/// unloading stops too ([`crate::MIN_VERTICAL_STRAIN`] is `G22 = 1`). With it every component
-/// spans at most 1.5, so a stage needs at most `1.5 / max_step` steps, and a stress that is
-/// never reached ends the stage instead of stretching the strain for ever.
-pub const MAX_STRAIN_COMPONENT: f64 = 1.0;
-
-/// The most strain a mixed stage may travel: the sum over its steps of the largest component
-/// increment. Three components that each move monotonically within
-/// `±`[`MAX_STRAIN_COMPONENT`] travel at most `3 · 2 · 1 = 6`; a stage that travels further
-/// is going back and forth without reaching its target and ends with
-/// [`MixedError::Stalled`].
-pub const MAX_STAGE_TRAVEL: f64 = 6.0 * MAX_STRAIN_COMPONENT;
-
-/// How many times the predictor may resize one step to the strain bound (it is linear in the
-/// step, so once is enough but for rounding); resizing is not a cut.
-const MAX_RESIZE: usize = 3;
-
-/// Whether `G` is the Green strain of a deformation (`C = I + 2G` positive definite) within
-/// the range a stage may reach (every `|G_ij| ≤` [`MAX_STRAIN_COMPONENT`]).
-fn admissible(g: &Sym2) -> bool {
-    let (c11, c22, c12) = (1.0 + 2.0 * g.xx, 1.0 + 2.0 * g.yy, 2.0 * g.xy);
-    let in_range = [g.xx, g.yy, g.xy].iter().all(|v| v.abs() <= MAX_STRAIN_COMPONENT);
-    g.is_finite() && in_range && c11 > 0.0 && c11 * c22 - c12 * c12 > 0.0
 }
 
 impl<'a> MixedPoint<'a> {
@@ -413,253 +321,101 @@ impl<'a> MixedPoint<'a> {
         observer: &mut dyn FnMut(&HistoryPoint),
     ) -> Result<(), MixedError> {
         self.validate_path(k, stage)?;
-        let g0 = self.core.point.strain;
-        let s0 = self.core.point.stress;
-        let unknown: Vec<usize> =
-            (0..3).filter(|&i| matches!(stage.controls[i], Control::Stress(_))).collect();
-        let known: Vec<usize> =
-            (0..3).filter(|&i| matches!(stage.controls[i], Control::Strain(_))).collect();
-        let target = |i: usize| match stage.controls[i] {
-            Control::Strain(v) | Control::Stress(v) => v,
-        };
+        let conditions: Vec<Condition> = stage
+            .controls
+            .iter()
+            .enumerate()
+            .map(|(i, c)| match *c {
+                Control::Strain(v) => Condition::strain(i, v),
+                Control::Stress(v) => Condition::stress(i, v),
+            })
+            .collect();
         let mut snapshots: Vec<f64> = stage.snapshots.clone();
         snapshots.sort_by(f64::total_cmp);
         snapshots.dedup();
-        let mut next_snapshot = 0;
-
-        // The nominal step from the strain-controlled components; a stage whose loaded
-        // components are all stress-controlled has the whole stage as its nominal step, and
-        // the predictor sizes its steps to the strain bound.
-        let largest = known.iter().map(|&i| (target(i) - get(&g0, i)).abs()).fold(0.0, f64::max);
-        let nominal = 1.0 / (largest / stage.max_step).ceil().max(1.0);
-        let mut dt = nominal;
-        let mut t = 0.0;
-        let mut tangent = self.tangent_at(&g0);
-        let modulus = (0..3).map(|i| tangent[i][i].abs()).fold(0.0, f64::max);
-        let stress_scale = unknown
-            .iter()
-            .map(|&i| target(i).abs().max(get(&s0, i).abs()))
-            .fold(modulus * stage.max_step, f64::max);
-        let tol = NEWTON_TOL * stress_scale;
-        // The progress floor (the step control of `MixedPoint`'s documentation): a converged
-        // step must move t by `floor · nominal` or a strain component by `floor · max_step`.
-        let floor = 0.5f64.powi(self.core.max_cuts.min(60) as i32);
-        let mut travel = 0.0;
-        let gap = |point: &HistoryPoint| {
-            unknown.iter().map(|&i| (get(&point.stress, i) - target(i)).abs()).fold(0.0, f64::max)
+        let path = Path {
+            conditions: &conditions,
+            max_step: stage.max_step,
+            snapshots: &snapshots,
+            stop: None,
         };
-
-        while t < 1.0 {
-            let mut cuts = 0;
-            let mut resized = 0;
-            loop {
-                let mut t_to = (t + dt).min(1.0);
-                if let Some(&s) = snapshots.get(next_snapshot) {
-                    t_to = t_to.min(s);
+        let g_from = self.core.point.g;
+        let mut driven = Plane { point: self, stage: k, history, observer };
+        control::run_path(&mut driven, &path).map_err(|failure| {
+            let step = self.core.steps + 1;
+            match failure {
+                PathFailure::Step { attempt, t_from, t_to, cuts } => match attempt {
+                    Attempt::Law(source, g) => MixedError::Solver(SolverError::StepFailed {
+                        stage: k,
+                        step,
+                        g_from,
+                        g_to: -g.yy,
+                        cuts,
+                        source,
+                    }),
+                    Attempt::Kinematics(source) => {
+                        MixedError::Solver(SolverError::Kinematics { stage: k, source })
+                    }
+                    Attempt::Newton { reason, residual } => MixedError::NotConverged {
+                        stage: k,
+                        step,
+                        t_from,
+                        t_to,
+                        cuts,
+                        reason,
+                        residual,
+                    },
+                },
+                PathFailure::Stalled { t_from, why, gap } => {
+                    MixedError::Stalled { stage: k, step, t_from, why, gap }
                 }
-                let at = |t: f64| -> (Sym2, [f64; 3]) {
-                    let mut g = self.core.point.strain;
-                    let mut s = [0.0; 3];
-                    for (i, control) in stage.controls.iter().enumerate() {
-                        let (a, b) = match *control {
-                            Control::Strain(v) => (get(&g0, i), v),
-                            Control::Stress(v) => (get(&s0, i), v),
-                        };
-                        // The end of the stage is its target exactly, not a rounded sum.
-                        let v = if t == 1.0 { b } else { a + t * (b - a) };
-                        match control {
-                            Control::Strain(_) => set(&mut g, i, v),
-                            Control::Stress(_) => s[i] = v,
-                        }
-                    }
-                    (g, s)
-                };
-                let (mut g_guess, s_target) = at(t_to);
-                // Predictor: the tangent of the last converged step, J_uu Δx = ΔS* − J_uk Δg.
-                let mut rhs = [0.0; 3];
-                let mut block = [[0.0; 3]; 3];
-                for (a, &i) in unknown.iter().enumerate() {
-                    rhs[a] = s_target[i] - get(&self.core.point.stress, i);
-                    for &j in &known {
-                        rhs[a] -=
-                            tangent[i][j] * (get(&g_guess, j) - get(&self.core.point.strain, j));
-                    }
-                    for (b, &j) in unknown.iter().enumerate() {
-                        block[a][b] = tangent[i][j];
-                    }
-                }
-                let predicted = if unknown.is_empty() {
-                    Some([0.0; 3])
-                } else {
-                    solve_small(unknown.len(), block, rhs)
-                };
-                if let Some(dx) = predicted {
-                    let largest = dx.iter().map(|v| v.abs()).fold(0.0, f64::max);
-                    if largest > stage.max_step && resized < MAX_RESIZE {
-                        // Shrink the step so that the predicted increment fits, then retry.
-                        dt = (t_to - t) * 0.9 * stage.max_step / largest;
-                        resized += 1;
-                        continue;
-                    }
-                    for (a, &i) in unknown.iter().enumerate() {
-                        set(&mut g_guess, i, get(&self.core.point.strain, i) + dx[a]);
-                    }
-                }
-                match self.solve_step(&unknown, g_guess, &s_target, tol, stage.max_step) {
-                    Ok((g, h, j)) => {
-                        let from = self.core.point.strain;
-                        let moved =
-                            (0..3).map(|i| (get(&g, i) - get(&from, i)).abs()).fold(0.0, f64::max);
-                        // A step cut short by the end of the stage or a snapshot is exempt:
-                        // there are finitely many of those.
-                        let at_mark = t_to == 1.0 || snapshots.get(next_snapshot) == Some(&t_to);
-                        let (t_progress, strain_progress) =
-                            ((t_to - t) / nominal, moved / stage.max_step);
-                        let why = if t_progress < floor && strain_progress < floor && !at_mark {
-                            Some(Stall::ShortStep { t_to, t_progress, strain_progress, floor })
-                        } else if travel + moved > MAX_STAGE_TRAVEL {
-                            Some(Stall::Travel { travel: travel + moved })
-                        } else {
-                            None
-                        };
-                        if let Some(why) = why {
-                            return Err(MixedError::Stalled {
-                                stage: k,
-                                step: self.core.steps + 1,
-                                t_from: t,
-                                why,
-                                gap: gap(&self.core.point),
-                            });
-                        }
-                        travel += moved;
-                        let p = self.general_point(k, &g, &h);
-                        self.core.commit(p, history);
-                        observer(&p);
-                        tangent = j;
-                        t = t_to;
-                        if snapshots.get(next_snapshot) == Some(&t) {
-                            self.core.snapshot(k, history);
-                            next_snapshot += 1;
-                        }
-                        dt = (2.0 * dt).min(nominal);
-                        break;
-                    }
-                    Err(_) if cuts < self.core.max_cuts => {
-                        dt = 0.5 * (t_to - t);
-                        cuts += 1;
-                    }
-                    Err(e) => {
-                        let step = self.core.steps + 1;
-                        return Err(match e {
-                            Attempt::Law(source) => MixedError::Solver(SolverError::StepFailed {
-                                stage: k,
-                                step,
-                                g_from: self.core.point.g,
-                                g_to: -g_guess.yy,
-                                cuts,
-                                source,
-                            }),
-                            Attempt::Kinematics(source) => {
-                                MixedError::Solver(SolverError::Kinematics { stage: k, source })
-                            }
-                            Attempt::Newton { reason, residual } => MixedError::NotConverged {
-                                stage: k,
-                                step,
-                                t_from: t,
-                                t_to,
-                                cuts,
-                                reason,
-                                residual,
-                            },
-                        });
-                    }
+                PathFailure::StopNotReached => {
+                    unreachable!("plane path stages have no stop")
                 }
             }
-        }
-        Ok(())
+        })
+    }
+}
+
+/// The plane point as the path control drives it, with the stage and the record it writes.
+struct Plane<'p, 'a> {
+    point: &'p mut MixedPoint<'a>,
+    stage: usize,
+    history: &'p mut History,
+    observer: &'p mut dyn FnMut(&HistoryPoint),
+}
+
+impl Driven for Plane<'_, '_> {
+    type T = Sym2;
+
+    fn strain(&self) -> Sym2 {
+        self.point.core.point.strain
     }
 
-    /// Newton on the stress residual of the `unknown` components from the guess `g`, with a
-    /// backtracking line search, admissibility of every iterate and the increment bound.
-    /// Leaves the trial states at the solution and returns it with its stress and tangent.
-    fn solve_step(
-        &mut self,
-        unknown: &[usize],
-        mut g: Sym2,
-        s_target: &[f64; 3],
-        tol: f64,
-        max_step: f64,
-    ) -> Result<(Sym2, Homogenized, Tangent3), Attempt> {
-        if !admissible(&g) {
-            return Err(Attempt::Kinematics(KinematicsError::NonPositiveJacobian {
-                det: (1.0 + 2.0 * g.xx) * (1.0 + 2.0 * g.yy) - 4.0 * g.xy * g.xy,
-            }));
-        }
-        let residual = |h: &Homogenized| -> ([f64; 3], f64) {
-            let mut r = [0.0; 3];
-            let mut norm = 0.0f64;
-            for (a, &i) in unknown.iter().enumerate() {
-                r[a] = get(&h.stress, i) - s_target[i];
-                norm = norm.max(r[a].abs());
-            }
-            (r, norm)
-        };
-        let mut h = self.core.trial_strain(&g).map_err(Attempt::Law)?;
-        let (mut r, mut norm) = residual(&h);
-        let mut iterations = 0;
-        while norm > tol {
-            if iterations == MAX_NEWTON {
-                return Err(Attempt::Newton { reason: "iteration limit", residual: norm });
-            }
-            iterations += 1;
-            let j = self.tangent_at(&g);
-            let mut block = [[0.0; 3]; 3];
-            for (a, &i) in unknown.iter().enumerate() {
-                for (b, &c) in unknown.iter().enumerate() {
-                    block[a][b] = j[i][c];
-                }
-            }
-            let Some(dx) = solve_small(unknown.len(), block, r.map(|v| -v)) else {
-                return Err(Attempt::Newton { reason: "singular tangent", residual: norm });
-            };
-            let mut lambda = 1.0;
-            let mut accepted = false;
-            for _ in 0..MAX_BACKTRACK {
-                let mut g_new = g;
-                for (a, &i) in unknown.iter().enumerate() {
-                    set(&mut g_new, i, get(&g, i) + lambda * dx[a]);
-                }
-                if admissible(&g_new) {
-                    if let Ok(h_new) = self.core.trial_strain(&g_new) {
-                        let (r_new, norm_new) = residual(&h_new);
-                        if norm_new < norm {
-                            (g, h, r, norm) = (g_new, h_new, r_new, norm_new);
-                            accepted = true;
-                            break;
-                        }
-                    }
-                }
-                lambda *= 0.5;
-            }
-            if !accepted {
-                // Leave the trial states consistent with the best iterate before failing.
-                let _ = self.core.trial_strain(&g);
-                return Err(Attempt::Newton {
-                    reason: "no descent along the Newton step",
-                    residual: norm,
-                });
-            }
-        }
-        for &i in unknown {
-            if (get(&g, i) - get(&self.core.point.strain, i)).abs() > max_step * (1.0 + 1e-9) {
-                return Err(Attempt::Newton {
-                    reason: "the solution moved a strain component by more than max_step",
-                    residual: norm,
-                });
-            }
-        }
-        let j = self.tangent_at(&g);
-        Ok((g, h, j))
+    fn stress(&self) -> Sym2 {
+        self.point.core.point.stress
+    }
+
+    fn trial(&mut self, g: &Sym2) -> Result<Homogenized, MaterialError> {
+        self.point.core.trial_strain(g)
+    }
+
+    fn tangent(&self, g: &Sym2) -> Tangent3 {
+        self.point.tangent_at(g)
+    }
+
+    fn max_cuts(&self) -> usize {
+        self.point.core.max_cuts
+    }
+
+    fn commit(&mut self, g: &Sym2, h: &Homogenized) {
+        let p = self.point.general_point(self.stage, g, h);
+        self.point.core.commit(p, self.history);
+        (self.observer)(&p);
+    }
+
+    fn snapshot(&mut self) {
+        self.point.core.snapshot(self.stage, self.history);
     }
 }
 
@@ -670,6 +426,7 @@ mod tests {
     use super::*;
     use crate::{Program, Stop};
     use gma_homogenizer::{Homogenizer, LawMaterial, OrientationGrid};
+    use gma_kinematics::solve_small;
     use gma_law::{EffectSet, Elastic, Full, GmaLaw, PairState, Specimen};
 
     type Linear = EffectSet<false, false, false, false, false>;
