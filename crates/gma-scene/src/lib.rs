@@ -29,6 +29,7 @@ mod read;
 mod run;
 mod scene;
 mod set;
+mod solid;
 
 pub use describe::{READABLE_DIGITS, readable, readable_to};
 pub use read::nearest;
@@ -38,6 +39,7 @@ pub use scene::{
     Scene, SolverSettings, Symmetry,
 };
 pub use set::{SET_SECTIONS, apply_sets};
+pub use solid::{SOLID_COLUMNS, SOLID_KINDS, SolidColumn, SolidRunOutput, run_solid};
 
 fn hint(suggestion: &Option<String>) -> String {
     match suggestion {
