@@ -4,6 +4,7 @@
 use clap::{Parser, Subcommand};
 
 mod accuracy;
+mod accuracy3d;
 mod calibration;
 mod paper;
 mod test;
@@ -22,6 +23,10 @@ enum Command {
     ReproducePaper(paper::Args),
     /// Measure what accuracy costs in time (N_theta and step) and write docs/accuracy.md.
     Accuracy(accuracy::Args),
+    /// Measure what the rule over the sphere costs and buys in 3D and write
+    /// docs/accuracy-3d.md.
+    #[command(name = "accuracy-3d")]
+    Accuracy3d(accuracy3d::Args),
     /// Calibrate the model on the five KFS oedometer tests and write docs/calibration.md.
     Calibration(calibration::Args),
     /// Run the whole test suite: cargo test, then the Python package in target/venv.
@@ -32,6 +37,7 @@ fn main() -> anyhow::Result<()> {
     match Cli::parse().command {
         Command::ReproducePaper(args) => paper::run(&args),
         Command::Accuracy(args) => accuracy::run_study(&args),
+        Command::Accuracy3d(args) => accuracy3d::run_study(&args),
         Command::Calibration(args) => calibration::run(&args),
         Command::Test(args) => test::run(&args),
     }
