@@ -162,7 +162,11 @@ pub fn run_study(args: &Args) -> anyhow::Result<()> {
     page.paragraph(format!(
         "Errors are relative to the finest Lebedev rule ({}); its own error, estimated by the \
          largest difference to the finest product rule ({}), is {:.1e}. Errors below that \
-         estimate are not resolved.",
+         estimate are not resolved. Before yield the integrand is smooth and the errors fall \
+         fast with the rule's degree; after yield each direction's response has kinks on the \
+         sphere where it starts to yield or to damage, and the errors fall slowly and \
+         unevenly, for both families alike. Times per step are single measurements on a \
+         machine shared with other builds: read them to within a factor of two.",
         leb.last().unwrap().rule,
         check.rule,
         estimate
