@@ -47,6 +47,25 @@ pub fn history_table(p: &[gma_solver::HistoryPoint]) -> Table {
         .numbers("energy_defect_J_per_m2", col(&|q| q.energy_defect()))
 }
 
+/// Writes the line figure `figures/STEM.{svg,png}` titled "NAME: TITLE" with axis labels
+/// `xl`, `yl` into `dir`, and records its files.
+pub fn line_figure(
+    dir: &Path,
+    files: &mut Vec<String>,
+    name: &str,
+    [stem, title, xl, yl]: [&str; 4],
+    series: Vec<Series>,
+) -> Result<()> {
+    let mut panel = LinePanel::new(format!("{name}: {title}"), Axis::linear(xl), Axis::linear(yl));
+    for s in series {
+        panel.push(s);
+    }
+    LineFigure::single(panel).write(dir.join("figures").join(stem))?;
+    files.push(format!("figures/{stem}.svg"));
+    files.push(format!("figures/{stem}.png"));
+    Ok(())
+}
+
 /// Writes every output of `run` into the (new) directory `dir`.
 pub fn write_all(dir: &Path, scene: &Scene, run: &RunOutput, elapsed: f64) -> Result<()> {
     std::fs::create_dir_all(dir)?;
@@ -95,21 +114,9 @@ pub fn write_all(dir: &Path, scene: &Scene, run: &RunOutput, elapsed: f64) -> Re
                 }
                 out
             };
-        let mut figure =
-            |stem: &str, title: &str, xl: &str, yl: &str, series: Vec<Series>| -> Result<()> {
-                let mut panel = LinePanel::new(
-                    format!("{}: {title}", scene.name),
-                    Axis::linear(xl),
-                    Axis::linear(yl),
-                );
-                for s in series {
-                    panel.push(s);
-                }
-                LineFigure::single(panel).write(dir.join("figures").join(stem))?;
-                files.push(format!("figures/{stem}.svg"));
-                files.push(format!("figures/{stem}.png"));
-                Ok(())
-            };
+        let mut figure = |stem: &str, title: &str, xl: &str, yl: &str, series: Vec<Series>| {
+            line_figure(dir, &mut files, &scene.name, [stem, title, xl, yl], series)
+        };
         figure(
             "sigma22_vs_G",
             "vertical stress",

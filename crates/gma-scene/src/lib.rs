@@ -39,7 +39,9 @@ pub use scene::{
     Scene, SolverSettings, Symmetry,
 };
 pub use set::{SET_SECTIONS, apply_sets};
-pub use solid::{SOLID_COLUMNS, SOLID_KINDS, SolidColumn, SolidRunOutput, run_solid};
+pub use solid::{
+    SOLID_COLUMNS, SOLID_KINDS, SolidColumn, SolidRunOutput, describe_solid_stage, run_solid,
+};
 
 fn hint(suggestion: &Option<String>) -> String {
     match suggestion {

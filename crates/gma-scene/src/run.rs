@@ -260,7 +260,7 @@ fn input_error(scene: &Scene, e: &MixedError) -> RunError {
 fn failing_stage(e: &MixedError) -> Option<usize> {
     match e {
         MixedError::Solver(s) => s.stage(),
-        MixedError::NotConverged { stage, .. } | MixedError::Stalled { stage, .. } => Some(*stage),
+        MixedError::Path(e) => Some(e.stage()),
     }
 }
 

@@ -353,3 +353,43 @@ pub fn run_solid(
         directions: material.grid().len(),
     })
 }
+
+/// A one-line description of a stage in space: its conditions (the shear strains held at zero
+/// of a coaxial stage left out) and its stop.
+pub fn describe_solid_stage(stage: &SolidStage) -> String {
+    let r = |v: f64| crate::readable_to(v, 6);
+    let coaxial = (3..6).all(|i| {
+        stage.conditions.iter().any(|c| {
+            c.measure == Measure::Strain(i) && matches!(c.target, Target::Value(v) if v == 0.0)
+        })
+    });
+    let mut parts = Vec::new();
+    for c in &stage.conditions {
+        let (name, scale, unit) = match c.measure {
+            Measure::Strain(i) if coaxial && i >= 3 => continue,
+            Measure::Strain(i) => (format!("G{}", SUFFIX[i]), 1.0, ""),
+            Measure::Stress(i) => (format!("S{}", SUFFIX[i]), 1.0, " Pa"),
+            Measure::Cauchy(k) if k == [0.0, 1.0, -1.0] => {
+                parts.push("sigma22 = sigma33".to_owned());
+                continue;
+            }
+            Measure::Cauchy(k) if k.iter().all(|&v| v == 1.0 / 3.0) => ("p".into(), -1e-3, " kPa"),
+            Measure::Cauchy(k) => match k.iter().position(|&v| v == 1.0) {
+                Some(i) if k.iter().filter(|&&v| v != 0.0).count() == 1 => {
+                    (format!("sigma{}", SUFFIX[i]), -1e-3, " kPa")
+                }
+                _ => (format!("{k:?} . sigma"), -1e-3, " kPa"),
+            },
+            Measure::Volume => ("volume".into(), 1.0, ""),
+        };
+        parts.push(match c.target {
+            Target::Value(v) => format!("{name} -> {}{unit}", r(scale * v)),
+            Target::Hold => format!("{name} held"),
+        });
+    }
+    let mut text = parts.join(", ");
+    if let Some(stop) = stage.until {
+        text.push_str(&format!(", until {} = {}", stop.quantity, r(stop.value)));
+    }
+    text
+}

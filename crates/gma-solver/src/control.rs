@@ -326,6 +326,106 @@ impl std::fmt::Display for Stall {
     }
 }
 
+/// How a path stage failed in the control itself, the same in the plane and in space.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum PathError {
+    /// The Newton iteration of a step did not converge, even after `max_cuts` halvings of the
+    /// step.
+    #[error(
+        "stage {stage}, step {step}: the stage's conditions did not converge (t {t_from} -> \
+         {t_to}, after {cuts} halvings of the step): {reason}, residual {residual:e} {unit}"
+    )]
+    NotConverged {
+        /// Index of the stage.
+        stage: usize,
+        /// The global step number (1-based).
+        step: usize,
+        /// The path parameter of the converged state.
+        t_from: f64,
+        /// The path parameter of the last attempt.
+        t_to: f64,
+        /// Halvings tried (the point's `max_cuts`).
+        cuts: usize,
+        /// Why the last attempt failed.
+        reason: &'static str,
+        /// The smallest residual of the last attempt (its largest weighted component).
+        residual: f64,
+        /// The stress unit of the residual (N/m in the plane, Pa in space).
+        unit: &'static str,
+    },
+    /// A stage stopped making progress: a converged step moved neither the path parameter
+    /// nor any strain component by `0.5^max_cuts` of its unit (the nominal step, `max_step`),
+    /// or the strain travelled further than any admissible path needs ([`stage_travel`]).
+    #[error(
+        "stage {stage}, step {step}: the stage stalled at t = {t_from} of 1 ({why}); its \
+         conditions are still {gap:e} {unit} from their targets (a target beyond what the \
+         material can reach?)"
+    )]
+    Stalled {
+        /// Index of the stage.
+        stage: usize,
+        /// The global step number (1-based) of the step that was refused.
+        step: usize,
+        /// The path parameter of the last converged state.
+        t_from: f64,
+        /// What stalled, with its numbers.
+        why: Stall,
+        /// The largest (weighted) distance of a condition at the last converged state from its
+        /// target at the end of the stage.
+        gap: f64,
+        /// The stress unit of the gap.
+        unit: &'static str,
+    },
+}
+
+impl PathError {
+    /// The stage the error is about.
+    pub fn stage(&self) -> usize {
+        match self {
+            PathError::NotConverged { stage, .. } | PathError::Stalled { stage, .. } => *stage,
+        }
+    }
+}
+
+/// A path failure sorted for a dimension's error type: the control's own errors, complete,
+/// and the rest with what the dimension needs to describe them.
+pub(crate) enum Failed<T> {
+    /// Complete.
+    Path(PathError),
+    /// A direction's update failed at the guess `g` after `cuts` halvings.
+    Law { source: MaterialError, g: T, t_from: f64, t_to: f64, cuts: usize },
+    /// A guess that is not a deformation.
+    Kinematics(KinematicsError),
+    /// The stage ended without meeting its stop.
+    StopNotReached,
+}
+
+impl<T> PathFailure<T> {
+    /// Sorts the failure of stage `stage` at global step `step`, residuals in `unit`.
+    pub(crate) fn sort(self, stage: usize, step: usize, unit: &'static str) -> Failed<T> {
+        match self {
+            PathFailure::Step { attempt, t_from, t_to, cuts } => match attempt {
+                Attempt::Law(source, g) => Failed::Law { source, g, t_from, t_to, cuts },
+                Attempt::Kinematics(source) => Failed::Kinematics(source),
+                Attempt::Newton { reason, residual } => Failed::Path(PathError::NotConverged {
+                    stage,
+                    step,
+                    t_from,
+                    t_to,
+                    cuts,
+                    reason,
+                    residual,
+                    unit,
+                }),
+            },
+            PathFailure::Stalled { t_from, why, gap } => {
+                Failed::Path(PathError::Stalled { stage, step, t_from, why, gap, unit })
+            }
+            PathFailure::StopNotReached => Failed::StopNotReached,
+        }
+    }
+}
+
 /// A failed attempt of one mixed step.
 pub(crate) enum Attempt<T> {
     /// A direction's update failed at the guess `g`.

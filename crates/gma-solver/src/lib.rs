@@ -42,7 +42,8 @@ mod program;
 mod solid;
 
 pub use control::{
-    Condition, MAX_STAGE_TRAVEL, MAX_STRAIN_COMPONENT, Measure, Stall, Target, stage_travel,
+    Condition, MAX_STAGE_TRAVEL, MAX_STRAIN_COMPONENT, Measure, PathError, Stall, Target,
+    stage_travel,
 };
 pub use geometry::{Geometry, PAPER_RADIUS, PAPER_SIDE, VOID_RATIO_A, initial_void_ratio};
 pub use gma_homogenizer::Tangent3;

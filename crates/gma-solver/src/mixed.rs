@@ -48,9 +48,7 @@ use gma_homogenizer::{Homogenized, Material, MaterialError, Reduction, Tangent3}
 use gma_kinematics::Sym2;
 use gma_law::PairState;
 
-use crate::control::{
-    self, Attempt, Condition, Driven, MAX_STRAIN_COMPONENT, Path, PathFailure, Stall,
-};
+use crate::control::{self, Condition, Driven, Failed, MAX_STRAIN_COMPONENT, Path, PathError};
 use crate::point::MIN_MAX_STEP;
 use crate::{Geometry, History, HistoryPoint, MaterialPoint, SolverError, Stage, StageQuantity};
 
@@ -92,51 +90,10 @@ pub enum MixedError {
     /// The errors shared with [`crate::MaterialPoint`].
     #[error(transparent)]
     Solver(#[from] SolverError),
-    /// The Newton iteration of a mixed step did not converge, even after `max_cuts` halvings
-    /// of the step.
-    #[error(
-        "stage {stage}, step {step}: the stress-controlled components did not converge \
-         (t {t_from} -> {t_to}, after {cuts} halvings of the step): {reason}, residual \
-         {residual:e} N/m"
-    )]
-    NotConverged {
-        /// Index of the stage.
-        stage: usize,
-        /// The global step number (1-based).
-        step: usize,
-        /// The path parameter of the converged state.
-        t_from: f64,
-        /// The path parameter of the last attempt.
-        t_to: f64,
-        /// Halvings tried (the point's `max_cuts`).
-        cuts: usize,
-        /// Why the last attempt failed.
-        reason: &'static str,
-        /// The smallest residual (largest component, N/m) of the last attempt.
-        residual: f64,
-    },
-    /// A mixed stage stopped making progress: a converged step moved neither the path
-    /// parameter nor any strain component by `0.5^max_cuts` of its unit (the nominal step,
-    /// `max_step`), or the strain travelled further than any admissible path needs
-    /// ([`MAX_STAGE_TRAVEL`]). See [`MixedPoint`] for the bound on a stage's steps.
-    #[error(
-        "stage {stage}, step {step}: the stage stalled at t = {t_from} of 1 ({why}); the \
-         stress-controlled components are still {gap:e} N/m from the stage's target \
-         (a target beyond what the material can reach?)"
-    )]
-    Stalled {
-        /// Index of the stage.
-        stage: usize,
-        /// The global step number (1-based) of the step that was refused.
-        step: usize,
-        /// The path parameter of the last converged state.
-        t_from: f64,
-        /// What stalled, with its numbers.
-        why: Stall,
-        /// The largest difference (N/m) between a stress-controlled component at the last
-        /// converged state and its target at the end of the stage.
-        gap: f64,
-    },
+    /// The control of a path stage failed: a step that did not converge, a stage that
+    /// stalled.
+    #[error(transparent)]
+    Path(#[from] PathError),
 }
 
 /// A material point under general mixed strain/stress control.
@@ -343,35 +300,22 @@ impl<'a> MixedPoint<'a> {
         let mut driven = Plane { point: self, stage: k, history, observer };
         control::run_path(&mut driven, &path).map_err(|failure| {
             let step = self.core.steps + 1;
-            match failure {
-                PathFailure::Step { attempt, t_from, t_to, cuts } => match attempt {
-                    Attempt::Law(source, g) => MixedError::Solver(SolverError::StepFailed {
+            match failure.sort(k, step, "N/m") {
+                Failed::Path(e) => MixedError::Path(e),
+                Failed::Law { source, g, cuts, .. } => {
+                    MixedError::Solver(SolverError::StepFailed {
                         stage: k,
                         step,
                         g_from,
                         g_to: -g.yy,
                         cuts,
                         source,
-                    }),
-                    Attempt::Kinematics(source) => {
-                        MixedError::Solver(SolverError::Kinematics { stage: k, source })
-                    }
-                    Attempt::Newton { reason, residual } => MixedError::NotConverged {
-                        stage: k,
-                        step,
-                        t_from,
-                        t_to,
-                        cuts,
-                        reason,
-                        residual,
-                    },
-                },
-                PathFailure::Stalled { t_from, why, gap } => {
-                    MixedError::Stalled { stage: k, step, t_from, why, gap }
+                    })
                 }
-                PathFailure::StopNotReached => {
-                    unreachable!("plane path stages have no stop")
+                Failed::Kinematics(source) => {
+                    MixedError::Solver(SolverError::Kinematics { stage: k, source })
                 }
+                Failed::StopNotReached => unreachable!("plane path stages have no stop"),
             }
         })
     }

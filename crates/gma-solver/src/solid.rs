@@ -20,8 +20,7 @@ use gma_law::PairState;
 use serde::{Deserialize, Serialize};
 
 use crate::control::{
-    self, Attempt, Condition, Driven, MAX_STRAIN_COMPONENT, Measure, Path, PathFailure, Stall,
-    Target,
+    self, Condition, Driven, Failed, MAX_STRAIN_COMPONENT, Measure, Path, PathError, Target,
 };
 use crate::point::{DEFAULT_MAX_CUTS, MIN_MAX_STEP};
 use crate::{History, Snapshot};
@@ -389,45 +388,9 @@ pub enum SolidError {
         /// The kinematic error.
         source: KinematicsError,
     },
-    /// The Newton iteration of a step did not converge after every halving.
-    #[error(
-        "stage {stage}, step {step}: the conditions did not converge (t {t_from} -> {t_to}, \
-         after {cuts} halvings of the step): {reason}, residual {residual:e} Pa"
-    )]
-    NotConverged {
-        /// Index of the stage.
-        stage: usize,
-        /// The global step number (1-based).
-        step: usize,
-        /// The path parameter of the converged state.
-        t_from: f64,
-        /// The path parameter of the last attempt.
-        t_to: f64,
-        /// Halvings tried.
-        cuts: usize,
-        /// Why the last attempt failed.
-        reason: &'static str,
-        /// The largest weighted residual of the last attempt (Pa).
-        residual: f64,
-    },
-    /// A stage stopped making progress.
-    #[error(
-        "stage {stage}, step {step}: the stage stalled at t = {t_from} of 1 ({why}); its \
-         conditions are still {gap:e} Pa from their targets (a target beyond what the \
-         material can reach?)"
-    )]
-    Stalled {
-        /// Index of the stage.
-        stage: usize,
-        /// The global step number (1-based).
-        step: usize,
-        /// The path parameter of the last converged state.
-        t_from: f64,
-        /// What stalled.
-        why: Stall,
-        /// The largest weighted distance of a condition from its target (Pa).
-        gap: f64,
-    },
+    /// The control of a stage failed: a step that did not converge, a stage that stalled.
+    #[error(transparent)]
+    Path(#[from] PathError),
     /// The stage reached its targets without meeting its stop.
     #[error(
         "stage {stage}: the stop {quantity} = {value} is not reached by the end of the stage \
@@ -740,26 +703,13 @@ impl<'a> SolidPoint<'a> {
         let mut driven = Space3 { point: self, stage: k, history, observer };
         let result = control::run_path(&mut driven, &path);
         let step = self.steps + 1;
-        result.map_err(|failure| match failure {
-            PathFailure::Step { attempt, t_from, t_to, cuts } => match attempt {
-                Attempt::Law(source, _) => {
-                    SolidError::StepFailed { stage: k, step, t_from, t_to, cuts, source }
-                }
-                Attempt::Kinematics(source) => SolidError::Kinematics { stage: k, source },
-                Attempt::Newton { reason, residual } => SolidError::NotConverged {
-                    stage: k,
-                    step,
-                    t_from,
-                    t_to,
-                    cuts,
-                    reason,
-                    residual,
-                },
-            },
-            PathFailure::Stalled { t_from, why, gap } => {
-                SolidError::Stalled { stage: k, step, t_from, why, gap }
+        result.map_err(|failure| match failure.sort(k, step, "Pa") {
+            Failed::Path(e) => SolidError::Path(e),
+            Failed::Law { source, t_from, t_to, cuts, .. } => {
+                SolidError::StepFailed { stage: k, step, t_from, t_to, cuts, source }
             }
-            PathFailure::StopNotReached => {
+            Failed::Kinematics(source) => SolidError::Kinematics { stage: k, source },
+            Failed::StopNotReached => {
                 let s = stage.until.expect("only a stage with a stop misses it");
                 SolidError::StopNotReached {
                     stage: k,

@@ -7,7 +7,7 @@ use gma_homogenizer::{Homogenizer, OrientationGrid, Reduction};
 use gma_law::{Full, GmaLaw, Specimen};
 use gma_solver::{
     Control, DEFAULT_MAX_CUTS, Geometry, History, MAX_STAGE_TRAVEL, MaterialPoint, MixedError,
-    MixedPoint, MixedStage, PathStage, Program, Stage, Stall, Stop,
+    MixedPoint, MixedStage, PathError, PathStage, Program, Stage, Stall, Stop,
 };
 
 fn rel(a: f64, b: f64) -> f64 {
@@ -143,12 +143,12 @@ fn an_unreachable_target_stalls_with_its_numbers_after_boundedly_many_steps() {
     let message = err.to_string();
     assert!(!message.contains(" 0e0 "), "{message}");
     match err {
-        MixedError::NotConverged { cuts, residual, .. } => {
+        MixedError::Path(PathError::NotConverged { cuts, residual, .. }) => {
             assert_eq!(cuts, DEFAULT_MAX_CUTS, "{message}");
             assert!(residual > 0.0 && residual.is_finite(), "{message}");
             assert!(message.contains(&format!("after {DEFAULT_MAX_CUTS} halvings")), "{message}");
         }
-        MixedError::Stalled { gap, why, .. } => {
+        MixedError::Path(PathError::Stalled { gap, why, .. }) => {
             assert!(gap > 0.0 && gap < 2.0 * s, "{message}");
             if let Stall::ShortStep { t_progress, strain_progress, floor: f, .. } = why {
                 assert!(t_progress < f && strain_progress < f && f == floor, "{message}");
