@@ -1,14 +1,18 @@
 //! The batch: `n` material points of one material, each with its committed and trial
 //! per-direction states, integrated together (rayon over points) with the consistent
-//! tangent, and committed or reverted together.
+//! tangent, and committed or reverted together; written once over the dimension
+//! ([`BatchGrid`]: the plane by default, or space).
 
-use gma_homogenizer::{Material, MaterialError, Parallelism, StepError, Tangent3};
+use gma_homogenizer::{
+    Material, MaterialError, OrientationGrid, Parallelism, StepError, Tensor, TensorOf,
+};
 use gma_kinematics::Sym2;
 use gma_law::{LawError, PairState};
 use gma_scene::Field;
 use rayon::prelude::*;
 
-use crate::{BatchError, BatchMaterial};
+use crate::dimension::{VoigtOf, VoigtTangentOf, tensor_to_voigt, voigt_to_tensor};
+use crate::{BatchError, BatchGrid, BatchMaterial};
 
 /// A strain `(ε11, ε22, γ12)` (engineering shear `γ12 = 2 G12`) or a stress `(S11, S22, S12)`
 /// (N/m), in Voigt order.
@@ -27,14 +31,12 @@ pub fn strain_to_voigt(g: &Sym2) -> Voigt {
     [g.xx, g.yy, 2.0 * g.xy]
 }
 
-fn stress_to_voigt(s: &Sym2) -> Voigt {
-    [s.xx, s.yy, s.xy]
-}
+/// A strain `(ε11, ε22, ε33, γ12, γ13, γ23)` (engineering shears `γij = 2 Gij`, the order of
+/// Abaqus and MFront) or a stress `(S11, S22, S33, S12, S13, S23)` (Pa), in Voigt order.
+pub type Voigt6 = [f64; 6];
 
-/// `dS/dG` (tensor G12) to `dS/dε` (engineering γ12): the shear column is halved.
-fn tangent_to_voigt(t: &Tangent3) -> VoigtTangent {
-    t.map(|row| [row[0], row[1], 0.5 * row[2]])
-}
+/// `K[i][j] = ∂S_i/∂ε_j` in the Voigt order of [`Voigt6`] (Pa).
+pub type VoigtTangent6 = [[f64; 6]; 6];
 
 /// One failed point: its index and the material's error (the direction, its angle, and the
 /// law's reason with the iteration count and residual).
@@ -50,12 +52,26 @@ impl PointFailure {
     /// The index of the computed direction that failed, if a direction did.
     pub fn direction(&self) -> Option<usize> {
         match &self.error {
-            StepError::Direction { index, .. } => Some(*index),
+            StepError::Direction { index, .. } | StepError::SphereDirection { index, .. } => {
+                Some(*index)
+            }
             _ => None,
         }
     }
 
-    /// The angle of that direction in degrees.
+    /// That direction as a unit vector of space (`(cos θ, sin θ, 0)` in the plane).
+    pub fn direction_vector(&self) -> Option<[f64; 3]> {
+        match &self.error {
+            StepError::Direction { theta_deg, .. } => {
+                let t = theta_deg.to_radians();
+                Some([t.cos(), t.sin(), 0.0])
+            }
+            StepError::SphereDirection { n, .. } => Some(*n),
+            _ => None,
+        }
+    }
+
+    /// The angle of that direction in degrees (in the plane).
     pub fn theta_deg(&self) -> Option<f64> {
         match &self.error {
             StepError::Direction { theta_deg, .. } => Some(*theta_deg),
@@ -66,10 +82,12 @@ impl PointFailure {
     /// The smallest non-dimensional KKT residual reached, if the law did not converge.
     pub fn residual(&self) -> Option<f64> {
         match &self.error {
-            StepError::Direction { source, .. } => match source.as_ref() {
-                LawError::KktNotConverged { residual, .. } => Some(*residual),
-                _ => None,
-            },
+            StepError::Direction { source, .. } | StepError::SphereDirection { source, .. } => {
+                match source.as_ref() {
+                    LawError::KktNotConverged { residual, .. } => Some(*residual),
+                    _ => None,
+                }
+            }
             _ => None,
         }
     }
@@ -83,93 +101,89 @@ impl std::fmt::Display for PointFailure {
 
 /// The trial side of one point, written by [`Batch::integrate`].
 #[derive(Debug, Clone)]
-struct Slot {
-    strain: Sym2,
-    stress: Sym2,
+struct Slot<G: BatchGrid> {
+    strain: TensorOf<G>,
+    stress: TensorOf<G>,
     energy: f64,
-    tangent: Tangent3,
+    tangent: VoigtTangentOf<G>,
     failure: Option<MaterialError>,
 }
 
-impl Slot {
-    const EMPTY: Self = Self {
-        strain: Sym2::ZERO,
-        stress: Sym2::ZERO,
-        energy: 0.0,
-        tangent: [[0.0; 3]; 3],
-        failure: None,
-    };
+impl<G: BatchGrid> Slot<G> {
+    fn empty() -> Self {
+        Self {
+            strain: TensorOf::<G>::default(),
+            stress: TensorOf::<G>::default(),
+            energy: 0.0,
+            tangent: <TensorOf<G> as Tensor>::ZERO_TANGENT,
+            failure: None,
+        }
+    }
 }
 
-/// `n` material points of one material. Every point has its own committed and trial
-/// per-direction states; [`Batch::integrate`] goes from the committed states to trial states
-/// at given strains, [`Batch::update`] commits them, [`Batch::revert`] discards them.
+/// `n` material points of one material, of the plane (the default) or of space
+/// (`Batch<SolidGrid>`). Every point has its own committed and trial per-direction states;
+/// [`Batch::integrate`] goes from the committed states to trial states at given strains,
+/// [`Batch::update`] commits them (and adds the energy each point's step dissipated),
+/// [`Batch::revert`] discards them.
 ///
 /// All buffers are allocated once, when the batch is made: an integration allocates nothing
 /// (unless a point fails, for its error). The sequential and the parallel integration give
 /// the same bits, since every point is computed by the same sequential code.
 #[derive(Debug, Clone)]
-pub struct Batch {
-    material: BatchMaterial,
+pub struct Batch<G: BatchGrid = OrientationGrid> {
+    material: BatchMaterial<G>,
     n: usize,
     m: usize,
     parallelism: Parallelism,
     committed: Vec<PairState>,
     trial: Vec<PairState>,
-    committed_strain: Vec<Sym2>,
-    committed_stress: Vec<Sym2>,
+    committed_strain: Vec<TensorOf<G>>,
+    committed_stress: Vec<TensorOf<G>>,
     committed_energy: Vec<f64>,
-    slots: Vec<Slot>,
+    committed_dissipated: Vec<f64>,
+    slots: Vec<Slot<G>>,
     pending: bool,
 }
 
-/// Whether `g` is the Green strain of a deformation, and if not why: `C = I + 2G` must be
-/// positive definite.
-fn deformation_error(g: &Sym2) -> Option<String> {
-    let (c11, c22, c12) = (1.0 + 2.0 * g.xx, 1.0 + 2.0 * g.yy, g.xy * 2.0);
-    if c11 <= 0.0 {
-        return Some(format!("1 + 2 ε11 = {c11:e} ≤ 0"));
-    }
-    if c22 <= 0.0 {
-        return Some(format!("1 + 2 ε22 = {c22:e} ≤ 0"));
-    }
-    let det = c11 * c22 - c12 * c12;
-    if det <= 0.0 {
-        return Some(format!("det(I + 2G) = (1 + 2 ε11)(1 + 2 ε22) − γ12² = {det:e} ≤ 0"));
-    }
-    None
-}
-
 /// Checks one Voigt strain: finite, and the strain of a deformation.
-pub(crate) fn check_strain(i: usize, e: &Voigt) -> Result<Sym2, BatchError> {
-    let show = || format!("({:e}, {:e}, {:e})", e[0], e[1], e[2]);
-    if !e.iter().all(|v| v.is_finite()) {
+pub(crate) fn check_strain<G: BatchGrid>(
+    i: usize,
+    e: &VoigtOf<G>,
+) -> Result<TensorOf<G>, BatchError> {
+    let show = || {
+        let parts: Vec<String> = e.as_ref().iter().map(|v| format!("{v:e}")).collect();
+        format!("({})", parts.join(", "))
+    };
+    if !e.as_ref().iter().all(|v| v.is_finite()) {
         return Err(BatchError::invalid(
             format!("strain[{i}]"),
             show(),
-            "finite numbers (ε11, ε22, γ12): NaN and infinity are not strains",
+            format!("finite numbers ({}): NaN and infinity are not strains", G::STRAIN_NAMES),
         ));
     }
-    let g = voigt_to_strain(e);
-    if let Some(why) = deformation_error(&g) {
+    let g = voigt_to_tensor::<G>(e);
+    if let Some(why) = G::deformation_error(&g) {
         return Err(BatchError::invalid(
             format!("strain[{i}]"),
             show(),
             format!(
-                "the Green–St-Venant strain of a deformation (ε11, ε22, γ12 = 2 G12), with \
-                 C = I + 2G positive definite; here {why}"
+                "the Green–St-Venant strain of a deformation ({}, {}), with C = I + 2G \
+                 positive definite; here {why}",
+                G::STRAIN_NAMES,
+                G::SHEAR_NOTE
             ),
         ));
     }
     Ok(g)
 }
 
-impl Batch {
+impl<G: BatchGrid> Batch<G> {
     /// `n_points` virgin points of `material`, integrated in parallel over points.
     ///
     /// # Errors
     /// [`BatchError::Invalid`] for `n_points = 0`.
-    pub fn new(material: BatchMaterial, n_points: usize) -> Result<Self, BatchError> {
+    pub fn new(material: BatchMaterial<G>, n_points: usize) -> Result<Self, BatchError> {
         if n_points == 0 {
             return Err(BatchError::invalid("n_points", 0, "at least one point"));
         }
@@ -189,10 +203,11 @@ impl Batch {
             parallelism: Parallelism::Rayon,
             committed: vec![PairState::VIRGIN; total],
             trial: vec![PairState::VIRGIN; total],
-            committed_strain: vec![Sym2::ZERO; n_points],
-            committed_stress: vec![Sym2::ZERO; n_points],
+            committed_strain: vec![TensorOf::<G>::default(); n_points],
+            committed_stress: vec![TensorOf::<G>::default(); n_points],
             committed_energy: vec![0.0; n_points],
-            slots: vec![Slot::EMPTY; n_points],
+            committed_dissipated: vec![0.0; n_points],
+            slots: vec![Slot::empty(); n_points],
             pending: false,
         })
     }
@@ -215,7 +230,7 @@ impl Batch {
     }
 
     /// The material.
-    pub fn material(&self) -> &BatchMaterial {
+    pub fn material(&self) -> &BatchMaterial<G> {
         &self.material
     }
 
@@ -256,9 +271,9 @@ impl Batch {
     #[track_caller]
     pub fn integrate(
         &mut self,
-        strain: &[Voigt],
-        stress: &mut [Voigt],
-        tangent: Option<&mut [VoigtTangent]>,
+        strain: &[VoigtOf<G>],
+        stress: &mut [VoigtOf<G>],
+        tangent: Option<&mut [VoigtTangentOf<G>]>,
     ) -> Result<(), BatchError> {
         assert_eq!(strain.len(), self.n, "one strain per point");
         assert_eq!(stress.len(), self.n, "one stress per point");
@@ -267,14 +282,14 @@ impl Batch {
         }
         self.pending = false;
         for (i, (e, slot)) in strain.iter().zip(&mut self.slots).enumerate() {
-            slot.strain = check_strain(i, e)?;
+            slot.strain = check_strain::<G>(i, e)?;
         }
         let with_tangent = tangent.is_some();
         let m = self.m;
         let parallel_points = self.parallelism == Parallelism::Rayon && self.n > 1;
         // Directions in parallel only where that pays: a large grid and fewer points than
         // threads to share out. Both variants compute the same bits.
-        let material: &dyn Material = match self.material.wide() {
+        let material: &dyn Material<G> = match self.material.wide() {
             Some(w)
                 if self.parallelism == Parallelism::Rayon
                     && self.n < rayon::current_num_threads() =>
@@ -283,8 +298,10 @@ impl Batch {
             }
             _ => self.material.material().as_ref(),
         };
-        let point = |committed: &[PairState], trial: &mut [PairState], slot: &mut Slot| {
-            match material.step(&slot.strain, committed, trial) {
+        let point =
+            |committed: &[PairState], trial: &mut [PairState], slot: &mut Slot<G>| match material
+                .step(&slot.strain, committed, trial)
+            {
                 Ok(h) => {
                     slot.stress = h.stress;
                     slot.energy = h.energy;
@@ -294,8 +311,7 @@ impl Batch {
                     slot.failure = None;
                 }
                 Err(e) => slot.failure = Some(e),
-            }
-        };
+            };
         let (committed, trial, slots) = (&self.committed, &mut self.trial, &mut self.slots);
         if parallel_points {
             committed
@@ -320,11 +336,11 @@ impl Batch {
             return Err(BatchError::Integration { failures, n_points: self.n });
         }
         for (out, s) in stress.iter_mut().zip(&self.slots) {
-            *out = stress_to_voigt(&s.stress);
+            *out = s.stress.components();
         }
         if let Some(t) = tangent {
             for (out, s) in t.iter_mut().zip(&self.slots) {
-                *out = tangent_to_voigt(&s.tangent);
+                *out = G::tangent_to_voigt(&s.tangent);
             }
         }
         self.pending = true;
@@ -338,6 +354,31 @@ impl Batch {
     pub fn update(&mut self) -> Result<(), BatchError> {
         if !self.pending {
             return Err(BatchError::NothingPending);
+        }
+        // The energy each point's step dissipated, from its committed and trial states, added
+        // once per committed step (the same sequential code per point either way).
+        let material = self.material.material().as_ref();
+        let m = self.m;
+        let add = |c: &[PairState], t: &[PairState], s: &Slot<G>, d: &mut f64| {
+            *d += material.dissipation(&s.strain, c, t).0;
+        };
+        let (committed, trial, slots) = (&self.committed, &self.trial, &self.slots);
+        if self.parallelism == Parallelism::Rayon && self.n > 1 {
+            committed
+                .par_chunks(m)
+                .zip(trial.par_chunks(m))
+                .zip(slots.par_iter())
+                .zip(self.committed_dissipated.par_iter_mut())
+                .for_each(|(((c, t), s), d)| add(c, t, s, d));
+        } else {
+            for (((c, t), s), d) in committed
+                .chunks(m)
+                .zip(trial.chunks(m))
+                .zip(slots.iter())
+                .zip(self.committed_dissipated.iter_mut())
+            {
+                add(c, t, s, d);
+            }
         }
         std::mem::swap(&mut self.committed, &mut self.trial);
         for (i, s) in self.slots.iter().enumerate() {
@@ -370,18 +411,27 @@ impl Batch {
     }
 
     /// The committed strains (Voigt) of every point.
-    pub fn strains(&self) -> impl ExactSizeIterator<Item = Voigt> + '_ {
-        self.committed_strain.iter().map(strain_to_voigt)
+    pub fn strains(&self) -> impl ExactSizeIterator<Item = VoigtOf<G>> + '_ {
+        self.committed_strain.iter().map(tensor_to_voigt::<G>)
     }
 
-    /// The committed stresses (Voigt, N/m) of every point.
-    pub fn stresses(&self) -> impl ExactSizeIterator<Item = Voigt> + '_ {
-        self.committed_stress.iter().map(stress_to_voigt)
+    /// The committed stresses (Voigt; N/m in the plane, Pa in space) of every point.
+    pub fn stresses(&self) -> impl ExactSizeIterator<Item = VoigtOf<G>> + '_ {
+        self.committed_stress.iter().map(Tensor::components)
     }
 
-    /// The stored elastic energy density `Σ w U` (J/m²) of every point's committed state.
+    /// The stored elastic energy density `Σ w U` (J/m² in the plane, J/m³ in space) of every
+    /// point's committed state.
     pub fn energy(&self) -> &[f64] {
         &self.committed_energy
+    }
+
+    /// The energy density every point has dissipated so far (J/m² in the plane, J/m³ in
+    /// space): the sum over its committed steps of [`Material::dissipation`] (`docs/model.md`
+    /// §3, "Dissipation per step"), added by [`Batch::update`] and never by a trial. Each
+    /// term is ≥ 0, so it never decreases.
+    pub fn dissipated(&self) -> &[f64] {
+        &self.committed_dissipated
     }
 
     /// A per-direction field of every point's committed state into `out` (`n ×
@@ -434,24 +484,43 @@ impl Batch {
     }
 
     /// The committed strains, stresses, energies and states, for the checkpoint.
-    pub(crate) fn committed_parts(&self) -> (&[Sym2], &[Sym2], &[f64], &[PairState]) {
-        (&self.committed_strain, &self.committed_stress, &self.committed_energy, &self.committed)
+    pub(crate) fn committed_parts(&self) -> Committed<'_, G> {
+        Committed {
+            strain: &self.committed_strain,
+            stress: &self.committed_stress,
+            energy: &self.committed_energy,
+            dissipated: &self.committed_dissipated,
+            states: &self.committed,
+        }
     }
 
     /// Replaces the committed side (already checked by the checkpoint reader); discards any
     /// pending trial.
-    pub(crate) fn set_committed(
-        &mut self,
-        strain: Vec<Sym2>,
-        stress: Vec<Sym2>,
-        energy: Vec<f64>,
-        states: Vec<PairState>,
-    ) {
-        debug_assert!(strain.len() == self.n && states.len() == self.n * self.m);
-        self.committed_strain = strain;
-        self.committed_stress = stress;
-        self.committed_energy = energy;
-        self.committed = states;
+    pub(crate) fn set_committed(&mut self, c: CommittedOwned<G>) {
+        debug_assert!(c.strain.len() == self.n && c.states.len() == self.n * self.m);
+        self.committed_strain = c.strain;
+        self.committed_stress = c.stress;
+        self.committed_energy = c.energy;
+        self.committed_dissipated = c.dissipated;
+        self.committed = c.states;
         self.pending = false;
     }
+}
+
+/// The committed side of a batch, borrowed (for the checkpoint writer).
+pub(crate) struct Committed<'a, G: BatchGrid> {
+    pub strain: &'a [TensorOf<G>],
+    pub stress: &'a [TensorOf<G>],
+    pub energy: &'a [f64],
+    pub dissipated: &'a [f64],
+    pub states: &'a [PairState],
+}
+
+/// The committed side of a batch, owned (from the checkpoint reader).
+pub(crate) struct CommittedOwned<G: BatchGrid> {
+    pub strain: Vec<TensorOf<G>>,
+    pub stress: Vec<TensorOf<G>>,
+    pub energy: Vec<f64>,
+    pub dissipated: Vec<f64>,
+    pub states: Vec<PairState>,
 }

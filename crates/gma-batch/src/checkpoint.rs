@@ -1,28 +1,39 @@
 //! A batch's committed state as bytes (checkpoint and restore, pickling): a JSON header with
-//! the material and the sizes, then the committed strains, stresses, energies and
-//! per-direction states as little-endian `f64`, so a restore is bit-exact.
+//! the dimension, the material and the sizes, then the committed strains, stresses, energies,
+//! dissipated energies and per-direction states as little-endian `f64`, so a restore is
+//! bit-exact. Written once over the dimension.
 //!
 //! Layout: `GMABATCH`, the format version (`u32` LE), the header length (`u64` LE), the
-//! header (JSON: `spec`, `n_points`, `n_directions`), then `3n` strain, `3n` stress and `n`
-//! energy values and `6 n m` state values (`tan_d_eta, one_minus_d_eta, kappa_tau,
-//! one_minus_d_tau, lambda_t, lambda_c` per direction). A pending trial is not saved.
+//! header (JSON: `dimension`, `spec`, `n_points`, `n_directions`), then `c n` strain and
+//! `c n` stress components (`c` = 3 in the plane, 6 in space, the crate's tensor order), `n`
+//! energy and `n` dissipated-energy values, and `6 n m` state values (`tan_d_eta,
+//! one_minus_d_eta, kappa_tau, one_minus_d_tau, lambda_t, lambda_c` per direction). A
+//! pending trial is not saved. Version 1 (2D, before the dissipated energy) is refused.
 
-use gma_kinematics::Sym2;
+use gma_homogenizer::{Tensor, TensorOf};
 use gma_law::PairState;
 use serde::{Deserialize, Serialize};
 
-use crate::batch::check_strain;
-use crate::{Batch, BatchError, BatchMaterial, BatchSpec, strain_to_voigt};
+use crate::batch::{CommittedOwned, check_strain};
+use crate::dimension::tensor_to_voigt;
+use crate::{Batch, BatchError, BatchGrid, BatchMaterial};
 
 const MAGIC: &[u8; 8] = b"GMABATCH";
-const VERSION: u32 = 1;
+const VERSION: u32 = 2;
 
 #[derive(Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-struct Header {
-    spec: BatchSpec,
+struct Header<S> {
+    dimension: usize,
+    spec: S,
     n_points: usize,
     n_directions: usize,
+}
+
+/// The header's dimension alone, read before its spec.
+#[derive(Deserialize)]
+struct DimensionOnly {
+    dimension: usize,
 }
 
 fn bad(expected: impl Into<String>) -> BatchError {
@@ -49,13 +60,17 @@ impl Reader<'_> {
         Ok(f64::from_le_bytes(b.try_into().map_err(|_| bad("8-byte values"))?))
     }
 
-    fn sym2(&mut self) -> Result<Sym2, BatchError> {
-        Ok(Sym2 { xx: self.f64()?, yy: self.f64()?, xy: self.f64()? })
+    fn tensor<T: Tensor>(&mut self) -> Result<T, BatchError> {
+        let mut c = T::default().components();
+        for v in c.as_mut() {
+            *v = self.f64()?;
+        }
+        Ok(T::from_components(c))
     }
 }
 
-fn push_sym2(out: &mut Vec<u8>, s: &Sym2) {
-    for v in [s.xx, s.yy, s.xy] {
+fn push_tensor<T: Tensor>(out: &mut Vec<u8>, s: &T) {
+    for v in s.components().as_ref() {
         out.extend_from_slice(&v.to_le_bytes());
     }
 }
@@ -81,32 +96,45 @@ fn check_state(point: usize, direction: usize, s: &PairState) -> Result<(), Batc
     }
 }
 
-impl Batch {
+/// The dimension (2 or 3) of the batch whose state `bytes` are, so that a front end knows
+/// which material to restore it with.
+///
+/// # Errors
+/// [`BatchError::Invalid`] for bytes that are not a batch state of this format version.
+pub fn state_dimension(bytes: &[u8]) -> Result<usize, BatchError> {
+    let (json, _) = split(bytes)?;
+    let d: DimensionOnly =
+        serde_json::from_slice(json).map_err(|e| bad(format!("a valid header ({e})")))?;
+    Ok(d.dimension)
+}
+
+impl<G: BatchGrid> Batch<G> {
     /// The committed state as bytes (see the module docs for the layout); a pending trial is
     /// not included.
     pub fn save(&self) -> Vec<u8> {
         let header = Header {
+            dimension: G::DIMENSION,
             spec: self.material().spec().clone(),
             n_points: self.len(),
             n_directions: self.n_directions(),
         };
         let json = serde_json::to_vec(&header).expect("plain numbers and flags serialise");
-        let (strain, stress, energy, states) = self.committed_parts();
-        let mut out = Vec::with_capacity(20 + json.len() + 8 * (7 * self.len() + 6 * states.len()));
+        let c = self.committed_parts();
+        let k = TensorOf::<G>::default().components().as_ref().len();
+        let mut out = Vec::with_capacity(
+            20 + json.len() + 8 * ((2 * k + 2) * self.len() + 6 * c.states.len()),
+        );
         out.extend_from_slice(MAGIC);
         out.extend_from_slice(&VERSION.to_le_bytes());
         out.extend_from_slice(&(json.len() as u64).to_le_bytes());
         out.extend_from_slice(&json);
-        for s in strain {
-            push_sym2(&mut out, s);
+        for s in c.strain.iter().chain(c.stress) {
+            push_tensor(&mut out, s);
         }
-        for s in stress {
-            push_sym2(&mut out, s);
-        }
-        for e in energy {
+        for e in c.energy.iter().chain(c.dissipated) {
             out.extend_from_slice(&e.to_le_bytes());
         }
-        for s in states {
+        for s in c.states {
             for v in [
                 s.tan_d_eta,
                 s.one_minus_d_eta,
@@ -121,15 +149,16 @@ impl Batch {
         out
     }
 
-    /// A batch from bytes written by [`Batch::save`], with its own material (parallel over
-    /// points).
+    /// A batch of this dimension from bytes written by [`Batch::save`], with its own material
+    /// (parallel over points); [`Batch::from_bytes`] in the plane.
     ///
     /// # Errors
-    /// [`BatchError::Invalid`] for bytes that are not a batch state, are truncated, or hold
-    /// values no run can produce (non-finite, negative plastic variables, …).
-    pub fn from_bytes(bytes: &[u8]) -> Result<Self, BatchError> {
-        let (header, body) = read_header(bytes)?;
-        let material = BatchMaterial::new(header.spec.clone())?;
+    /// [`BatchError::Invalid`] for bytes that are not a batch state of this dimension, are
+    /// truncated, or hold values no run can produce (non-finite, negative plastic variables,
+    /// a negative dissipated energy, …).
+    pub fn restore(bytes: &[u8]) -> Result<Self, BatchError> {
+        let (header, body) = read_header::<G>(bytes)?;
+        let material = BatchMaterial::<G>::from_spec(header.spec.clone())?;
         let mut batch = Batch::new(material, header.n_points)?;
         batch.read_body(&header, body)?;
         Ok(batch)
@@ -139,10 +168,10 @@ impl Batch {
     /// same material and size; any pending trial is discarded.
     ///
     /// # Errors
-    /// As [`Batch::from_bytes`], and [`BatchError::Invalid`] when the state is of another
+    /// As [`Batch::restore`], and [`BatchError::Invalid`] when the state is of another
     /// material or size. The batch is unchanged on error.
     pub fn load(&mut self, bytes: &[u8]) -> Result<(), BatchError> {
-        let (header, body) = read_header(bytes)?;
+        let (header, body) = read_header::<G>(bytes)?;
         if &header.spec != self.material().spec() {
             return Err(bad(format!(
                 "the state of a batch of this material ({:?}), not of {:?}",
@@ -160,15 +189,16 @@ impl Batch {
         self.read_body(&header, body)
     }
 
-    fn read_body(&mut self, header: &Header, body: &[u8]) -> Result<(), BatchError> {
+    fn read_body(&mut self, header: &Header<G::Spec>, body: &[u8]) -> Result<(), BatchError> {
         let (n, m) = (self.len(), self.n_directions());
         if header.n_directions != m {
             return Err(bad(format!(
-                "{m} directions per point for N_θ = {} (it holds {})",
-                header.spec.n_theta, header.n_directions
+                "{m} directions per point for this material's grid (it holds {})",
+                header.n_directions
             )));
         }
-        let expected = 8 * (7 * n + 6 * n * m);
+        let k = TensorOf::<G>::default().components().as_ref().len();
+        let expected = 8 * ((2 * k + 2) * n + 6 * n * m);
         if body.len() != expected {
             return Err(bad(format!(
                 "{expected} bytes of values after the header for {n} points of {m} directions \
@@ -179,14 +209,14 @@ impl Batch {
         let mut r = Reader { bytes: body };
         let mut strain = Vec::with_capacity(n);
         for i in 0..n {
-            let g = r.sym2()?;
-            check_strain(i, &strain_to_voigt(&g))?;
+            let g: TensorOf<G> = r.tensor()?;
+            check_strain::<G>(i, &tensor_to_voigt::<G>(&g))?;
             strain.push(g);
         }
         let mut stress = Vec::with_capacity(n);
         for i in 0..n {
-            let s = r.sym2()?;
-            if !s.is_finite() {
+            let s: TensorOf<G> = r.tensor()?;
+            if !s.finite() {
                 return Err(BatchError::invalid(
                     format!("stress[{i}]"),
                     format!("{s:?}"),
@@ -195,16 +225,23 @@ impl Batch {
             }
             stress.push(s);
         }
-        let mut energy = Vec::with_capacity(n);
-        for i in 0..n {
-            let e = r.f64()?;
-            if !(e.is_finite() && e >= 0.0) {
-                return Err(BatchError::invalid(format!("energy[{i}]"), e, "a finite energy ≥ 0"));
+        let mut energies = [Vec::with_capacity(n), Vec::with_capacity(n)];
+        for (name, values) in ["energy", "dissipated"].into_iter().zip(&mut energies) {
+            for i in 0..n {
+                let e = r.f64()?;
+                if !(e.is_finite() && e >= 0.0) {
+                    return Err(BatchError::invalid(
+                        format!("{name}[{i}]"),
+                        e,
+                        "a finite energy ≥ 0",
+                    ));
+                }
+                values.push(e);
             }
-            energy.push(e);
         }
+        let [energy, dissipated] = energies;
         let mut states = Vec::with_capacity(n * m);
-        for k in 0..n * m {
+        for j in 0..n * m {
             let s = PairState {
                 tan_d_eta: r.f64()?,
                 one_minus_d_eta: r.f64()?,
@@ -213,15 +250,26 @@ impl Batch {
                 lambda_t: r.f64()?,
                 lambda_c: r.f64()?,
             };
-            check_state(k / m, k % m, &s)?;
+            check_state(j / m, j % m, &s)?;
             states.push(s);
         }
-        self.set_committed(strain, stress, energy, states);
+        self.set_committed(CommittedOwned { strain, stress, energy, dissipated, states });
         Ok(())
     }
 }
 
-fn read_header(bytes: &[u8]) -> Result<(Header, &[u8]), BatchError> {
+impl Batch {
+    /// A plane batch from bytes written by [`Batch::save`] ([`Batch::restore`]).
+    ///
+    /// # Errors
+    /// As [`Batch::restore`].
+    pub fn from_bytes(bytes: &[u8]) -> Result<Self, BatchError> {
+        Self::restore(bytes)
+    }
+}
+
+/// The header's JSON and the body.
+fn split(bytes: &[u8]) -> Result<(&[u8], &[u8]), BatchError> {
     if bytes.len() < 20 || &bytes[..8] != MAGIC {
         return Err(bad("bytes written by Batch.save_state() (they start with GMABATCH)"));
     }
@@ -234,7 +282,19 @@ fn read_header(bytes: &[u8]) -> Result<(Header, &[u8]), BatchError> {
     if bytes.len() - 20 < len {
         return Err(bad("a complete header (the data is truncated)"));
     }
-    let header: Header = serde_json::from_slice(&bytes[20..20 + len])
-        .map_err(|e| bad(format!("a valid header ({e})")))?;
-    Ok((header, &bytes[20 + len..]))
+    Ok((&bytes[20..20 + len], &bytes[20 + len..]))
+}
+
+fn read_header<G: BatchGrid>(bytes: &[u8]) -> Result<(Header<G::Spec>, &[u8]), BatchError> {
+    let dimension = state_dimension(bytes)?;
+    if dimension != G::DIMENSION {
+        return Err(bad(format!(
+            "the state of a {}D batch (these bytes are of a {dimension}D batch)",
+            G::DIMENSION
+        )));
+    }
+    let (json, body) = split(bytes)?;
+    let header: Header<G::Spec> =
+        serde_json::from_slice(json).map_err(|e| bad(format!("a valid header ({e})")))?;
+    Ok((header, body))
 }

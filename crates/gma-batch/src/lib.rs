@@ -6,10 +6,13 @@
 //! says which points failed and why.
 //!
 //! - [`BatchSpec`] / [`BatchMaterial`]: one material (parameters, effects, `N_θ`, iteration
-//!   cap) built by [`gma_homogenizer::build`] on the antipodal grid, which allows shear.
+//!   cap) built by [`gma_homogenizer::build`] on the antipodal grid, which allows shear;
+//!   [`SolidSpec`] / `BatchMaterial<SolidGrid>` the same in space, on a grid of the sphere.
 //! - [`Batch`]: the committed and trial states of every point, [`Batch::integrate`],
-//!   [`Batch::update`], [`Batch::revert`], per-point energy and per-direction fields, and a
-//!   binary checkpoint ([`Batch::save`], [`Batch::load`]).
+//!   [`Batch::update`], [`Batch::revert`], per-point stored and dissipated energy
+//!   ([`Batch::dissipated`]) and per-direction fields, and a binary checkpoint
+//!   ([`Batch::save`], [`Batch::load`]). `Batch` is the plane's, `Batch<SolidGrid>` space's:
+//!   the code is written once over the dimension ([`BatchGrid`]).
 //! - [`load_scene`] and [`run_scene`]: a scene file or text with parameter overrides, run
 //!   through [`gma_scene::run`], as the columns of `gma run`'s `history.csv`
 //!   ([`HISTORY_COLUMNS`]).
@@ -18,20 +21,31 @@
 //! the engineering shear `γ12 = 2 G12` of the Green–St-Venant strain; stresses `(S11, S22,
 //! S12)` of the second Piola–Kirchhoff stress in N/m (the plane model's units); tangents
 //! `K[i][j] = ∂S_i/∂ε_j` in that order, so the shear column is half of
-//! [`gma_homogenizer::Tangent3`]'s `dS/dG12`.
+//! [`gma_homogenizer::Tangent3`]'s `dS/dG12`. In space the order is that of Abaqus and MFront,
+//! `(ε11, ε22, ε33, γ12, γ13, γ23)` with `γij = 2 Gij`, stresses `(S11, S22, S33, S12, S13,
+//! S23)` in Pa (`docs/model.md` §10), and the three shear columns are half of
+//! [`gma_homogenizer::Tangent6`]'s (whose columns count each shear in both slots, §10.5).
 #![deny(missing_docs)]
 
 mod batch;
 mod checkpoint;
+mod dimension;
 mod material;
 mod names;
 mod scene;
 
-pub use batch::{Batch, PointFailure, Voigt, VoigtTangent, strain_to_voigt, voigt_to_strain};
-pub use gma_homogenizer::Parallelism;
+pub use batch::{
+    Batch, PointFailure, Voigt, Voigt6, VoigtTangent, VoigtTangent6, strain_to_voigt,
+    voigt_to_strain,
+};
+pub use checkpoint::state_dimension;
+pub use dimension::{BatchGrid, VoigtOf, VoigtTangentOf, tensor_to_voigt, voigt_to_tensor};
+pub use gma_homogenizer::{OrientationGrid, Parallelism, SolidGrid};
 pub use gma_scene::Field;
 pub use gma_scene::nearest;
-pub use material::{BatchMaterial, BatchSpec, EFFECT_NAMES, effect_flags};
+pub use material::{
+    BatchMaterial, BatchSpec, EFFECT_NAMES, SolidSpec, effect_flags, named_material,
+};
 pub use scene::{HISTORY_COLUMNS, HistoryColumn, HistoryTable, SceneSource, load_scene, run_scene};
 
 /// What went wrong in a batch call. Every variant names what it is about; none leaves a

@@ -1,19 +1,19 @@
-//! The material of a batch: what it is made of ([`BatchSpec`], serialisable, built from names
-//! with "did you mean" errors) and the built, shareable material ([`BatchMaterial`]) on the
-//! antipodal grid.
+//! The material of a batch: what it is made of ([`BatchSpec`] in the plane, [`SolidSpec`] in
+//! space; serialisable, built from names with "did you mean" errors) and the built, shareable
+//! material ([`BatchMaterial`]) on the antipodal grid of the circle or on a grid of the sphere.
 
 use std::sync::Arc;
 
 use gma_homogenizer::{
-    DEFAULT_PARALLEL_THRESHOLD, Material, MaterialSpec, OrientationGrid, Parallelism, Reduction,
-    build,
+    DEFAULT_PARALLEL_THRESHOLD, Direction, Material, OrientationGrid, Parallelism, Reduction,
+    SolidGrid, build,
 };
 use gma_law::{EffectFlags, LawError, Param, Params, Specimen};
 use gma_scene::Scene;
 use serde::{Deserialize, Serialize};
 
-use crate::BatchError;
 use crate::names::hint;
+use crate::{BatchError, BatchGrid};
 
 /// The names of the effects, as in scene files' `[effects]` table.
 pub const EFFECT_NAMES: [&str; 5] =
@@ -77,58 +77,7 @@ impl BatchSpec {
         n_theta: usize,
         max_iterations: usize,
     ) -> Result<Self, BatchError> {
-        let presets: Vec<&str> = Specimen::ALL.iter().map(|s| s.name()).collect();
-        let names: Vec<&str> = Param::ALL.iter().map(|p| p.name()).collect();
-        let mut values = match preset {
-            Some(name) => Specimen::from_name(name)
-                .ok_or_else(|| {
-                    BatchError::invalid(
-                        "preset",
-                        format!("\"{name}\""),
-                        format!("one of {}{}", presets.join(", "), hint(name, &presets)),
-                    )
-                })?
-                .params(),
-            None => Params::table1(gma_law::TOYOURA_K_C),
-        };
-        let mut given = [false; Param::COUNT];
-        for &(name, value) in params {
-            let Some(p) = Param::from_name(name) else {
-                return Err(BatchError::invalid(
-                    "parameter",
-                    format!("\"{name}\""),
-                    format!("one of {}{}", names.join(", "), hint(name, &names)),
-                ));
-            };
-            p.set(&mut values, value);
-            given[Param::ALL.iter().position(|q| *q == p).unwrap_or(0)] = true;
-        }
-        if preset.is_none() {
-            if let Some(k) = given.iter().position(|g| !g) {
-                let p = Param::ALL[k];
-                return Err(BatchError::invalid(
-                    p.name(),
-                    "missing",
-                    format!(
-                        "a value in {} (without a preset every parameter is required), or a \
-                         preset: one of {}",
-                        p.unit(),
-                        presets.join(", ")
-                    ),
-                ));
-            }
-        }
-        let mut flags = EffectFlags::default();
-        for &(name, on) in effects {
-            let Some(i) = EFFECT_NAMES.iter().position(|e| *e == name) else {
-                return Err(BatchError::invalid(
-                    "effect",
-                    format!("\"{name}\""),
-                    format!("one of {}{}", EFFECT_NAMES.join(", "), hint(name, &EFFECT_NAMES)),
-                ));
-            };
-            *effect_slot(&mut flags, i) = on;
-        }
+        let (values, flags) = named_material(preset, params, effects)?;
         let spec = Self { params: values, effects: flags, n_theta, max_iterations };
         spec.validate()?;
         Ok(spec)
@@ -173,6 +122,71 @@ impl BatchSpec {
     }
 }
 
+/// The parameters and effects named by a front end: a preset (or none, when `params` gives
+/// every parameter), parameter values overriding it, effects overriding "all on".
+///
+/// # Errors
+/// As [`BatchSpec::from_names`], for the preset, parameter and effect names.
+pub fn named_material(
+    preset: Option<&str>,
+    params: &[(&str, f64)],
+    effects: &[(&str, bool)],
+) -> Result<(Params, EffectFlags), BatchError> {
+    let presets: Vec<&str> = Specimen::ALL.iter().map(|s| s.name()).collect();
+    let names: Vec<&str> = Param::ALL.iter().map(|p| p.name()).collect();
+    let mut values = match preset {
+        Some(name) => Specimen::from_name(name)
+            .ok_or_else(|| {
+                BatchError::invalid(
+                    "preset",
+                    format!("\"{name}\""),
+                    format!("one of {}{}", presets.join(", "), hint(name, &presets)),
+                )
+            })?
+            .params(),
+        None => Params::table1(gma_law::TOYOURA_K_C),
+    };
+    let mut given = [false; Param::COUNT];
+    for &(name, value) in params {
+        let Some(p) = Param::from_name(name) else {
+            return Err(BatchError::invalid(
+                "parameter",
+                format!("\"{name}\""),
+                format!("one of {}{}", names.join(", "), hint(name, &names)),
+            ));
+        };
+        p.set(&mut values, value);
+        given[Param::ALL.iter().position(|q| *q == p).unwrap_or(0)] = true;
+    }
+    if preset.is_none() {
+        if let Some(k) = given.iter().position(|g| !g) {
+            let p = Param::ALL[k];
+            return Err(BatchError::invalid(
+                p.name(),
+                "missing",
+                format!(
+                    "a value in {} (without a preset every parameter is required), or a \
+                     preset: one of {}",
+                    p.unit(),
+                    presets.join(", ")
+                ),
+            ));
+        }
+    }
+    let mut flags = EffectFlags::default();
+    for &(name, on) in effects {
+        let Some(i) = EFFECT_NAMES.iter().position(|e| *e == name) else {
+            return Err(BatchError::invalid(
+                "effect",
+                format!("\"{name}\""),
+                format!("one of {}{}", EFFECT_NAMES.join(", "), hint(name, &EFFECT_NAMES)),
+            ));
+        };
+        *effect_slot(&mut flags, i) = on;
+    }
+    Ok((values, flags))
+}
+
 fn law_error(e: LawError) -> BatchError {
     match e {
         LawError::InvalidParameter { name, value, expected } => {
@@ -182,35 +196,114 @@ fn law_error(e: LawError) -> BatchError {
     }
 }
 
+/// What a 3D batch's material is made of: the law, its effects, the grid of the sphere with
+/// the grain-pair density, and the iteration cap. Serialisable: it travels with checkpoints
+/// and pickles (a grid of given directions carries its nodes).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SolidSpec {
+    /// The law's parameters.
+    pub params: Params,
+    /// The effects that are on.
+    pub effects: EffectFlags,
+    /// The quadrature of the sphere and the grain-pair density ρ.
+    pub grid: SolidGrid,
+    /// The iteration cap of every KKT solve.
+    pub max_iterations: usize,
+}
+
+impl SolidSpec {
+    /// The spec of a material named by a front end ([`named_material`]) on `grid`.
+    ///
+    /// # Errors
+    /// As [`SolidSpec::validate`].
+    pub fn on(
+        (params, effects): (Params, EffectFlags),
+        grid: SolidGrid,
+        max_iterations: usize,
+    ) -> Result<Self, BatchError> {
+        let spec = Self { params, effects, grid, max_iterations };
+        spec.validate()?;
+        Ok(spec)
+    }
+
+    /// The material of a 3D scene: its parameters, effects, grid (a node file read relative
+    /// to the scene file) and iteration cap.
+    ///
+    /// # Errors
+    /// [`BatchError::Scene`] for a 2D scene or a grid that cannot be built (the message
+    /// names the key).
+    pub fn from_scene(scene: &Scene) -> Result<Self, BatchError> {
+        Ok(Self {
+            params: scene.params,
+            effects: scene.effects,
+            grid: scene.solid_grid()?,
+            max_iterations: scene.solver.max_iterations,
+        })
+    }
+
+    /// Checks the parameters and the iteration cap (the grid is checked when it is made).
+    ///
+    /// # Errors
+    /// [`BatchError::Invalid`] naming the first offending value.
+    pub fn validate(&self) -> Result<(), BatchError> {
+        if self.max_iterations == 0 {
+            return Err(BatchError::invalid("max_iterations", 0, "at least 1 iteration"));
+        }
+        self.params.validate().map_err(law_error)
+    }
+}
+
 /// A built material: the spec and the type-erased [`Material`] (sequential inside each
-/// point; a batch parallelises over points). Cloning shares the material.
+/// point; a batch parallelises over points), of the plane by default or of space
+/// (`BatchMaterial<SolidGrid>`). Cloning shares the material.
 #[derive(Debug, Clone)]
-pub struct BatchMaterial {
-    spec: BatchSpec,
-    material: Arc<dyn Material>,
+pub struct BatchMaterial<G: BatchGrid = OrientationGrid> {
+    spec: G::Spec,
+    material: Arc<dyn Material<G>>,
     /// The same material with its directions on rayon's pool, for grids large enough that
     /// this pays ([`DEFAULT_PARALLEL_THRESHOLD`] computed nodes) when a batch has fewer
     /// points than threads. Its results are the same bits.
-    wide: Option<Arc<dyn Material>>,
+    wide: Option<Arc<dyn Material<G>>>,
 }
 
 impl BatchMaterial {
-    /// Builds the material of `spec` through [`gma_homogenizer::build`].
+    /// Builds the plane material of `spec` through [`gma_homogenizer::build`].
     ///
     /// # Errors
     /// [`BatchError::Invalid`] as [`BatchSpec::validate`].
     pub fn new(spec: BatchSpec) -> Result<Self, BatchError> {
-        spec.validate()?;
-        let grid = spec.grid()?;
-        let wide_pays = grid.len() >= DEFAULT_PARALLEL_THRESHOLD;
-        let mut ms = MaterialSpec {
-            params: spec.params,
-            effects: spec.effects,
-            grid,
-            max_iterations: spec.max_iterations,
-            parallelism: Parallelism::Sequential,
-        };
-        let material: Arc<dyn Material> = Arc::from(build(&ms).map_err(law_error)?);
+        Self::from_spec(spec)
+    }
+
+    /// The angles θ (radians, in `[0, π)`) of the computed directions; each stands for θ and
+    /// θ + π.
+    pub fn directions(&self) -> Vec<f64> {
+        self.grid().nodes().iter().map(|n| n.direction.theta).collect()
+    }
+}
+
+impl BatchMaterial<SolidGrid> {
+    /// Builds the material in space of `spec` through [`gma_homogenizer::build`].
+    ///
+    /// # Errors
+    /// [`BatchError::Invalid`] as [`SolidSpec::validate`].
+    pub fn solid(spec: SolidSpec) -> Result<Self, BatchError> {
+        Self::from_spec(spec)
+    }
+}
+
+impl<G: BatchGrid> BatchMaterial<G> {
+    /// Builds the material of `spec` of either dimension through [`gma_homogenizer::build`]
+    /// ([`BatchMaterial::new`] in the plane, [`BatchMaterial::solid`] in space).
+    ///
+    /// # Errors
+    /// [`BatchError::Invalid`] as [`BatchSpec::validate`] / [`SolidSpec::validate`].
+    pub fn from_spec(spec: G::Spec) -> Result<Self, BatchError> {
+        let mut ms = G::material_spec(&spec)?;
+        let wide_pays = ms.grid.len() >= DEFAULT_PARALLEL_THRESHOLD;
+        ms.parallelism = Parallelism::Sequential;
+        let material: Arc<dyn Material<G>> = Arc::from(build(&ms).map_err(law_error)?);
         let wide = if wide_pays {
             ms.parallelism = Parallelism::Rayon;
             Some(Arc::from(build(&ms).map_err(law_error)?))
@@ -221,38 +314,39 @@ impl BatchMaterial {
     }
 
     /// What the material is made of.
-    pub fn spec(&self) -> &BatchSpec {
+    pub fn spec(&self) -> &G::Spec {
         &self.spec
     }
 
     /// The type-erased material (sequential over directions).
-    pub fn material(&self) -> &Arc<dyn Material> {
+    pub fn material(&self) -> &Arc<dyn Material<G>> {
         &self.material
     }
 
     /// The direction-parallel variant, if the grid is large enough for it to pay.
-    pub(crate) fn wide(&self) -> Option<&Arc<dyn Material>> {
+    pub(crate) fn wide(&self) -> Option<&Arc<dyn Material<G>>> {
         self.wide.as_ref()
     }
 
-    /// The orientation grid (antipodal: `N_θ/2` computed directions on `[0, π)`).
-    pub fn grid(&self) -> &OrientationGrid {
+    /// The orientation grid.
+    pub fn grid(&self) -> &G {
         self.material.grid()
     }
 
-    /// The number of computed directions per point, `N_θ/2`.
+    /// The number of computed directions per point.
     pub fn n_directions(&self) -> usize {
         self.grid().len()
     }
 
-    /// The angles θ (radians, in `[0, π)`) of the computed directions; each stands for θ and
-    /// θ + π.
-    pub fn directions(&self) -> Vec<f64> {
-        self.grid().nodes().iter().map(|n| n.direction.theta).collect()
+    /// The computed directions as unit vectors of space (`(cos θ, sin θ, 0)` in the plane);
+    /// each stands for itself and its opposite on an antipodal grid, for its orbit on an
+    /// octant-reduced one.
+    pub fn direction_vectors(&self) -> Vec<[f64; 3]> {
+        self.grid().nodes().iter().map(|n| n.direction.vector()).collect()
     }
 }
 
-impl PartialEq for BatchMaterial {
+impl<G: BatchGrid> PartialEq for BatchMaterial<G> {
     fn eq(&self, other: &Self) -> bool {
         self.spec == other.spec
     }

@@ -93,6 +93,14 @@ impl HistoryTable {
 /// (with the nearest parameter name).
 pub fn load_scene(source: SceneSource<'_>, overrides: &[(&str, f64)]) -> Result<Scene, BatchError> {
     let owned;
+    let dir = match source {
+        SceneSource::Path(p) => p.parent(),
+        SceneSource::Toml(_) => None,
+    };
+    let read = |text: &str| match dir {
+        Some(d) => Scene::from_toml_in(text, d),
+        None => Scene::from_toml(text),
+    };
     let text = match source {
         SceneSource::Toml(t) => t,
         SceneSource::Path(p) => {
@@ -105,7 +113,7 @@ pub fn load_scene(source: SceneSource<'_>, overrides: &[(&str, f64)]) -> Result<
         }
     };
     // The scene as written first: its own errors come before any about the overrides.
-    let scene = Scene::from_toml(text)?;
+    let scene = read(text)?;
     if overrides.is_empty() {
         return Ok(scene);
     }
@@ -128,7 +136,7 @@ pub fn load_scene(source: SceneSource<'_>, overrides: &[(&str, f64)]) -> Result<
         }
         material.insert(name.to_owned(), toml::Value::Float(value));
     }
-    Ok(Scene::from_toml(&table.to_string())?)
+    Ok(read(&table.to_string())?)
 }
 
 /// Runs a scene from the virgin state (through [`gma_scene::run`], the run path of `gma run`)

@@ -8,6 +8,9 @@ use gma_batch::{
 };
 use gma_law::{EffectFlags, Specimen};
 
+mod common;
+use common::{check_tangent, drive, integrate};
+
 fn toyoura(n_theta: usize) -> BatchMaterial {
     BatchMaterial::new(BatchSpec { n_theta, ..BatchSpec::preset(Specimen::Toyoura) }).unwrap()
 }
@@ -15,33 +18,6 @@ fn toyoura(n_theta: usize) -> BatchMaterial {
 /// An oedometric strain of vertical compression `g` (Voigt).
 fn oedo(g: f64) -> Voigt {
     [0.0, -g, 0.0]
-}
-
-/// Integrates and returns stress and tangent.
-fn integrate(
-    b: &mut Batch,
-    strain: &[Voigt],
-) -> Result<(Vec<Voigt>, Vec<VoigtTangent>), BatchError> {
-    let mut s = vec![[0.0; 3]; b.len()];
-    let mut k = vec![[[0.0; 3]; 3]; b.len()];
-    b.integrate(strain, &mut s, Some(&mut k))?;
-    Ok((s, k))
-}
-
-/// Drives every point along its own straight path from the committed strain to `end` in
-/// `steps` committed steps.
-fn drive(b: &mut Batch, end: &[Voigt], steps: usize) {
-    let start: Vec<Voigt> = b.strains().collect();
-    for k in 1..=steps {
-        let t = k as f64 / steps as f64;
-        let e: Vec<Voigt> = start
-            .iter()
-            .zip(end)
-            .map(|(a, z)| [0, 1, 2].map(|i| a[i] + t * (z[i] - a[i])))
-            .collect();
-        integrate(b, &e).unwrap();
-        b.update().unwrap();
-    }
 }
 
 /// A mix of paths: oedometric, biaxial, with shear, unloaded.
@@ -62,25 +38,7 @@ fn mixed_end(n: usize) -> Vec<Voigt> {
 #[test]
 fn reproduces_the_scene_runners_oedometric_history_to_round_off() {
     // The runner uses the quadrant grid, the batch the antipodal one: both are exact.
-    let text = r#"
-name = "oedo"
-[material]
-preset = "toyoura"
-[grid]
-n_theta = 64
-[[stage]]
-kind = "load"
-until = { sigma22_mpa = 22.5 }
-max_step = 2e-3
-[[stage]]
-kind = "unload"
-until = { s22 = 0.0 }
-max_step = 2e-3
-[[stage]]
-kind = "load"
-until = { strain = 0.08 }
-max_step = 2e-3
-"#;
+    let text = common::OEDO_SCENE;
     let scene = load_scene(SceneSource::Toml(text), &[]).unwrap();
     let run = gma_scene::run(&scene, &mut |_| {}).unwrap();
     assert_eq!(run.reduction, gma_homogenizer::Reduction::Quadrant);
@@ -229,31 +187,6 @@ fn state_at(material: &BatchMaterial, path: &[(Voigt, usize)]) -> Batch {
         drive(&mut b, &[*end], *steps);
     }
     b
-}
-
-/// The consistent tangent against central differences of the stress from the same
-/// committed state, column by column in Voigt order.
-fn check_tangent(name: &str, b: &mut Batch, e: Voigt) {
-    let (_, k) = integrate(b, &[e]).unwrap();
-    let k = k[0];
-    let scale = k.iter().flatten().fold(0.0_f64, |a, v| a.max(v.abs()));
-    for j in 0..3 {
-        let h = 1e-7;
-        let (mut ep, mut em) = (e, e);
-        ep[j] += h;
-        em[j] -= h;
-        let (sp, _) = integrate(b, &[ep]).unwrap();
-        let (sm, _) = integrate(b, &[em]).unwrap();
-        for i in 0..3 {
-            let fd = (sp[0][i] - sm[0][i]) / (2.0 * h);
-            assert!(
-                (fd - k[i][j]).abs() <= 1e-5 * scale,
-                "{name}: K[{i}][{j}] = {:e}, central difference {fd:e} (scale {scale:e})",
-                k[i][j]
-            );
-        }
-    }
-    b.revert();
 }
 
 #[test]

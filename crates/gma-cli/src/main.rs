@@ -135,16 +135,18 @@ fn read_scene(path: &Path, sets: &[String]) -> Result<(Scene, String), Failure> 
     let text = std::fs::read_to_string(path).map_err(|e| {
         bad_input(SceneError::Io { path: path.display().to_string(), message: e.to_string() }, path)
     })?;
+    // A 3D grid's node file is relative to the scene file.
+    let dir = path.parent().unwrap_or(Path::new("."));
     let text = if sets.is_empty() {
         text
     } else {
         // The file's own errors come first, then those of the overrides.
-        Scene::from_toml(&text).map_err(|e| bad_input(e, path))?;
+        Scene::from_toml_in(&text, dir).map_err(|e| bad_input(e, path))?;
         let set = gma_scene::apply_sets(&text, sets).map_err(|e| bad_input(e, path))?;
         let args: Vec<String> = sets.iter().map(|s| format!("--set {s}")).collect();
         format!("# {} with {}\n{set}", path.display(), args.join(" "))
     };
-    let scene = Scene::from_toml(&text).map_err(|e| bad_input(e, path))?;
+    let scene = Scene::from_toml_in(&text, dir).map_err(|e| bad_input(e, path))?;
     Ok((scene, text))
 }
 

@@ -4,6 +4,10 @@
 //!
 //! - [`Scene::from_toml`] reads a scene key by key: every error names the full key, the value
 //!   found and what was expected, and an unknown key comes with the nearest valid one.
+//! - `dimension = 2 | 3`: a 2D scene is the paper's plane model on a grid of the circle; a 3D
+//!   scene (`docs/model.md` §10) has a grid of the sphere ([`SolidGridSpec`], shared with the
+//!   Python front end) and [`Scene::solid_material`] builds its material; its stages are not
+//!   run yet.
 //! - [`Scene::material`] builds the scene's material through the one factory of
 //!   gma-homogenizer: the runtime [`gma_law::EffectFlags`] pick one of 32 compiled
 //!   per-direction kernels, and everything above it (this crate, the solver, the command
@@ -25,12 +29,17 @@
 #![deny(missing_docs)]
 
 mod describe;
+mod grid;
 mod read;
 mod run;
 mod scene;
 mod set;
 
 pub use describe::{READABLE_DIGITS, readable, readable_to};
+pub use grid::{
+    DEFAULT_SPHERE_REDUCTION, Dimension, SOLID_GRID_KEYS, SolidGridSpec, SphereRuleSpec,
+    reduction_name,
+};
 pub use read::nearest;
 pub use run::{PolarRow, PolarSnapshot, RunError, RunOutput, SavedState, replay, run};
 pub use scene::{
@@ -109,13 +118,17 @@ impl Scene {
     /// Reads and validates a scene file.
     ///
     /// # Errors
-    /// [`SceneError::Io`] when the file cannot be read, else as [`Scene::from_toml`].
+    /// [`SceneError::Io`] when the file cannot be read, else as [`Scene::from_toml`] (a 3D
+    /// grid's node file relative to the scene file).
     pub fn from_path(path: impl AsRef<std::path::Path>) -> Result<Self, SceneError> {
         let path = path.as_ref();
         let text = std::fs::read_to_string(path).map_err(|e| SceneError::Io {
             path: path.display().to_string(),
             message: e.to_string(),
         })?;
-        Self::from_toml(&text)
+        match path.parent() {
+            Some(dir) => Self::from_toml_in(&text, dir),
+            None => Self::from_toml(&text),
+        }
     }
 }

@@ -1,7 +1,11 @@
 //! The scene file: its types, how it is read from TOML, and the checks that a scene is
 //! physical and well-posed before anything runs (`docs/scenes.md` documents every key).
 
-use gma_homogenizer::{Material, MaterialSpec, OrientationGrid, Parallelism, Reduction, build};
+use std::path::Path;
+
+use gma_homogenizer::{
+    Grid, Material, MaterialSpec, OrientationGrid, Parallelism, Reduction, SolidGrid, build,
+};
 use gma_law::{EffectFlags, LawError, Param, Params, Specimen};
 use gma_solver::{
     Control, Geometry, MAX_STAGE_STEPS, MAX_STRAIN_COMPONENT, MIN_MAX_STEP, MixedStage,
@@ -10,6 +14,7 @@ use gma_solver::{
 use serde::Serialize;
 
 use crate::SceneError;
+use crate::grid::{Dimension, read_dimension, refuse_solid_stages};
 use crate::read::{Section, join, number};
 
 /// The default number of grain-pair directions `N_θ` (`docs/model.md` §4).
@@ -125,13 +130,15 @@ pub struct Scene {
     pub name: String,
     /// A free description.
     pub description: Option<String>,
+    /// The dimension (`dimension = 2 | 3`); in space, the grid of the sphere (`[grid]`).
+    pub dimension: Dimension,
     /// The preset the material started from, if any.
     pub preset: Option<Specimen>,
     /// The law parameters after overrides.
     pub params: Params,
     /// The specimen geometry and initial void ratio.
     pub geometry: Geometry,
-    /// Full-circle number of directions `N_θ`.
+    /// Full-circle number of directions `N_θ` (2D; the default in a 3D scene).
     pub n_theta: usize,
     /// The requested symmetry.
     pub symmetry: Symmetry,
@@ -139,7 +146,7 @@ pub struct Scene {
     pub effects: EffectFlags,
     /// Solver settings.
     pub solver: SolverSettings,
-    /// The loading program, in order.
+    /// The loading program, in order (empty in a 3D scene, whose stages are not run yet).
     pub stages: Vec<MixedStage>,
     /// What to write.
     pub output: Output,
@@ -163,8 +170,18 @@ impl Scene {
     /// The orientation grid the scene runs on.
     ///
     /// # Errors
-    /// [`SceneError::Invalid`] for a count or forced symmetry the grid cannot have.
+    /// [`SceneError::Invalid`] for a count or forced symmetry the grid cannot have, or for a
+    /// 3D scene (naming `dimension`).
     pub fn grid(&self) -> Result<OrientationGrid, SceneError> {
+        if let Dimension::Space(_) = self.dimension {
+            return Err(SceneError::Invalid {
+                key: "dimension".into(),
+                value: "3".into(),
+                expected: "2 here: gma runs 2D scenes so far; a 3D scene's material is for the \
+                           batch (gma.Material.from_scene, Scene::solid_material)"
+                    .into(),
+            });
+        }
         let reduction = match self.symmetry {
             Symmetry::Auto => OrientationGrid::best_reduction(self.n_theta, self.plane_symmetric()),
             Symmetry::None => Reduction::Full,
@@ -184,32 +201,62 @@ impl Scene {
     /// # Errors
     /// [`SceneError::Invalid`] naming `grid.n_theta` or the `material.` parameter at fault.
     pub fn material(&self) -> Result<Box<dyn Material>, SceneError> {
-        let spec = MaterialSpec {
-            params: self.params,
-            effects: self.effects,
-            grid: self.grid()?,
-            max_iterations: self.solver.max_iterations,
-            parallelism: Parallelism::Rayon,
-        };
-        build(&spec).map_err(|e| match e {
-            LawError::InvalidParameter { name, value, expected } => SceneError::Invalid {
-                key: format!("material.{name}"),
-                value: value.to_string(),
-                expected: expected.to_owned(),
-            },
-            other => SceneError::Invalid {
-                key: "material".into(),
-                value: String::new(),
-                expected: other.to_string(),
-            },
-        })
+        self.material_on(self.grid()?)
     }
 
-    /// Reads and validates a scene from TOML text.
+    /// The scene's law and effects on `grid` of either dimension.
+    fn material_on<G: Grid>(&self, grid: G) -> Result<Box<dyn Material<G>>, SceneError> {
+        let mut spec = MaterialSpec::new(self.params, grid);
+        spec.effects = self.effects;
+        spec.max_iterations = self.solver.max_iterations;
+        spec.parallelism = Parallelism::Rayon;
+        build(&spec).map_err(material_error)
+    }
+
+    /// The grid of the sphere of a 3D scene, with its density (a node file read again).
+    ///
+    /// # Errors
+    /// [`SceneError::Invalid`] naming `dimension` for a 2D scene, or the `grid.` key at fault.
+    pub fn solid_grid(&self) -> Result<SolidGrid, SceneError> {
+        match &self.dimension {
+            Dimension::Space(g) => g.build("grid"),
+            Dimension::Plane => Err(SceneError::Invalid {
+                key: "dimension".into(),
+                value: "2".into(),
+                expected: "3: a 2D scene has no grid of the sphere".into(),
+            }),
+        }
+    }
+
+    /// The material of a 3D scene: its law with its effects on its grid of the sphere, built
+    /// by the one factory ([`gma_homogenizer::build`]).
+    ///
+    /// # Errors
+    /// As [`Scene::solid_grid`], and [`SceneError::Invalid`] naming the `material.`
+    /// parameter at fault.
+    pub fn solid_material(&self) -> Result<Box<dyn Material<SolidGrid>>, SceneError> {
+        self.material_on(self.solid_grid()?)
+    }
+
+    /// Reads and validates a scene from TOML text; a 3D grid's node file is relative to the
+    /// working directory.
     ///
     /// # Errors
     /// A [`SceneError`] naming the key, the value and what was expected.
     pub fn from_toml(text: &str) -> Result<Self, SceneError> {
+        Self::read(text, None)
+    }
+
+    /// Reads and validates the text of a scene file in `dir`: a 3D grid's node file is
+    /// relative to it.
+    ///
+    /// # Errors
+    /// As [`Scene::from_toml`].
+    pub fn from_toml_in(text: &str, dir: &Path) -> Result<Self, SceneError> {
+        Self::read(text, Some(dir))
+    }
+
+    fn read(text: &str, dir: Option<&Path>) -> Result<Self, SceneError> {
         let table: toml::Table = text
             .parse()
             .map_err(|e: toml::de::Error| SceneError::Syntax { message: e.to_string() })?;
@@ -217,6 +264,7 @@ impl Scene {
         root.only(&[
             "name",
             "description",
+            "dimension",
             "material",
             "geometry",
             "grid",
@@ -244,6 +292,8 @@ impl Scene {
 
         let geometry_t = Section::new("geometry", root.table("geometry")?.unwrap_or(&empty));
         geometry_t.only(&["side", "radius", "thickness"])?;
+        let grid = Section::new("grid", root.table("grid")?.unwrap_or(&empty));
+        let dimension = read_dimension(&root, &grid, &geometry_t, dir)?;
         let side = geometry_t.f64("side", "the specimen side S in m")?.unwrap_or(PAPER_SIDE);
         positive(&geometry_t, "side", side, "a length > 0 (m)")?;
         let thickness = match (geometry_t.f64("radius", "m")?, geometry_t.f64("thickness", "m")?) {
@@ -270,25 +320,31 @@ impl Scene {
             initial_void_ratio: e0.unwrap_or_else(|| initial_void_ratio(&params)),
         };
 
-        let grid = Section::new("grid", root.table("grid")?.unwrap_or(&empty));
-        grid.only(&["n_theta", "symmetry"])?;
-        let n_theta =
-            grid.usize("n_theta", "the number of directions N_θ ≥ 4")?.unwrap_or(DEFAULT_N_THETA);
-        if !(4..=MAX_N_THETA).contains(&n_theta) {
-            return Err(SceneError::Invalid {
-                key: "grid.n_theta".into(),
-                value: n_theta.to_string(),
-                expected: format!(
-                    "between 4 and {MAX_N_THETA} directions (the accuracy study's finest \
-                     reference is 131072)"
-                ),
-            });
-        }
-        let symmetry = match grid.choice("symmetry", &["auto", "none", "antipodal", "quadrant"])? {
-            None | Some("auto") => Symmetry::Auto,
-            Some("none") => Symmetry::None,
-            Some("antipodal") => Symmetry::Antipodal,
-            _ => Symmetry::Quadrant,
+        let (n_theta, symmetry) = if dimension.number() == 3 {
+            (DEFAULT_N_THETA, Symmetry::Auto)
+        } else {
+            grid.only(&["n_theta", "symmetry"])?;
+            let n_theta = grid
+                .usize("n_theta", "the number of directions N_θ ≥ 4")?
+                .unwrap_or(DEFAULT_N_THETA);
+            if !(4..=MAX_N_THETA).contains(&n_theta) {
+                return Err(SceneError::Invalid {
+                    key: "grid.n_theta".into(),
+                    value: n_theta.to_string(),
+                    expected: format!(
+                        "between 4 and {MAX_N_THETA} directions (the accuracy study's finest \
+                         reference is 131072)"
+                    ),
+                });
+            }
+            let symmetry =
+                match grid.choice("symmetry", &["auto", "none", "antipodal", "quadrant"])? {
+                    None | Some("auto") => Symmetry::Auto,
+                    Some("none") => Symmetry::None,
+                    Some("antipodal") => Symmetry::Antipodal,
+                    _ => Symmetry::Quadrant,
+                };
+            (n_theta, symmetry)
         };
 
         let effects =
@@ -323,11 +379,16 @@ impl Scene {
         let output_t = Section::new("output", root.table("output")?.unwrap_or(&empty));
         let output = read_output(&output_t)?;
 
-        let stage_tables = root.tables("stage")?.ok_or_else(|| SceneError::Missing {
+        if dimension.number() == 3 {
+            refuse_solid_stages(&root)?;
+        }
+        let stage_tables =
+            if dimension.number() == 3 { Some(Vec::new()) } else { root.tables("stage")? };
+        let stage_tables = stage_tables.ok_or_else(|| SceneError::Missing {
             key: "stage".into(),
             expected: "at least one [[stage]] section".into(),
         })?;
-        if stage_tables.is_empty() {
+        if stage_tables.is_empty() && dimension.number() == 2 {
             return Err(SceneError::Missing {
                 key: "stage".into(),
                 expected: "at least one [[stage]] section".into(),
@@ -345,6 +406,7 @@ impl Scene {
         let scene = Scene {
             name,
             description,
+            dimension,
             preset,
             params,
             geometry,
@@ -355,6 +417,9 @@ impl Scene {
             stages,
             output,
         };
+        if scene.dimension.number() == 3 {
+            return Ok(scene);
+        }
         if scene.symmetry == Symmetry::Quadrant {
             if n_theta % 4 != 0 {
                 return Err(SceneError::Invalid {
@@ -380,6 +445,22 @@ impl Scene {
         }
         scene.grid()?;
         Ok(scene)
+    }
+}
+
+/// A factory error as the scene's key.
+fn material_error(e: LawError) -> SceneError {
+    match e {
+        LawError::InvalidParameter { name, value, expected } => SceneError::Invalid {
+            key: format!("material.{name}"),
+            value: value.to_string(),
+            expected: expected.to_owned(),
+        },
+        other => SceneError::Invalid {
+            key: "material".into(),
+            value: String::new(),
+            expected: other.to_string(),
+        },
     }
 }
 

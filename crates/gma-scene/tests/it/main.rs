@@ -4,6 +4,7 @@
 use std::path::{Path, PathBuf};
 
 mod fixtures;
+mod solid;
 
 use gma_homogenizer::{Homogenizer, OrientationGrid, Reduction};
 use gma_law::{Full, GmaLaw, Specimen};
