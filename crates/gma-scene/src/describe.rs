@@ -61,6 +61,12 @@ impl Scene {
     /// The stage's text; `exact` also gives every stress target in N/m as the scene holds
     /// it (`S11 → -200000 N/m (σ11 4.391 MPa)`), for `gma check`.
     fn stage_text(&self, k: usize, exact: bool) -> String {
+        if self.dimension.number() == 3 {
+            return match self.solid_stages.get(k) {
+                Some(s) => crate::describe_solid_stage(s),
+                None => "not in the scene".into(),
+            };
+        }
         match self.stages.get(k) {
             Some(MixedStage::Oedometric(s)) => {
                 let kind = if s.kind == StageKind::Load { "load" } else { "unload" };
@@ -95,12 +101,55 @@ impl Scene {
         }
     }
 
+    /// The rest of `gma check`'s report for a scene in space.
+    fn check_report_in_space(&self, mut out: Vec<String>) -> Result<String, crate::SceneError> {
+        use gma_homogenizer::Grid;
+        let grid = self.solid_grid()?;
+        let sphere = grid.sphere();
+        out.push(format!(
+            "grid        sphere: {:?}, {} reduction ({} computed directions of {}), density {} 1/m",
+            sphere.rule(),
+            crate::reduction_name(sphere.reduction()),
+            grid.len(),
+            sphere.full_len(),
+            readable_to(grid.density(), 6)
+        ));
+        out.push(format!("effects     {}", effects_text(&self.effects)));
+        out.push(format!(
+            "solver      at most {} iterations per KKT solve, {} step halvings",
+            self.solver.max_iterations, self.solver.max_cuts
+        ));
+        out.push(format!(
+            "geometry    initial void ratio {}",
+            readable_to(self.geometry.initial_void_ratio, 6)
+        ));
+        for (k, s) in self.solid_stages.iter().enumerate() {
+            out.push(format!(
+                "stage {k:<5} {} (max_step {})",
+                crate::describe_solid_stage(s),
+                readable(s.max_step)
+            ));
+        }
+        if self.solid_stages.is_empty() {
+            out.push("stages      none: the scene describes a material".into());
+        }
+        let mut outputs = Vec::new();
+        if self.output.history {
+            outputs.push("history.csv");
+        }
+        if self.output.plots {
+            outputs.push("figures");
+        }
+        outputs.push("summary.json");
+        out.push(format!("output      {}", outputs.join(", ")));
+        Ok(out.join("\n"))
+    }
+
     /// The report of `gma check`: one line per aspect of the scene, every number readable.
     ///
     /// # Errors
     /// As [`Scene::grid`].
     pub fn check_report(&self) -> Result<String, crate::SceneError> {
-        let grid = self.grid()?;
         let mut out = Vec::new();
         let name = match &self.description {
             Some(d) => format!("\"{}\": {d}", self.name),
@@ -108,6 +157,10 @@ impl Scene {
         };
         out.push(format!("scene       {name}"));
         out.push(format!("material    {}", self.material_text()));
+        if self.dimension.number() == 3 {
+            return self.check_report_in_space(out);
+        }
+        let grid = self.grid()?;
         out.push(format!(
             "grid        N_θ = {}, {} reduction ({} computed directions)",
             grid.n_theta(),

@@ -18,6 +18,10 @@ use crate::read::{Section, join};
 /// every strain since the law is even in `n` (`docs/sphere.md`).
 pub const DEFAULT_SPHERE_REDUCTION: SphereReduction = SphereReduction::Antipodal;
 
+/// The Lebedev rule of a 3D scene without a `[grid]` table: the cheapest rule whose largest
+/// error over the quantities of `docs/accuracy-3d.md` is at most 1e-4.
+pub const DEFAULT_LEBEDEV_POINTS: usize = 590;
+
 /// The keys of a 3D scene's `[grid]` table.
 pub const SOLID_GRID_KEYS: [&str; 7] =
     ["kind", "points", "polar", "azimuth", "path", "reduction", "density"];
@@ -310,9 +314,14 @@ pub(crate) fn read_dimension(
                     });
                 }
             }
-            let empty = toml::Table::new();
-            let table = root.table("grid")?.unwrap_or(&empty);
-            let mut spec = SolidGridSpec::from_table(table, "grid")?;
+            let mut spec = match root.table("grid")? {
+                Some(table) => SolidGridSpec::from_table(table, "grid")?,
+                None => SolidGridSpec {
+                    rule: SphereRuleSpec::Lebedev { points: DEFAULT_LEBEDEV_POINTS },
+                    reduction: DEFAULT_SPHERE_REDUCTION,
+                    density: DEFAULT_PAIR_DENSITY,
+                },
+            };
             if let Some(dir) = dir {
                 spec = spec.resolve(dir);
             }
@@ -325,22 +334,6 @@ pub(crate) fn read_dimension(
             expected: "2 (the plane, the paper's model) or 3 (space, docs/model.md §10)".into(),
         }),
     }
-}
-
-/// The stages of a 3D scene are not run yet: any is refused (the material alone is used, by
-/// the batch and the Python package).
-pub(crate) fn refuse_solid_stages(root: &Section) -> Result<(), SceneError> {
-    if root.has("stage") {
-        return Err(SceneError::Invalid {
-            key: "stage".into(),
-            value: "given in a 3D scene".into(),
-            expected: "no [[stage]] with dimension = 3 yet: 3D loading programs are not \
-                       supported so far; a 3D scene describes a material (for gma.Batch and \
-                       gma.Material.from_scene)"
-                .into(),
-        });
-    }
-    Ok(())
 }
 
 /// The scene's name of a reduction.

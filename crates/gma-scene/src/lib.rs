@@ -6,8 +6,10 @@
 //!   found and what was expected, and an unknown key comes with the nearest valid one.
 //! - `dimension = 2 | 3`: a 2D scene is the paper's plane model on a grid of the circle; a 3D
 //!   scene (`docs/model.md` §10) has a grid of the sphere ([`SolidGridSpec`], shared with the
-//!   Python front end) and [`Scene::solid_material`] builds its material; its stages are not
-//!   run yet.
+//!   Python front end) and [`Scene::solid_material`] builds its material; its stages
+//!   (`solid.rs`: the laboratory's tests, mixed conditions, stops) run through
+//!   [`gma_solver::SolidPoint`] with [`run_space`], and [`SOLID_COLUMNS`] is its history
+//!   table. A scene in space without stages describes a material only.
 //! - [`Scene::material`] builds the scene's material through the one factory of
 //!   gma-homogenizer: the runtime [`gma_law::EffectFlags`] pick one of 32 compiled
 //!   per-direction kernels, and everything above it (this crate, the solver, the command
@@ -38,11 +40,11 @@ mod solid;
 
 pub use describe::{READABLE_DIGITS, readable, readable_to};
 pub use grid::{
-    DEFAULT_SPHERE_REDUCTION, Dimension, SOLID_GRID_KEYS, SolidGridSpec, SphereRuleSpec,
-    reduction_name,
+    DEFAULT_LEBEDEV_POINTS, DEFAULT_SPHERE_REDUCTION, Dimension, SOLID_GRID_KEYS, SolidGridSpec,
+    SphereRuleSpec, reduction_name,
 };
 pub use read::nearest;
-pub use run::{PolarRow, PolarSnapshot, RunError, RunOutput, SavedState, replay, run};
+pub use run::{PolarRow, PolarSnapshot, RunError, RunOutput, SavedState, replay, run, run_space};
 pub use scene::{
     DEFAULT_MAX_STEP, DEFAULT_N_THETA, Field, MAX_ITERATIONS, MAX_N_THETA, Output, PolarOutput,
     Scene, SolverSettings, Symmetry,

@@ -98,6 +98,53 @@ pub enum RunError {
         /// The converged state before the failing step.
         state: Box<SavedState>,
     },
+    /// The solver failed on a scene in space (which has no reproducer: replaying a saved
+    /// state is for the plane).
+    #[error("{message}")]
+    FailedInSpace {
+        /// The solver's error: the stage, the step, the residual or the direction.
+        message: String,
+    },
+}
+
+/// Runs a scene in space (`dimension = 3`) from the virgin state; `observer` is called after
+/// every converged step.
+///
+/// # Errors
+/// [`RunError::Input`] for a plane scene, a scene without stages or a stage the point refuses
+/// (naming `stage[k]`), [`RunError::FailedInSpace`] when the solver fails.
+pub fn run_space(
+    scene: &Scene,
+    observer: &mut dyn FnMut(&gma_solver::SolidHistoryPoint),
+) -> Result<crate::SolidRunOutput, RunError> {
+    if scene.solid_stages.is_empty() {
+        return Err(SceneError::Missing {
+            key: "stage".into(),
+            expected: "at least one [[stage]] to run (a scene in space without stages only \
+                       describes a material)"
+                .into(),
+        }
+        .into());
+    }
+    let material = scene.solid_material()?;
+    crate::run_solid(
+        material.as_ref(),
+        scene.geometry.initial_void_ratio,
+        scene.solver.max_cuts,
+        &scene.solid_stages,
+        observer,
+    )
+    .map_err(|e| match e {
+        gma_solver::SolidError::InvalidStage { stage, field, value, expected } => {
+            SceneError::Invalid {
+                key: format!("stage[{stage}]"),
+                value: crate::readable(value),
+                expected: format!("{field}: {expected}"),
+            }
+            .into()
+        }
+        other => RunError::FailedInSpace { message: other.to_string() },
+    })
 }
 
 /// Runs a scene from the virgin state; `observer` is called after every converged step.

@@ -9,13 +9,14 @@ use gma_homogenizer::{
 use gma_law::{EffectFlags, LawError, Param, Params, Specimen};
 use gma_solver::{
     Control, Geometry, MAX_STAGE_STEPS, MAX_STRAIN_COMPONENT, MIN_MAX_STEP, MixedStage,
-    PAPER_RADIUS, PAPER_SIDE, PathStage, Stage, StageKind, Stop, initial_void_ratio,
+    PAPER_RADIUS, PAPER_SIDE, PathStage, SolidStage, Stage, StageKind, Stop, initial_void_ratio,
 };
 use serde::Serialize;
 
 use crate::SceneError;
-use crate::grid::{Dimension, read_dimension, refuse_solid_stages};
+use crate::grid::{Dimension, read_dimension};
 use crate::read::{Section, join, number};
+use crate::solid::read_solid_stage;
 
 /// The default number of grain-pair directions `N_θ` (`docs/model.md` §4).
 pub const DEFAULT_N_THETA: usize = 360;
@@ -146,8 +147,11 @@ pub struct Scene {
     pub effects: EffectFlags,
     /// Solver settings.
     pub solver: SolverSettings,
-    /// The loading program, in order (empty in a 3D scene, whose stages are not run yet).
+    /// The loading program of a plane scene, in order (empty in space).
     pub stages: Vec<MixedStage>,
+    /// The loading program of a scene in space, in order (empty in the plane; may be empty
+    /// for a scene that only describes a material).
+    pub solid_stages: Vec<SolidStage>,
     /// What to write.
     pub output: Output,
 }
@@ -177,9 +181,7 @@ impl Scene {
             return Err(SceneError::Invalid {
                 key: "dimension".into(),
                 value: "3".into(),
-                expected: "2 here: gma runs 2D scenes so far; a 3D scene's material is for the \
-                           batch (gma.Material.from_scene, Scene::solid_material)"
-                    .into(),
+                expected: "2 here: a 3D scene has a grid of the sphere (Scene::solid_grid)".into(),
             });
         }
         let reduction = match self.symmetry {
@@ -379,8 +381,23 @@ impl Scene {
         let output_t = Section::new("output", root.table("output")?.unwrap_or(&empty));
         let output = read_output(&output_t)?;
 
+        // In space the stages are read by `solid.rs`; a scene without stages describes a
+        // material only (for gma.Batch and gma.Material.from_scene).
+        let mut solid_stages = Vec::new();
         if dimension.number() == 3 {
-            refuse_solid_stages(&root)?;
+            if output.polar.is_some() {
+                return Err(SceneError::Invalid {
+                    key: "output.polar".into(),
+                    value: "given in a 3D scene".into(),
+                    expected: "no polar snapshots with dimension = 3: they are curves over the \
+                               circle's θ"
+                        .into(),
+                });
+            }
+            for (i, t) in root.tables("stage")?.unwrap_or_default().iter().enumerate() {
+                let path = format!("stage[{i}]");
+                solid_stages.push(read_solid_stage(&Section::new(&path, t))?);
+            }
         }
         let stage_tables =
             if dimension.number() == 3 { Some(Vec::new()) } else { root.tables("stage")? };
@@ -415,6 +432,7 @@ impl Scene {
             effects,
             solver: SolverSettings { max_iterations, max_cuts },
             stages,
+            solid_stages,
             output,
         };
         if scene.dimension.number() == 3 {
