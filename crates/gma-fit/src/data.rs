@@ -5,7 +5,7 @@ use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
-use gma_scene::nearest;
+use gma_scene::{nearest, readable};
 
 /// The stress columns a data file may have (one of them).
 pub const STRESS_COLUMNS: [&str; 2] = ["sigma_kpa", "sigma_mpa"];
@@ -227,8 +227,10 @@ pub struct Columns {
     /// Scale of the strain column as written relative to `Δh/h₀` (100 for percent), for
     /// messages showing the value as written.
     pub strain_unit: f64,
-    /// Scale of the stress column as written relative to kPa (0.001 for MPa).
-    pub stress_unit: f64,
+    /// kPa per unit of the stress column as written (1000 for MPa; 0, the default, is 1), for
+    /// messages showing the value as written. An exact factor: the kPa of an MPa cell is one
+    /// rounding of `cell × 1000`, and the cell as written is `kPa / 1000`.
+    pub kpa_per_stress_unit: f64,
 }
 
 impl Measurements {
@@ -326,7 +328,7 @@ impl Measurements {
                 found: header_list(),
             });
         }
-        let stress_unit = if header[stress] == "sigma_mpa" { 1e-3 } else { 1.0 };
+        let kpa_per_stress_unit = if header[stress] == "sigma_mpa" { 1e3 } else { 1.0 };
         let strain_unit = match strain.map(|i| header[i].as_str()) {
             Some("strain_percent") => 100.0,
             _ => 1.0,
@@ -342,7 +344,7 @@ impl Measurements {
                 VOID_RATIO_COLUMN.to_owned(),
             ]),
             strain_unit,
-            stress_unit,
+            kpa_per_stress_unit,
             ..Columns::default()
         };
         for (row0, record) in reader.records().enumerate() {
@@ -367,7 +369,7 @@ impl Measurements {
                 }
                 Ok(value)
             };
-            cols.sigma_kpa.push(cell(stress)? / stress_unit);
+            cols.sigma_kpa.push(cell(stress)? * kpa_per_stress_unit);
             if let (Some(i), Some(v)) = (strain, cols.strain.as_mut()) {
                 v.push(cell(i)? / strain_unit);
             }
@@ -399,7 +401,8 @@ impl Measurements {
         let line = |k: usize| line_of(k).unwrap_or(k + 2);
         let origin = |k: usize, c: usize| Origin { line: line(k), row: k + 1, column: &names[c] };
         let unit = |u: f64| if u > 0.0 { u } else { 1.0 };
-        let (stress_unit, strain_unit) = (unit(columns.stress_unit), unit(columns.strain_unit));
+        let (stress_unit, strain_unit) =
+            (unit(columns.kpa_per_stress_unit), unit(columns.strain_unit));
         for (c, col) in [(1, &columns.strain), (2, &columns.void_ratio)] {
             if let Some(v) = col {
                 if v.len() != n {
@@ -426,12 +429,12 @@ impl Measurements {
         for k in 0..n {
             let s = columns.sigma_kpa[k];
             if !s.is_finite() {
-                return Err(invalid(origin(k, 0), s * stress_unit, "a finite number"));
+                return Err(invalid(origin(k, 0), s / stress_unit, "a finite number"));
             }
             if s < 0.0 {
                 return Err(invalid(
                     origin(k, 0),
-                    s * stress_unit,
+                    s / stress_unit,
                     "a stress ≥ 0 (compression positive)",
                 ));
             }
@@ -562,9 +565,9 @@ fn split_branches(
                     what: format!(
                         "the stress falls from {} kPa (line {}) to {} kPa (line {}) before it \
                          ever rises",
-                        sigma[k - 1],
+                        readable(sigma[k - 1]),
                         line(k - 1),
-                        sigma[k],
+                        readable(sigma[k]),
                         line(k)
                     ),
                     expected: "a test that starts with a loading from its first row (the model \
@@ -592,14 +595,14 @@ fn split_branches(
     }
     match branches.len() {
         0 => Err(DataError::Shape {
-            what: format!("the stress never changes (every row at {} kPa)", sigma[0]),
+            what: format!("the stress never changes (every row at {} kPa)", readable(sigma[0])),
             expected: "a loading and an unloading branch".into(),
         }),
         1 => Err(DataError::Shape {
             what: format!(
                 "one branch only: a loading from {} to {} kPa (lines {}–{})",
-                sigma[0],
-                branches[0].end_kpa,
+                readable(sigma[0]),
+                readable(branches[0].end_kpa),
                 line(0),
                 line(n - 1)
             ),

@@ -5,7 +5,7 @@
 use std::time::Instant;
 
 use gma_law::{Param, Params};
-use gma_scene::{RunOutput, Scene};
+use gma_scene::{RunOutput, Scene, readable};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
@@ -435,9 +435,9 @@ impl Problem {
             .branches
             .iter()
             .map(|b| match b.kind {
-                BranchKind::Loading => format!("loading to {} kPa", b.end_kpa),
+                BranchKind::Loading => format!("loading to {} kPa", readable(b.end_kpa)),
                 BranchKind::Unloading if b.end_kpa == 0.0 => "unloading to 0 (S22 = 0)".to_owned(),
-                BranchKind::Unloading => format!("unloading to {} kPa", b.end_kpa),
+                BranchKind::Unloading => format!("unloading to {} kPa", readable(b.end_kpa)),
             })
             .collect();
         notes.push(format!("{} branches: {}", data.branches.len(), branch_text.join(", ")));
@@ -575,8 +575,8 @@ impl Problem {
             notes.push(format!(
                 "line {}: an outlier ({} kPa, e = {}: residual {:+.5}, {:.1} standard deviations){}",
                 o.line,
-                o.sigma_kpa,
-                o.void_ratio,
+                readable(o.sigma_kpa),
+                readable(o.void_ratio),
                 o.residual,
                 o.standard_deviations,
                 if config.loss == Loss::Linear {

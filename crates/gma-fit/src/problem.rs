@@ -5,7 +5,7 @@
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use gma_law::{LawError, Param, Params};
-use gma_scene::{RunError, RunOutput, Scene};
+use gma_scene::{RunError, RunOutput, Scene, readable};
 use gma_solver::{HistoryPoint, MixedStage, Stage, Stop};
 use serde::{Deserialize, Serialize};
 
@@ -142,7 +142,9 @@ impl Problem {
             .branches
             .iter()
             .map(|b| {
-                let mpa = b.end_kpa * 1e-3;
+                // Divided by the exact 1e3 (not multiplied by the inexact 1e-3): the MPa of a
+                // kPa value as written, 407.089 → 0.407089, not 0.40708900000000003.
+                let mpa = b.end_kpa / 1e3;
                 MixedStage::Oedometric(match b.kind {
                     BranchKind::Loading => Stage::load(Stop::Sigma22Mpa(mpa), config.max_step),
                     BranchKind::Unloading if b.end_kpa == 0.0 => {
@@ -298,14 +300,16 @@ impl Problem {
             .points
             .iter()
             .map(|p| {
-                let e = interpolate(stage(p.branch), p.sigma_kpa * 1e-3);
+                let e = interpolate(stage(p.branch), p.sigma_kpa / 1e3);
                 if e.is_finite() {
                     Ok(e)
                 } else {
                     Err(FitError::NotFinite {
                         what: format!(
                             "the model's void ratio at line {} ({} kPa, branch {})",
-                            p.line, p.sigma_kpa, p.branch
+                            p.line,
+                            readable(p.sigma_kpa),
+                            p.branch
                         ),
                     })
                 }

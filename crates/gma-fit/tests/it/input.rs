@@ -143,3 +143,21 @@ fn the_residual_function_refuses_values_it_cannot_evaluate() {
     assert_eq!(r.len(), 83, "every row but the first");
     assert!(r.iter().all(|x| x.is_finite()));
 }
+
+#[test]
+fn stresses_given_in_mpa_are_read_as_kpa_and_shown_without_binary_noise() {
+    // 0.002586 MPa is 2.586 kPa; the f64 `0.002586 × 1000` is 2.5860000000000003, which a
+    // message meant for reading shows as 2.586 (`gma_scene::readable`, 12 digits), while the
+    // value itself stays the one rounding of the cell times the exact 1000.
+    let m = data_error("sigma_mpa,void_ratio\n0,0.9\n0.001,0.89\n0.002586,0.88\n");
+    assert_contains(&m, &["a loading from 0 to 2.586 kPa"]);
+    assert!(!m.contains("2.5860000000000003"), "{m}");
+    let text = "sigma_mpa,void_ratio\n0,0.9\n0.1,0.89\n0.407089,0.88\n0.2,0.885\n";
+    let data = Measurements::from_csv(text, "t", None).unwrap();
+    let kpa: Vec<f64> = data.points.iter().map(|p| p.sigma_kpa).collect();
+    assert_eq!(kpa, [0.0, 100.0, 0.407089 * 1000.0, 200.0]);
+    assert_eq!(data.branches[0].end_kpa, 407.089, "0.407089 × 1000 rounds to 407.089");
+    // A bad cell is shown as written, in MPa.
+    let m = data_error("sigma_mpa,void_ratio\n0,0.9\n-0.002586,0.89\n0.003,0.88\n");
+    assert_contains(&m, &["-0.002586", "a stress ≥ 0"]);
+}

@@ -5,6 +5,7 @@
 use gma_fit::{FitConfig, FitOutcome, Measurements, Problem, fit, scene_toml};
 use gma_law::Param;
 use gma_scene::Scene;
+use gma_solver::{MixedStage, Stop};
 
 use crate::{kfs, root};
 
@@ -101,4 +102,42 @@ fn a_single_k_c_factor_moves_exactly_the_parameters_table_1_ties_to_it() {
         .map(|p| p.name.as_str())
         .collect();
     assert_eq!(tied, ["k_t", "k_tau", "sigma_t", "sigma_c", "sigma_tt", "sigma_cc", "sigma_tc"]);
+}
+
+#[test]
+fn the_fitted_programs_stops_are_the_measured_turning_stresses_as_written_in_mpa() {
+    // Each stage of a KFS test's program stops at its branch's last stress. The expectation
+    // is the CSV cell's own text read as MPa (`407.089` kPa → `407.089e-3`, the f64 nearest
+    // to 0.407089), not arithmetic on the f64: a stop `kPa × 1e-3` is 0.40708900000000003
+    // there, and `fitted.toml` would say so.
+    let mut loading_stops = 0;
+    for name in ["OE1", "OE4", "OE6", "OE9", "OE12"] {
+        let data = kfs(name);
+        let text =
+            std::fs::read_to_string(root().join(format!("fixtures/kfs/{name}.csv"))).unwrap();
+        let problem = Problem::new(data.clone(), &config("linear")).unwrap();
+        let stages = &problem.scene().stages;
+        assert_eq!(stages.len(), data.branches.len(), "{name}");
+        for (b, stage) in data.branches.iter().zip(stages) {
+            let line = data.points[b.last].line;
+            let cell = text.lines().nth(line - 1).unwrap().split(',').next().unwrap();
+            let MixedStage::Oedometric(stage) = stage else { panic!("{name}: {stage:?}") };
+            match stage.until {
+                Stop::Sigma22Mpa(mpa) => {
+                    let want: f64 = format!("{cell}e-3").parse().unwrap();
+                    assert_eq!(
+                        mpa.to_bits(),
+                        want.to_bits(),
+                        "{name} line {line}: {mpa} vs {cell} kPa"
+                    );
+                    loading_stops += 1;
+                }
+                Stop::S22Zero => {
+                    assert_eq!(cell.parse::<f64>().unwrap(), 0.0, "{name} line {line}")
+                }
+                other => panic!("{name} line {line}: {other:?}"),
+            }
+        }
+    }
+    assert!(loading_stops >= 10, "{loading_stops} stress stops checked");
 }

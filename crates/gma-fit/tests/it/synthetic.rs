@@ -61,27 +61,88 @@ fn exact_data_are_fitted_back_to_the_parameters_that_made_them() {
     assert!(r.n_simulations > 6, "a Jacobian takes one simulation per parameter");
 }
 
+/// One noisy fit: each free parameter's error in standard errors, its relative standard
+/// error, and the relative standard error that `s (JᵀJ)⁻¹` gives with a Jacobian of the test's
+/// own (central differences in `ln p` at the fitted values); the residual standard deviation
+/// and the noise actually drawn.
+type NoisyFit = (Vec<(Param, f64, f64, f64)>, f64, f64);
+
 /// One fit of the truth's curve plus Gaussian noise of standard deviation `sigma` drawn from
-/// `rng`: each free parameter's error in standard errors, and the noise actually drawn.
-fn noisy_fit(rng: &mut SplitMix64, sigma: f64) -> (Vec<(Param, f64, f64)>, f64, f64) {
+/// `rng` ([`NoisyFit`]).
+fn noisy_fit(rng: &mut SplitMix64, sigma: f64) -> NoisyFit {
     let base = coarse("", "starts = 1");
     let truth = truth(&base);
     let noise: Vec<f64> = (0..84).map(|_| sigma * rng.normal()).collect();
     let data = synthetic(&base, &truth, &noise);
     let config = perturbed(base, &truth, 1.2);
-    let out = fit(data, &config).unwrap();
+    let out = fit(data.clone(), &config).unwrap();
     let r = &out.report;
+    let independent = independent_relative_se(&data, &config, &out.params, r.residual_sd);
     let errors = config
         .free
         .iter()
-        .map(|&p| {
+        .zip(independent)
+        .map(|(&p, want)| {
             let report = r.parameters.iter().find(|q| q.name == p.name()).unwrap();
             let se = report.standard_error.unwrap_or_else(|| panic!("{p} has no standard error"));
-            (p, (p.get(&out.params) - p.get(&truth)) / se, se / p.get(&truth))
+            (p, (p.get(&out.params) - p.get(&truth)) / se, se / p.get(&out.params), want)
         })
         .collect();
     let drawn = (noise[1..].iter().map(|x| x * x).sum::<f64>() / 83.0).sqrt();
     (errors, r.residual_sd, drawn)
+}
+
+/// `s √[(JᵀJ)⁻¹]ₖₖ` for every free parameter, the linearised standard error of `ln pₖ`,
+/// from a Jacobian that does not use the fit's code: central differences of the residuals in
+/// `ln p` with steps ±1e-5 at `params`, and the normal equations inverted by Gauss–Jordan.
+/// The step is small on purpose: the residuals interpolate the model's history linearly in
+/// the stress, so they are smooth only between the parameter values where a history point
+/// crosses a measured stress; steps of 1e-3 straddle such kinks and miss the local slope of
+/// `k_c` by 1.5 %, steps of 1e-5 to 1e-7 agree with each other.
+fn independent_relative_se(
+    data: &gma_fit::Measurements,
+    config: &FitConfig,
+    params: &Params,
+    s: f64,
+) -> Vec<f64> {
+    let problem = gma_fit::Problem::new(data.clone(), config).unwrap();
+    let free = problem.free();
+    let at: Vec<f64> = free.iter().map(|p| p.get(params)).collect();
+    let h = 1e-5;
+    let columns: Vec<Vec<f64>> = (0..free.len())
+        .map(|k| {
+            let moved = |sign: f64| {
+                let mut v = at.clone();
+                v[k] *= (sign * h).exp();
+                problem.residuals(&v).unwrap()
+            };
+            let (up, down) = (moved(1.0), moved(-1.0));
+            up.iter().zip(&down).map(|(a, b)| (a - b) / (2.0 * h)).collect()
+        })
+        .collect();
+    let n = free.len();
+    // [JᵀJ | I] → [I | (JᵀJ)⁻¹], with partial pivoting.
+    let mut a: Vec<Vec<f64>> = (0..n)
+        .map(|i| {
+            let mut row: Vec<f64> = (0..n)
+                .map(|j| columns[i].iter().zip(&columns[j]).map(|(x, y)| x * y).sum())
+                .collect();
+            row.extend((0..n).map(|j| f64::from(u8::from(i == j))));
+            row
+        })
+        .collect();
+    for c in 0..n {
+        let pivot = (c..n).max_by(|&i, &j| a[i][c].abs().total_cmp(&a[j][c].abs())).unwrap();
+        a.swap(c, pivot);
+        let d = a[c][c];
+        a[c].iter_mut().for_each(|x| *x /= d);
+        for i in (0..n).filter(|&i| i != c) {
+            let f = a[i][c];
+            let row_c = a[c].clone();
+            a[i].iter_mut().zip(&row_c).for_each(|(x, y)| *x -= f * y);
+        }
+    }
+    (0..n).map(|k| s * a[k][n + k].sqrt()).collect()
 }
 
 #[test]
@@ -92,10 +153,20 @@ fn noisy_data_give_every_parameter_within_three_standard_errors() {
         // The residual standard deviation estimates the noise: the sample standard deviation
         // of what was added (83 draws), within the spread of a χ² with 77 degrees of freedom.
         assert!((sd / drawn - 1.0).abs() < 0.15, "draw {draw}: s = {sd} vs {drawn}");
-        for (p, z, relative_se) in errors {
+        for (p, z, relative_se, want) in errors {
             // The test would pass trivially with huge errors: they must say something.
             assert!(relative_se < 0.2, "draw {draw}: {p}: relative se {relative_se}");
             assert!(z.abs() < 3.0, "draw {draw}: {p} is {z:.2} standard errors off");
+            // And the standard error is the linearised one, bounded from both sides:
+            // s √[(JᵀJ)⁻¹]ₖₖ with the test's own central-difference Jacobian. No direction is
+            // cut here (every s/σₖ ≤ 1), so the projection changes nothing; what differs is the
+            // differencing (the fit's is forward with step 1e-6), measured at most 8.8e-7
+            // relative over these 24 standard errors. 1e-4 leaves a hundredfold margin for
+            // that and fails any error in the covariance's formula or scale.
+            assert!(
+                (relative_se / want - 1.0).abs() < 1e-4,
+                "draw {draw}: {p}: relative se {relative_se} vs {want} from s (JᵀJ)⁻¹"
+            );
         }
     }
 }
@@ -109,7 +180,7 @@ fn standard_errors_match_the_spread_of_the_estimates_over_noise_draws() {
     let draws = 60;
     let mut sum = vec![0.0; 6];
     for _ in 0..draws {
-        for (k, (_, z, _)) in noisy_fit(&mut rng, 3e-5).0.into_iter().enumerate() {
+        for (k, (_, z, _, _)) in noisy_fit(&mut rng, 3e-5).0.into_iter().enumerate() {
             sum[k] += z * z;
         }
     }
