@@ -399,6 +399,61 @@ def test_the_one_element_coulomb_die_has_the_closed_form_corner_friction() -> No
     np.testing.assert_allclose(res.punch_force, bottom + wall, rtol=1e-12)
 
 
+@pytest.mark.parametrize("in_contact", ["none", "one", "some", "all"])
+def test_wall_terms_are_the_regularised_coulomb_force_at_every_node_in_contact(
+    in_contact: str,
+) -> None:
+    # The wall terms alone, on given internal forces and displacements (no material): at every
+    # rubbing wall node in contact T = −μ p s/√(s² + δ²), p = −side · f_x, s = u_y − u_y,ref,
+    # written out here node by node; r = f_int − T on those y dofs and f_int elsewhere. The
+    # tangent is K + ∂(−T)/∂u, checked against central differences of r(u) for f_int = K u.
+    die = fe._Die(fe.die_mesh(W, H, 3, 4), W, H)
+    rng = np.random.default_rng(11)
+    n = die.n_dofs
+    a = sp.random(n, n, density=0.2, random_state=12, format="csr")
+    k = (a @ a.T + sp.identity(n)).tocsr()
+    u_ref = 1e-4 * rng.standard_normal(n)
+    u = u_ref + 1e-5 * rng.standard_normal(n)
+    fint = k @ u
+    rubbing = die.rub
+    closed = np.zeros(die.wall.size, bool)
+    chosen = {"none": [], "one": rubbing[2:3], "some": rubbing[::2], "all": rubbing}[in_contact]
+    closed[chosen] = True
+    mu, delta = 0.3, 2e-5
+    walls = fe._Walls("coulomb", mu, closed, np.zeros(die.wall.size, bool), u_ref, delta)
+    r, t_wall, kt = fe._wall_terms(die, walls, u, fint, k)
+
+    want_t = np.zeros(die.wall.size)
+    want_r = fint.copy()
+    for i in range(die.wall.size):
+        if not closed[i]:
+            continue
+        node = die.wall[i]
+        xd, yd = die.xdof[node], die.ydof[node]
+        p = -die.wall_side[i] * fint[xd]
+        s = u[yd] - u_ref[yd]
+        want_t[i] = -mu * p * s / math.sqrt(s * s + delta * delta)
+        want_r[yd] = fint[yd] - want_t[i]
+    assert np.count_nonzero(want_t) == len(chosen)
+    np.testing.assert_allclose(t_wall, want_t, rtol=1e-14, atol=0.0)
+    np.testing.assert_allclose(r, want_r, rtol=1e-14, atol=1e-14 * np.abs(fint).max())
+
+    def residual(v: np.ndarray) -> np.ndarray:
+        return fe._wall_terms(die, walls, v, k @ v, None)[0]
+
+    # A step of 1e-9 m, far below δ: the central difference's error (h/δ)² is 2.5e-9 of the
+    # slope; measured ≤ 6.1e-10.
+    direction = 1e-9 * rng.standard_normal(n)
+    fd = (residual(u + direction) - residual(u - direction)) / 2.0
+    assert np.linalg.norm(kt @ direction - fd) <= 1e-6 * np.linalg.norm(fd)
+    # A frictionless or sticking wall adds nothing here (its conditions are dof constraints).
+    for kind in ("frictionless", "sticking"):
+        other = fe._Walls(kind, 0.0, closed, closed, u_ref, delta)
+        r_other, t_other, k_other = fe._wall_terms(die, other, u, fint, k)
+        np.testing.assert_array_equal(r_other, fint)
+        assert not t_other.any() and k_other is k
+
+
 def test_sliding_wall_nodes_carry_mu_times_their_normal_force(mat16: gma.Material) -> None:
     # The regularised Coulomb law at every wall node between the corners, with the forces
     # rebuilt by the assembly alone: the node's vertical internal force is the wall's friction
