@@ -732,4 +732,29 @@ mod tests {
             assert_eq!(serde_json::to_value(s).unwrap(), s.name());
         }
     }
+
+    #[test]
+    fn a_coordinate_the_gradient_pushes_out_of_its_bound_is_held() {
+        // J = [[1, 0.9], [0, √0.19]] (JᵀJ = [[1, 0.9], [0.9, 1]]) and r with gradient
+        // g = Jᵀr = ∓(1, 0.1): x₁ sits on its upper (lower) bound and the gradient pushes it
+        // out of the box, so the projected-gradient definition of the free set holds it. The
+        // Gauss–Newton step over both, −(JᵀJ)⁻¹g = ±(4.789, −4.211), would move x₁ back inside
+        // and so cannot tell. Held, the step is −g₀/(JᵀJ)₀₀ = ±1 in x₀ alone.
+        let c = 0.19f64.sqrt();
+        let js = Mat::<f64>::from_fn(2, 2, |i, j| [[1.0, 0.9], [0.0, c]][i][j]);
+        for (sign, bounds) in
+            [(1.0, [(-10.0, 10.0), (-10.0, 1.0)]), (-1.0, [(-10.0, 10.0), (1.0, 10.0)])]
+        {
+            let rs = [-sign, sign * 0.8 / c];
+            let g: Vec<f64> = (0..2).map(|j| js[(0, j)] * rs[0] + js[(1, j)] * rs[1]).collect();
+            assert!((g[0] + sign).abs() < 1e-15 && (g[1] + sign * 0.1).abs() < 1e-15, "{g:?}");
+            let both = Local::new(&js, &rs, vec![0, 1]).unwrap().step(2, 0.0);
+            assert!((both[0] - sign * 0.91 / 0.19).abs() < 1e-12, "{both:?}");
+            assert!((both[1] + sign * 0.8 / 0.19).abs() < 1e-12, "{both:?}");
+            let local = local_model(&js, &rs, &[0.0, 1.0], &bounds).unwrap();
+            assert_eq!(local.free, [0], "bounds {bounds:?}");
+            let step = local.step(2, 0.0);
+            assert!((step[0] - sign).abs() < 1e-14 && step[1] == 0.0, "{step:?}");
+        }
+    }
 }
