@@ -277,4 +277,37 @@ mod tests {
             assert!((rms - 1.0).abs() < 0.05, "rms z = {rms}");
         }
     }
+
+    /// Two columns that differ by 1e-4 t² (a compensating pair the noise hides: s/σ ≈ 30 along
+    /// their difference): each is flagged, and its message names the other as its partner, not
+    /// itself; the well-determined intercept is not flagged and keeps its standard error.
+    #[test]
+    fn a_compensating_pair_is_flagged_each_naming_the_other() {
+        let t: Vec<f64> = (0..40).map(|i| i as f64 / 10.0).collect();
+        let cols = |i: usize, j: usize| match j {
+            0 => 1.0,
+            1 => t[i],
+            _ => t[i] * (1.0 + 1e-4 * t[i]),
+        };
+        let jac = Mat::<f64>::from_fn(t.len(), 3, cols);
+        let mut rng = SplitMix64::new(5);
+        let r: Vec<f64> = t.iter().map(|_| 0.1 * rng.normal()).collect();
+        let an = analyse(
+            &jac,
+            &r,
+            Loss::Linear,
+            1.0,
+            &["alpha", "beta", "gamma"],
+            &[false; 3],
+            &[false; 3],
+        )
+        .unwrap();
+        let weakest = an.singular_values[2];
+        assert!(an.sd / weakest > 10.0, "s/σ = {}", an.sd / weakest);
+        let why = |j: usize| an.unidentified[j].clone().unwrap_or_default();
+        assert!(why(1).starts_with("it moves together with gamma along"), "{}", why(1));
+        assert!(why(2).starts_with("it moves together with beta along"), "{}", why(2));
+        assert_eq!((an.se_x[1], an.se_x[2]), (None, None));
+        assert!(an.unidentified[0].is_none() && an.se_x[0].is_some(), "{:?}", an.unidentified[0]);
+    }
 }
