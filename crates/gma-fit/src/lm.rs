@@ -668,6 +668,30 @@ mod tests {
     }
 
     #[test]
+    fn giving_up_on_a_kink_takes_the_same_damping_at_any_scale_of_the_residuals() {
+        // The damping λ is measured against s_max² of the Jacobian, so residuals scaled by c
+        // (a power of two, so that every product is exact) change no decision: the same
+        // evaluations before no_progress, the same x. A cut-off on λ in absolute terms would
+        // give up sooner on large residuals and later on small ones.
+        use std::sync::atomic::{AtomicUsize, Ordering};
+        let s = Settings { xtol: 1e-300, ..settings(Loss::Linear) };
+        let inf = (f64::NEG_INFINITY, f64::INFINITY);
+        let runs = [1.0, 2f64.powi(40), 2f64.powi(-40)].map(|c| {
+            let count = AtomicUsize::new(0);
+            let f = |x: &[f64]| {
+                count.fetch_add(1, Ordering::Relaxed);
+                Some(vec![c * (x[0].abs() + 1.0), c])
+            };
+            let out = minimize(&f, &[0.0], &[inf], &s);
+            (count.into_inner(), out.status, out.x[0])
+        });
+        assert!(runs[0].0 > 10, "{runs:?}: λ is raised many times before giving up");
+        for run in runs {
+            assert_eq!(run, (runs[0].0, Status::NoProgress, 0.0));
+        }
+    }
+
+    #[test]
     fn the_iteration_cap_is_not_convergence() {
         let s = Settings { max_iterations: 1, ..settings(Loss::Linear) };
         let inf = (f64::NEG_INFINITY, f64::INFINITY);
