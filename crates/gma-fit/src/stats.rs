@@ -310,4 +310,33 @@ mod tests {
         assert_eq!((an.se_x[1], an.se_x[2]), (None, None));
         assert!(an.unidentified[0].is_none() && an.se_x[0].is_some(), "{:?}", an.unidentified[0]);
     }
+
+    /// Externally studentized residuals of a straight line, against the hat matrix of its
+    /// normal equations written out: `tᵢ = rᵢ / (s₍ᵢ₎ √(1 − hᵢᵢ))` with
+    /// `s₍ᵢ₎² = (SSR − rᵢ²/(1 − hᵢᵢ)) / (m − p − 1)`; with `m = p + 1` points no degree of
+    /// freedom is left once a point is deleted, and none is reported.
+    #[test]
+    fn studentized_residuals_are_the_deleted_point_formula_and_need_a_spare_point() {
+        let line = |t: &[f64], r: &[f64]| {
+            let jac = Mat::<f64>::from_fn(t.len(), 2, |i, j| if j == 0 { 1.0 } else { t[i] });
+            analyse(&jac, r, Loss::Linear, 1.0, &["a", "b"], &[false; 2], &[false; 2]).unwrap()
+        };
+        // Three points, two parameters: m − p − 1 = 0.
+        let an = line(&[0.0, 1.0, 3.0], &[0.1, -0.2, 0.05]);
+        assert!(an.studentized.iter().all(Option::is_none), "{:?}", an.studentized);
+        // Five points, with the hat values hᵢᵢ = (Σt² − 2tᵢΣt + m tᵢ²)/det of the line.
+        let t = [0.0, 1.0, 2.0, 3.0, 5.0];
+        let r = [0.3, -0.5, 0.1, 0.4, -0.3];
+        let (n, st, stt) = (5.0, t.iter().sum::<f64>(), t.iter().map(|x| x * x).sum::<f64>());
+        let det = n * stt - st * st;
+        let ssr: f64 = r.iter().map(|x| x * x).sum();
+        let an = line(&t, &r);
+        for i in 0..5 {
+            let h = (stt - 2.0 * st * t[i] + n * t[i] * t[i]) / det;
+            let s_i = ((ssr - r[i] * r[i] / (1.0 - h)) / (5.0 - 2.0 - 1.0)).sqrt();
+            let want = r[i] / (s_i * (1.0 - h).sqrt());
+            let got = an.studentized[i].unwrap();
+            assert!((got - want).abs() < 1e-12 * want.abs(), "point {i}: {got} vs {want}");
+        }
+    }
 }
