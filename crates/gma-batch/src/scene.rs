@@ -1,11 +1,12 @@
 //! Scenes from a front end: read from a path or from TOML text, with material parameters
-//! overridden by name (what a parameter sweep varies), run through [`gma_scene::run`], and
-//! returned as the columns of `gma run`'s `history.csv` — same names, same units, same values.
+//! overridden by name (what a parameter sweep varies), run through [`gma_scene::run`] (or
+//! [`gma_scene::run_space`] for a scene in space), and returned as the columns of `gma run`'s
+//! `history.csv` — same names, same units, same values.
 
 use std::path::Path;
 
 use gma_law::Param;
-use gma_scene::{RunError, Scene};
+use gma_scene::{RunError, SOLID_COLUMNS, Scene};
 use gma_solver::HistoryPoint;
 
 use crate::BatchError;
@@ -48,7 +49,8 @@ pub const HISTORY_COLUMNS: [(&str, HistoryColumn); 19] = [
     ("energy_defect_J_per_m2", |q| q.energy_defect()),
 ];
 
-/// A run's history as named columns (those of [`HISTORY_COLUMNS`]).
+/// A run's history as named columns (those of [`HISTORY_COLUMNS`], or of
+/// [`gma_scene::SOLID_COLUMNS`] for a scene in space).
 #[derive(Debug, Clone, PartialEq)]
 pub struct HistoryTable {
     /// `(name, values)` in the order of `history.csv`.
@@ -146,11 +148,23 @@ pub fn load_scene(source: SceneSource<'_>, overrides: &[(&str, f64)]) -> Result<
 /// [`BatchError::Scene`] for a scene that cannot be run as written, [`BatchError::RunFailed`]
 /// when the solver fails.
 pub fn run_scene(scene: &Scene) -> Result<HistoryTable, BatchError> {
-    match gma_scene::run(scene, &mut |_| {}) {
-        Ok(out) => Ok(HistoryTable::from_points(&out.points)),
-        Err(RunError::Input(e)) => Err(BatchError::Scene(e)),
-        Err(RunError::Failed { message, .. }) => Err(BatchError::RunFailed { message }),
+    let failed = |e: RunError| match e {
+        RunError::Input(e) => BatchError::Scene(e),
+        RunError::Failed { message, .. } | RunError::FailedInSpace { message } => {
+            BatchError::RunFailed { message }
+        }
+    };
+    if scene.dimension.number() == 3 {
+        // In space: the columns of `gma run`'s history.csv for a scene in space.
+        let out = gma_scene::run_space(scene, &mut |_| {}).map_err(failed)?;
+        let columns = SOLID_COLUMNS
+            .iter()
+            .map(|(name, f)| (*name, out.points.iter().map(f).collect()))
+            .collect();
+        return Ok(HistoryTable { columns });
     }
+    let out = gma_scene::run(scene, &mut |_| {}).map_err(failed)?;
+    Ok(HistoryTable::from_points(&out.points))
 }
 
 #[cfg(test)]

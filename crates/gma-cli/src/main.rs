@@ -19,6 +19,7 @@ use gma_solver::HistoryPoint;
 
 mod fit;
 mod output;
+mod solid;
 
 const EXAMPLES: &str = "Examples:
   gma check fixtures/scenes/fig3-toyoura.toml
@@ -220,6 +221,13 @@ impl Progress {
     }
 
     fn step(&mut self, p: &HistoryPoint) {
+        self.tick(|| {
+            format!("stage {}  G = {:.5}  sigma22 = {:.4} MPa", p.stage, p.g, p.sigma22_mpa)
+        });
+    }
+
+    /// Counts a converged step; every 16th step shows `message()`.
+    fn tick(&mut self, message: impl FnOnce() -> String) {
         self.steps += 1;
         if let Some(bar) = &self.bar {
             if !self.shown && self.start.elapsed().as_secs_f64() > 1.0 {
@@ -228,10 +236,7 @@ impl Progress {
             }
             bar.set_position(self.steps);
             if self.steps % 16 == 1 {
-                bar.set_message(format!(
-                    "stage {}  G = {:.5}  sigma22 = {:.4} MPa",
-                    p.stage, p.g, p.sigma22_mpa
-                ));
+                bar.set_message(message());
             }
         }
     }
@@ -250,6 +255,9 @@ fn default_out(scene: &Scene) -> PathBuf {
 fn cmd_run(path: &Path, out: Option<PathBuf>, sets: &[String]) -> Result<(), Failure> {
     let (scene, text) = read_scene(path, sets)?;
     let out = out.unwrap_or_else(|| default_out(&scene));
+    if scene.dimension.number() == 3 {
+        return run_in_space(&scene, path, &out);
+    }
     let mut progress = Progress::new();
     let start = Instant::now();
     let result = gma_scene::run(&scene, &mut |p| progress.step(p));
@@ -285,6 +293,69 @@ fn cmd_replay(dir: &Path, out: Option<PathBuf>) -> Result<(), Failure> {
     finish(&scene, &text, &scene_path, &out, result, start)
 }
 
+/// `gma run` on a scene in space: the run, its files written as a whole, and the line that
+/// reports it. A solver failure is reported with exit code 1 and no reproducer (replay is for
+/// the plane).
+fn run_in_space(scene: &Scene, path: &Path, out: &Path) -> Result<(), Failure> {
+    let mut progress = Progress::new();
+    let start = Instant::now();
+    let result = gma_scene::run_space(scene, &mut |p| {
+        progress.tick(|| {
+            format!(
+                "stage {}  eps1 = {:.5}  p = {:.4} kPa  q = {:.4} kPa",
+                p.stage, p.eps1, p.p_kpa, p.q_kpa
+            )
+        })
+    });
+    progress.finish();
+    let elapsed = start.elapsed().as_secs_f64();
+    let run = match result {
+        Ok(run) => run,
+        Err(RunError::Input(e)) => return Err(bad_input(e, path)),
+        Err(e) => {
+            return Err(Failure {
+                code: 1,
+                error: anyhow::anyhow!("{}: the solver failed: {e}", path.display()),
+            });
+        }
+    };
+    let temp = sibling(out, &format!(".partial-{}", std::process::id()));
+    if let Err(e) = solid::write_solid(&temp, scene, &run, elapsed) {
+        let _ = std::fs::remove_dir_all(&temp);
+        return Err(e.context(format!("writing the results of {}", path.display())).into());
+    }
+    replace_dir(&temp, out)?;
+    report_ok(scene, out, run.steps, elapsed);
+    Ok(())
+}
+
+/// Moves the finished results `temp` to `out`, replacing old results.
+fn replace_dir(temp: &Path, out: &Path) -> Result<(), Failure> {
+    if out.exists() {
+        std::fs::remove_dir_all(out)
+            .with_context(|| format!("replacing the old results in {}", out.display()))?;
+    }
+    std::fs::rename(temp, out)
+        .with_context(|| format!("moving the results into {}", out.display()))?;
+    Ok(())
+}
+
+/// The line a finished run prints: readable on a terminal, one JSON object otherwise.
+fn report_ok(scene: &Scene, out: &Path, steps: usize, elapsed: f64) {
+    if std::io::stdout().is_terminal() {
+        println!("{}: {steps} steps in {elapsed:.2} s, results in {}", scene.name, out.display());
+    } else {
+        let line = serde_json::json!({
+            "status": "ok",
+            "scene": scene.name,
+            "out": out.display().to_string(),
+            "steps": steps,
+            "seconds": elapsed,
+        });
+        println!("{line}");
+    }
+}
+
 /// A sibling of `out` with a suffix (`results/x` → `results/x.failed`).
 fn sibling(out: &Path, suffix: &str) -> PathBuf {
     let mut name = out.file_name().map(|n| n.to_os_string()).unwrap_or_else(|| "out".into());
@@ -311,32 +382,15 @@ fn finish(
                     .context(format!("writing the results of {}", scene_path.display()))
                     .into());
             }
-            if out.exists() {
-                std::fs::remove_dir_all(out)
-                    .with_context(|| format!("replacing the old results in {}", out.display()))?;
-            }
-            std::fs::rename(&temp, out)
-                .with_context(|| format!("moving the results into {}", out.display()))?;
-            let line = serde_json::json!({
-                "status": "ok",
-                "scene": scene.name,
-                "out": out.display().to_string(),
-                "steps": run.steps,
-                "seconds": elapsed,
-            });
-            if std::io::stdout().is_terminal() {
-                println!(
-                    "{}: {} steps in {elapsed:.2} s, results in {}",
-                    scene.name,
-                    run.steps,
-                    out.display()
-                );
-            } else {
-                println!("{line}");
-            }
+            replace_dir(&temp, out)?;
+            report_ok(scene, out, run.steps, elapsed);
             Ok(())
         }
         Err(RunError::Input(e)) => Err(bad_input(e, scene_path)),
+        Err(RunError::FailedInSpace { message }) => Err(Failure {
+            code: 1,
+            error: anyhow::anyhow!("{}: the solver failed: {message}", scene_path.display()),
+        }),
         Err(RunError::Failed { message, state }) => {
             let failed = sibling(out, ".failed");
             let reproducer = failed.join("reproducer");

@@ -15,7 +15,7 @@ use crate::output::line_figure;
 pub fn solid_history_table(p: &[SolidHistoryPoint]) -> Table {
     SOLID_COLUMNS
         .iter()
-        .fold(Table::new(), |t, (name, f)| t.numbers(name, p.iter().map(f).collect::<Vec<_>>()))
+        .fold(Table::new(), |t, (name, f)| t.numbers(*name, p.iter().map(f).collect::<Vec<_>>()))
 }
 
 /// Writes every output of a run in space into the (new) directory `dir`.

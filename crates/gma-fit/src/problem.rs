@@ -282,7 +282,9 @@ impl Problem {
         self.simulations.fetch_add(1, Ordering::Relaxed);
         gma_scene::run(&self.scene_with(params), &mut |_| {}).map_err(|e| match e {
             RunError::Input(e) => FitError::Simulation { input: true, message: e.to_string() },
-            RunError::Failed { message, .. } => FitError::Simulation { input: false, message },
+            RunError::Failed { message, .. } | RunError::FailedInSpace { message } => {
+                FitError::Simulation { input: false, message }
+            }
         })
     }
 

@@ -107,8 +107,15 @@ impl Scene {
         let grid = self.solid_grid()?;
         let sphere = grid.sphere();
         out.push(format!(
-            "grid        sphere: {:?}, {} reduction ({} computed directions of {}), density {} 1/m",
-            sphere.rule(),
+            "grid        sphere: {}, {} reduction ({} computed directions of {}), density {} 1/m",
+            match sphere.rule() {
+                gma_homogenizer::SphereRule::Lebedev { points } =>
+                    format!("Lebedev rule of {points} points"),
+                gma_homogenizer::SphereRule::Product { polar, azimuthal } => {
+                    format!("Gauss–Legendre × azimuth product rule {polar} × {azimuthal}")
+                }
+                gma_homogenizer::SphereRule::Given => "directions given in a file".to_owned(),
+            },
             crate::reduction_name(sphere.reduction()),
             grid.len(),
             sphere.full_len(),

@@ -138,8 +138,8 @@ pub fn run_space(
         gma_solver::SolidError::InvalidStage { stage, field, value, expected } => {
             SceneError::Invalid {
                 key: format!("stage[{stage}]"),
-                value: crate::readable(value),
-                expected: format!("{field}: {expected}"),
+                value: format!("{} of {field}", crate::readable(value)),
+                expected: expected.to_owned(),
             }
             .into()
         }

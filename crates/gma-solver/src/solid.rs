@@ -338,7 +338,7 @@ pub enum SolidField {
 impl std::fmt::Display for SolidField {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
-            SolidField::Conditions => write!(f, "the number of conditions"),
+            SolidField::Conditions => write!(f, "the stage's conditions"),
             SolidField::Condition(i) => write!(f, "condition {i}"),
             SolidField::MaxStep => write!(f, "the step bound max_step"),
             SolidField::Stop => write!(f, "the stop value"),

@@ -133,6 +133,10 @@ fn every_user_scene_runs_to_its_targets() {
     for path in scene_paths(false) {
         let text = std::fs::read_to_string(&path).unwrap();
         let scene = Scene::from_toml(&text).unwrap();
+        if scene.dimension.number() == 3 {
+            // Scenes in space: `solid.rs`'s `every_scene_in_space_runs_to_its_stops`.
+            continue;
+        }
         let out = run_scene(&scene);
         let name = scene.name.clone();
         let scale =

@@ -28,6 +28,16 @@ fn run_text(text: &str) -> Result<RunOutput, RunError> {
     run(&scene, &mut |_| {})
 }
 
+/// Reads and runs a scene of either dimension, for the bad fixtures: only the error matters.
+fn run_any(text: &str) -> Result<(), RunError> {
+    let scene = Scene::from_toml(text).map_err(RunError::Input)?;
+    if scene.dimension.number() == 3 {
+        gma_scene::run_space(&scene, &mut |_| {}).map(|_| ())
+    } else {
+        run(&scene, &mut |_| {}).map(|_| ())
+    }
+}
+
 #[test]
 fn every_effect_on_gives_the_core_bit_for_bit() {
     let out = run_text(&fixture("scenes/fig9-toyoura.toml")).unwrap();
@@ -60,7 +70,7 @@ fn bad_scenes_are_refused_with_the_expected_message() {
         let expected = std::fs::read_to_string(path.with_extension("expected")).unwrap();
         let expected = expected.trim_end_matches('\n');
         let text = std::fs::read_to_string(&path).unwrap();
-        match run_text(&text) {
+        match run_any(&text) {
             Err(RunError::Input(e)) => {
                 let message = e.to_string();
                 assert!(

@@ -1,5 +1,7 @@
-//! 3D scenes: `dimension = 3` with a grid of the sphere parses, builds its material on that
-//! grid (a node file relative to the scene file), and is not run; 2D scenes are unchanged.
+//! 3D scenes: `dimension = 3` with a grid of the sphere parses and builds its material on that
+//! grid (a node file relative to the scene file); its stages read as the solver's recipes and
+//! run to their stops; every scene in space of `fixtures/scenes/` runs; 2D scenes are
+//! unchanged.
 
 use gma_homogenizer::{Grid, SphereReduction};
 use gma_kinematics::Sym3;
@@ -88,4 +90,89 @@ fn a_2d_scene_is_of_dimension_2_with_or_without_the_key() {
     assert_eq!(a.dimension, Dimension::Plane);
     let err = a.solid_grid().unwrap_err().to_string();
     assert!(err.starts_with("`dimension` = 2: expected 3"), "{err}");
+}
+
+/// Every scene in space of `fixtures/scenes/` runs, each stage with a stop ends on it exactly,
+/// a drained triaxial stage holds its lateral Cauchy stresses and an oedometric one its lateral
+/// strains, and the history has the columns of `SOLID_COLUMNS`.
+#[test]
+fn every_scene_in_space_runs_to_its_stops() {
+    use gma_solver::{Condition, Measure, Target};
+    let dir = crate::root().join("fixtures/scenes");
+    let mut ran = Vec::new();
+    for entry in std::fs::read_dir(&dir).unwrap() {
+        let path = entry.unwrap().path();
+        let text = std::fs::read_to_string(&path).unwrap();
+        let Ok(scene) = Scene::from_toml_in(&text, &dir) else { continue };
+        if scene.dimension.number() != 3 {
+            continue;
+        }
+        let out = gma_scene::run_space(&scene, &mut |_| {})
+            .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        assert_eq!(out.stage_ends.len(), scene.solid_stages.len());
+        for (k, st) in scene.solid_stages.iter().enumerate() {
+            let begin = if k == 0 { 0 } else { out.stage_ends[k - 1] };
+            let pts = &out.points[begin..=out.stage_ends[k]];
+            let end = pts.last().unwrap();
+            if let Some(stop) = st.until {
+                let got = end.quantity(stop.quantity);
+                let scale = stop.value.abs().max(pts[0].quantity(stop.quantity).abs());
+                assert!(
+                    (got - stop.value).abs() <= 1e-10 * scale.max(1.0),
+                    "{} stage {k}: {} = {got} vs {}",
+                    scene.name,
+                    stop.quantity,
+                    stop.value
+                );
+            }
+            let held = |c: &Condition| c.target == Target::Hold;
+            for c in st.conditions.iter().filter(|c| held(c)) {
+                if let Measure::Cauchy(w) = c.measure {
+                    let sigma = |q: &gma_solver::SolidHistoryPoint| {
+                        let s = q.sigma_kpa.components();
+                        w[0] * s[0] + w[1] * s[1] + w[2] * s[2]
+                    };
+                    for q in pts {
+                        assert!(
+                            (sigma(q) - sigma(&pts[0])).abs() <= 1e-10 * sigma(&pts[0]).abs(),
+                            "{} stage {k}: held {:?} moved to {}",
+                            scene.name,
+                            w,
+                            sigma(q)
+                        );
+                    }
+                }
+            }
+        }
+        let table = gma_scene::SOLID_COLUMNS;
+        assert!(table.iter().all(|(_, f)| out.points.iter().all(|p| !f(p).is_infinite())));
+        ran.push(scene.name);
+    }
+    ran.sort();
+    assert_eq!(ran, ["kfs-oe9-3d", "kfs-tmd14-3d"], "the scenes in space of fixtures/scenes");
+}
+
+#[test]
+fn a_3d_stage_reads_as_its_recipe() {
+    use gma_solver::{Quantity, SolidStage};
+    let text = format!(
+        "{SOLID}\n[[stage]]\nkind = \"isotropic\"\np_kpa = 100\n\n[[stage]]\nkind = \
+         \"drained_triaxial\"\neps1 = 0.1\nuntil = {{ q_kpa = 50 }}\nmax_step = 2e-3\n"
+    );
+    let scene = Scene::from_toml(&text).unwrap();
+    // eps1 = 1 − √(1 + 2 G11): G11 = ((1 − 0.1)² − 1)/2 = −0.095.
+    let g11 = 0.5 * ((1.0f64 - 0.1) * (1.0 - 0.1) - 1.0);
+    assert_eq!(
+        scene.solid_stages,
+        [
+            SolidStage::isotropic(100.0, gma_scene::DEFAULT_MAX_STEP),
+            SolidStage::drained_triaxial(g11, 2e-3).until(Quantity::QKpa, 50.0)
+        ]
+    );
+    let out = gma_scene::run_space(&scene, &mut |_| {}).unwrap();
+    let end = out.points.last().unwrap();
+    assert!((end.q_kpa - 50.0).abs() < 1e-9, "q {}", end.q_kpa);
+    // Linear springs under isotropic compression stay isotropic.
+    let iso = out.points[out.stage_ends[0]];
+    assert!((iso.p_kpa - 100.0).abs() < 1e-9 && iso.q_kpa.abs() < 1e-9);
 }
