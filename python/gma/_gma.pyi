@@ -19,18 +19,23 @@ class IntegrationError(RuntimeError):
 
     ``points``: the failed points' indices (ascending). ``failures``: one dict per failed
     point with ``point``, ``direction`` (index of the computed direction or None),
-    ``theta_deg``, ``residual`` (non-dimensional KKT residual or None) and ``message``.
+    ``theta_deg`` (2D; None in 3D), ``n`` (the direction's unit vector, a list of 3 floats),
+    ``residual`` (non-dimensional KKT residual or None) and ``message``.
     """
 
     points: list[int]
-    failures: list[dict[str, int | float | str | None]]
+    failures: list[dict[str, int | float | str | list[float] | None]]
 
 class RunError(RuntimeError):
     """A scene's run failed in the solver."""
 
 class Material:
-    """A material: parameters, effects and the orientation grid (N_θ directions; a batch
-    computes the N_θ/2 of ``[0, π)``). Immutable and picklable.
+    """A material: parameters, effects and the orientation grid (2D: N_θ directions, a batch
+    computes the N_θ/2 of ``[0, π)``; 3D, ``dimension=3``: the grid of the sphere ``grid``,
+    a dict with the keys of a 3D scene's ``[grid]`` such as ``{"kind": "lebedev",
+    "points": 302}``, ``{"kind": "product", "polar": 8, "azimuth": 16}`` or
+    ``{"kind": "file", "path": ...}``, and optional ``"reduction"`` (``"antipodal"``
+    by default) and ``"density"`` (1/m)). Immutable and picklable.
 
     ``effects`` overrides "all on" by name (``duffing``, ``tension_compression``,
     ``normal_damage``, ``tangential_damage``, ``plasticity``); ``params`` and keyword
@@ -51,13 +56,22 @@ class Material:
         params: Mapping[str, float] | None = None,
         initial_void_ratio: float | None = None,
         *,
+        dimension: int | None = 2,
+        grid: Mapping[str, str | int | float] | None = None,
         scale_with_k_c: bool = False,
         **overrides: float,
     ) -> None: ...
     @classmethod
     def from_scene(cls, scene: _Scene, overrides: Mapping[str, float] | None = None) -> Material:
-        """The material of a scene file or TOML text (parameters, effects, n_theta,
-        solver.max_iterations, and the scene's initial void ratio, else Eqn. 61's)."""
+        """The material of a scene file or TOML text (parameters, effects, n_theta or the 3D
+        grid, solver.max_iterations, and the scene's initial void ratio, else Eqn. 61's)."""
+    @property
+    def dimension(self) -> int:
+        """2 (the plane) or 3 (space)."""
+    @property
+    def grid(self) -> dict[str, str | int | float] | None:
+        """The 3D grid (``kind``, ``points`` or ``polar``/``azimuth``, ``reduction``,
+        ``density``; a node file's grid is ``kind = "given"``); None in 2D."""
     @property
     def initial_void_ratio(self) -> float:
         """The specimen's initial void ratio e₀ (the scene's or the given one, else Eqn. 61)."""
@@ -71,17 +85,18 @@ class Material:
     def preset(self) -> str | None:
         """The preset the material started from."""
     @property
-    def n_theta(self) -> int:
-        """Directions over the full circle."""
+    def n_theta(self) -> int | None:
+        """Directions over the full circle (None in 3D)."""
     @property
     def n_directions(self) -> int:
-        """Computed directions per point, n_theta // 2."""
+        """Computed directions per point (n_theta // 2 in 2D)."""
     @property
     def max_iterations(self) -> int:
         """Iteration cap of each KKT solve."""
     @property
     def directions(self) -> _F64:
-        """Angles θ (rad, in [0, π)) of the computed directions, shape (n_directions,)."""
+        """2D: angles θ (rad, in [0, π)) of the computed directions, shape (n_directions,);
+        3D: their unit vectors, shape (n_directions, 3)."""
     def __eq__(self, other: object) -> bool: ...
     def __hash__(self) -> int: ...
 
@@ -89,17 +104,21 @@ class Batch:
     """``n_points`` material points of one material, integrated together.
 
     Strains in Voigt order (ε11, ε22, γ12) with γ12 = 2 G12; stresses (S11, S22, S12) in
-    N/m; tangents K[p, i, j] = ∂S_i/∂ε_j. Compression is negative.
+    N/m; tangents K[p, i, j] = ∂S_i/∂ε_j. Compression is negative. On a 3D material:
+    (ε11, ε22, ε33, γ12, γ13, γ23) with γij = 2 Gij (Abaqus/MFront), stresses in Pa,
+    K of shape (n_points, 6, 6).
     """
 
     def __init__(self, material: Material, n_points: int, parallel: bool = True) -> None: ...
     def integrate(self, strain: _F64, tangent: bool = True) -> tuple[_F64, _F64 | None]:
-        """From the committed states to trial states at ``strain`` (shape (n_points, 3)):
-        the stresses (n_points, 3) and the consistent tangents (n_points, 3, 3), or None with
-        ``tangent=False``. Raises ValueError for bad strains, IntegrationError for failed
-        points; no committed state changes either way."""
+        """From the committed states to trial states at ``strain`` (shape (n_points, 3), or
+        (n_points, 6) in 3D): the stresses (n_points, 3|6) and the consistent tangents
+        (n_points, 3|6, 3|6), or None with ``tangent=False``. Raises ValueError for bad
+        strains (the wrong number of columns named), IntegrationError for failed points; no
+        committed state changes either way."""
     def update(self) -> None:
-        """Commits the trial states (RuntimeError if none is pending)."""
+        """Commits the trial states and adds each point's dissipated energy (RuntimeError if
+        none is pending)."""
     def revert(self) -> None:
         """Discards the trial states."""
     @property
@@ -110,6 +129,9 @@ class Batch:
     @property
     def n_directions(self) -> int: ...
     @property
+    def dimension(self) -> int:
+        """2 or 3, the material's."""
+    @property
     def material(self) -> Material: ...
     @property
     def parallel(self) -> bool:
@@ -117,11 +139,15 @@ class Batch:
     @parallel.setter
     def parallel(self, value: bool) -> None: ...
     def energy(self) -> _F64:
-        """Stored elastic energy density (J/m²) of each committed point, shape (n_points,)."""
+        """Stored elastic energy density (J/m², J/m³ in 3D) of each committed point, shape
+        (n_points,)."""
+    def dissipated(self) -> _F64:
+        """Energy density dissipated so far by each point (J/m², J/m³ in 3D), summed over
+        committed steps (never a trial), non-decreasing; shape (n_points,)."""
     def strain(self) -> _F64:
-        """Committed strains (Voigt), shape (n_points, 3)."""
+        """Committed strains (Voigt), shape (n_points, 3|6)."""
     def stress(self) -> _F64:
-        """Committed stresses (N/m), shape (n_points, 3)."""
+        """Committed stresses (N/m; Pa in 3D), shape (n_points, 3|6)."""
     def field(self, name: str) -> _F64:
         """``"U"``, ``"D_eta"``, ``"D_tau"``, ``"lambda_c"`` or ``"lambda_t"`` of the
         committed states, shape (n_points, n_directions)."""

@@ -9,6 +9,11 @@
 //! plasticity active in every compressed direction) and is reverted, so every sample does
 //! the same work.
 //!
+//! `solid/…` is the same in space (`Batch<SolidGrid>`, `docs/model.md` §10): Lebedev 302 on the
+//! antipodal reduction (151 computed directions), the points along the same oedometric path
+//! (ε22 = −G, the other components 0, Voigt of 6), with the tangent, n = 100 and 10⁴; its
+//! throughput counts points, not direction updates.
+//!
 //! With `GMA_CALLGRIND=<n_theta>` (or `<n_theta>,<n>`, default n = 100) the bench instead
 //! integrates once with the tangent and once without, sequentially, each in a never-inlined
 //! function (`run_tangent`, `run_stress`), for instruction counts that do not depend on the
@@ -20,8 +25,12 @@ use std::hint::black_box;
 use std::time::Duration;
 
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group};
-use gma_batch::{Batch, BatchMaterial, BatchSpec, Parallelism, Voigt, VoigtTangent};
-use gma_law::Specimen;
+use gma_batch::{
+    Batch, BatchMaterial, BatchSpec, Parallelism, SolidGrid, SolidSpec, Voigt, Voigt6,
+    VoigtTangent, VoigtTangent6,
+};
+use gma_homogenizer::{SphereGrid, SphereReduction};
+use gma_law::{EffectFlags, Specimen};
 
 fn vertical(i: usize) -> f64 {
     0.002 * (1 + i % 50) as f64
@@ -39,6 +48,55 @@ fn loaded(n_theta: usize, n: usize) -> (Batch, Vec<Voigt>) {
     }
     let next = (0..n).map(|i| [0.0, -(vertical(i) + 1e-3), 0.0]).collect();
     (b, next)
+}
+
+/// A 3D batch of `n` points on Lebedev `points` (antipodal) loaded along the path, and the
+/// strains of the next step.
+fn loaded_solid(points: usize, n: usize) -> (Batch<SolidGrid>, Vec<Voigt6>) {
+    let sphere = SphereGrid::lebedev(points, SphereReduction::Antipodal).expect("offered");
+    let spec = SolidSpec {
+        params: Specimen::Toyoura.params(),
+        effects: EffectFlags::default(),
+        grid: SolidGrid::with_default_density(sphere),
+        max_iterations: gma_law::DEFAULT_MAX_ITERATIONS,
+    };
+    let mut b = Batch::new(BatchMaterial::solid(spec).expect("valid"), n).expect("n ≥ 1");
+    let mut s = vec![[0.0; 6]; n];
+    let at = |g: f64| [0.0, -g, 0.0, 0.0, 0.0, 0.0];
+    for k in 1..=10 {
+        let e: Vec<Voigt6> = (0..n).map(|i| at(vertical(i) * k as f64 / 10.0)).collect();
+        b.integrate(&e, &mut s, None).expect("the path converges");
+        b.update().expect("pending");
+    }
+    let next = (0..n).map(|i| at(vertical(i) + 1e-3)).collect();
+    (b, next)
+}
+
+/// The 3D batch with the tangent, sequential and parallel over points.
+fn integrate_solid(c: &mut Criterion) {
+    let mut group = c.benchmark_group("integrate");
+    group.sample_size(10).warm_up_time(Duration::from_millis(500));
+    group.measurement_time(Duration::from_secs(3));
+    for n in [100, 10_000] {
+        let (mut b, next) = loaded_solid(302, n);
+        group.throughput(Throughput::Elements(n as u64));
+        let mut s: Vec<Voigt6> = vec![[0.0; 6]; n];
+        let mut k: Vec<VoigtTangent6> = vec![[[0.0; 6]; 6]; n];
+        for (name, parallelism) in
+            [("sequential", Parallelism::Sequential), ("parallel", Parallelism::Rayon)]
+        {
+            b.set_parallelism(parallelism);
+            let id = BenchmarkId::new(format!("solid/tangent/{name}/lebedev=302"), n);
+            group.bench_function(id, |bench| {
+                bench.iter(|| {
+                    b.integrate(black_box(&next), &mut s, Some(&mut k)).expect("converges");
+                    b.revert();
+                    black_box((&s, &k));
+                })
+            });
+        }
+    }
+    group.finish();
 }
 
 /// One measured call with the consistent tangent: what is timed, and what callgrind counts.
@@ -167,7 +225,7 @@ fn timing(what: &str) {
     );
 }
 
-criterion_group!(benches, integrate);
+criterion_group!(benches, integrate, integrate_solid);
 
 fn main() {
     if let Ok(what) = std::env::var("GMA_CALLGRIND") {

@@ -14,8 +14,9 @@ pyo3::create_exception!(
     "Some points of a batch could not be integrated. No committed state changed and no trial \
      is pending, so the caller can cut its step and integrate again.\n\n\
      Attributes: ``points`` (list of int: the failed points' indices, ascending) and \
-     ``failures`` (list of dict with ``point``, ``direction``, ``theta_deg``, ``residual`` and \
-     ``message``; ``direction``, ``theta_deg`` and ``residual`` are None when not known)."
+     ``failures`` (list of dict with ``point``, ``direction``, ``theta_deg``, ``n``, \
+     ``residual`` and ``message``; ``n`` is the direction's unit vector (in the plane \
+     ``(cos θ, sin θ, 0)``), ``theta_deg`` is None in 3D, and each is None when not known)."
 );
 
 pyo3::create_exception!(
@@ -45,6 +46,7 @@ pub fn to_py(py: Python<'_>, e: BatchError) -> PyErr {
                     d.set_item("point", f.point)?;
                     d.set_item("direction", f.direction())?;
                     d.set_item("theta_deg", f.theta_deg())?;
+                    d.set_item("n", f.direction_vector())?;
                     d.set_item("residual", f.residual())?;
                     d.set_item("message", f.error.to_string())?;
                     details.append(d)?;
@@ -116,15 +118,17 @@ pub fn pairs<T>(
     Ok(out)
 }
 
-/// Copies a `(n, 3)` float64 array into `out`, checking type, dtype, shape and values.
-pub fn read_voigt(
+/// Copies a `(n, N)` float64 array into `out` (`N` = 3 in the plane, 6 in space), checking
+/// type, dtype, shape and values; `components` names a row's components.
+pub fn read_voigt<const N: usize>(
     name: &str,
     obj: &Bound<'_, PyAny>,
     n: usize,
-    out: &mut [[f64; 3]],
+    out: &mut [[f64; N]],
+    components: &str,
 ) -> PyResult<()> {
     let expected =
-        format!("a numpy float64 array of shape ({n}, 3): one (ε11, ε22, γ12) per point");
+        format!("a numpy float64 array of shape ({n}, {N}): one ({components}) per point");
     let Ok(untyped) = obj.cast::<PyUntypedArray>() else {
         return Err(invalid(name, describe(obj), &expected));
     };
@@ -137,8 +141,15 @@ pub fn read_voigt(
             &format!("{expected} (convert with numpy.asarray(x, dtype=float))"),
         ));
     };
-    if shape != [n, 3] {
-        return Err(invalid(name, format!("an array of shape {shape:?}"), &expected));
+    if shape != [n, N] {
+        let why = match shape.get(1) {
+            Some(&c) if shape.len() == 2 && c != N => format!(
+                "{expected}: a {}D batch wants {N} columns, not {c}",
+                if N == 6 { 3 } else { 2 }
+            ),
+            _ => expected,
+        };
+        return Err(invalid(name, format!("an array of shape {shape:?}"), &why));
     }
     let view = array.try_readonly().map_err(|e| {
         invalid(name, "an array being written elsewhere", &format!("a readable array ({e})"))
@@ -149,4 +160,32 @@ pub fn read_voigt(
         }
     }
     Ok(())
+}
+
+/// A grid dict of a 3D material (`{"kind": "lebedev", "points": 302, …}`, the keys of a 3D
+/// scene's `[grid]` table) as the scene reader's table, so that both read it with the same
+/// checks and messages (naming `grid.<key>`).
+pub fn grid_table(grid: &Bound<'_, PyDict>) -> PyResult<toml::Table> {
+    let mut table = toml::Table::new();
+    for (k, v) in grid.iter() {
+        let key: String =
+            k.extract().map_err(|_| invalid("grid", describe(&k), "names (str) as keys"))?;
+        let value = if v.is_instance_of::<PyBool>() {
+            toml::Value::Boolean(v.extract()?)
+        } else if let Ok(i) = v.extract::<i64>() {
+            toml::Value::Integer(i)
+        } else if let Ok(x) = v.extract::<f64>() {
+            toml::Value::Float(x)
+        } else if let Ok(s) = v.extract::<String>() {
+            toml::Value::String(s)
+        } else {
+            return Err(invalid(
+                &format!("grid[\"{key}\"]"),
+                describe(&v),
+                "a number or a string (the keys of a 3D scene's [grid] table)",
+            ));
+        };
+        table.insert(key, value);
+    }
+    Ok(table)
 }

@@ -141,17 +141,19 @@ fn _rust_integrate_times(
     let repeats = integer("repeats", repeats, 1, "at least 1")?;
     let mut b = batch.borrow_mut();
     b.read_strain(strain)?;
-    let (batch, strain, stress, k) = b.scratch();
+    let points = &mut b.points;
     py.detach(|| {
-        let mut times = Vec::with_capacity(repeats);
-        for _ in 0..repeats {
-            let start = Instant::now();
-            let r = batch.integrate(strain, stress, if tangent { Some(&mut *k) } else { None });
-            times.push(start.elapsed().as_secs_f64());
-            batch.revert();
-            r?;
-        }
-        Ok(times)
+        batch::each!(points, p => {
+            let mut times = Vec::with_capacity(repeats);
+            for _ in 0..repeats {
+                let start = Instant::now();
+                let r = p.integrate(tangent);
+                times.push(start.elapsed().as_secs_f64());
+                p.batch.revert();
+                r?;
+            }
+            Ok(times)
+        })
     })
     .map_err(|e| to_py(py, e))
 }

@@ -1,23 +1,118 @@
-//! `gma.Material`: one material (parameters, effects, N_θ, iteration cap) on the antipodal
-//! grid and the specimen's initial void ratio, immutable, picklable by its constructor
-//! arguments.
+//! `gma.Material`: one material (parameters, effects, iteration cap) on the antipodal grid
+//! of the circle (2D, N_θ) or on a grid of the sphere (3D, `docs/model.md` §10) and the
+//! specimen's initial void ratio, immutable, picklable (2D by its constructor arguments, 3D
+//! by its spec, so that a grid read from a node file travels with its nodes).
 
-use gma_batch::{BatchMaterial, BatchSpec, SceneSource, effect_flags, load_scene};
-use gma_law::{Param, Specimen};
-use numpy::PyArray1;
+use gma_batch::{
+    BatchMaterial, BatchSpec, SceneSource, SolidGrid, SolidSpec, effect_flags, load_scene,
+    named_material,
+};
+use gma_homogenizer::SphereRule;
+use gma_law::{EffectFlags, Param, Params, Specimen};
+use gma_scene::{SolidGridSpec, reduction_name};
+use numpy::{PyArray1, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple, PyType};
 
-use crate::convert::{integer, number, pairs, to_py};
+use crate::convert::{grid_table, integer, invalid, number, pairs, to_py};
 use crate::scene_source;
 
+/// The built material of either dimension.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) enum AnyMaterial {
+    /// 2D: the antipodal grid of the circle.
+    Plane(BatchMaterial),
+    /// 3D: a grid of the sphere.
+    Solid(BatchMaterial<SolidGrid>),
+}
+
+impl AnyMaterial {
+    fn params(&self) -> &Params {
+        match self {
+            Self::Plane(m) => &m.spec().params,
+            Self::Solid(m) => &m.spec().params,
+        }
+    }
+
+    fn effects(&self) -> &EffectFlags {
+        match self {
+            Self::Plane(m) => &m.spec().effects,
+            Self::Solid(m) => &m.spec().effects,
+        }
+    }
+
+    fn max_iterations(&self) -> usize {
+        match self {
+            Self::Plane(m) => m.spec().max_iterations,
+            Self::Solid(m) => m.spec().max_iterations,
+        }
+    }
+
+    pub(crate) fn n_directions(&self) -> usize {
+        match self {
+            Self::Plane(m) => m.n_directions(),
+            Self::Solid(m) => m.n_directions(),
+        }
+    }
+
+    pub(crate) fn dimension(&self) -> usize {
+        match self {
+            Self::Plane(_) => 2,
+            Self::Solid(_) => 3,
+        }
+    }
+}
+
+/// The sphere's grid of a grid dict (the keys of a 3D scene's `[grid]`; a node file relative
+/// to the working directory).
+fn solid_grid(grid: &Bound<'_, PyDict>) -> PyResult<SolidGrid> {
+    let table = grid_table(grid)?;
+    SolidGridSpec::from_table(&table, "grid")
+        .and_then(|g| g.build("grid"))
+        .map_err(|e| pyo3::exceptions::PyValueError::new_err(e.to_string()))
+}
+
+/// A grid of the sphere as the dict a constructor takes (a given set as its node count).
+fn grid_dict<'py>(py: Python<'py>, grid: &SolidGrid) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    match grid.sphere().rule() {
+        SphereRule::Lebedev { points } => {
+            d.set_item("kind", "lebedev")?;
+            d.set_item("points", points)?;
+        }
+        SphereRule::Product { polar, azimuthal } => {
+            d.set_item("kind", "product")?;
+            d.set_item("polar", polar)?;
+            d.set_item("azimuth", azimuthal)?;
+        }
+        SphereRule::Given => {
+            d.set_item("kind", "given")?;
+            d.set_item("points", grid.sphere().full_len())?;
+        }
+    }
+    d.set_item("reduction", reduction_name(grid.reduction()))?;
+    d.set_item("density", grid.density())?;
+    Ok(d)
+}
+
 /// A material of gma: the grain-pair law's parameters, which effects are on, and the
-/// orientation grid (``n_theta`` directions over the circle; the batch computes the
+/// orientation grid (2D: ``n_theta`` directions over the circle; the batch computes the
 /// ``n_theta // 2`` directions of ``[0, π)`` — a pair's direction ``c`` and ``-c`` are the
-/// same — so shear is allowed).
+/// same — so shear is allowed; 3D: a grid of the sphere).
 ///
 /// ``Material(preset="toyoura", n_theta=360, effects=None, max_iterations=100,
-/// params=None, initial_void_ratio=None, *, scale_with_k_c=False, **overrides)``
+/// params=None, initial_void_ratio=None, *, dimension=2, grid=None, scale_with_k_c=False,
+/// **overrides)``
+///
+/// - ``dimension``: 2 (the paper's plane model, the default) or 3 (space, ``docs/model.md``
+///   §10: stress in Pa, Voigt vectors of 6 components).
+/// - ``grid`` (3D only, required there): the grid of the sphere as a dict with the keys of a
+///   3D scene's ``[grid]`` table: ``{"kind": "lebedev", "points": 302}``,
+///   ``{"kind": "product", "polar": N, "azimuth": M}`` or ``{"kind": "file", "path": ...}``
+///   (relative to the working directory), with optional ``"reduction"`` (``"antipodal"`` by
+///   default, exact for every strain; ``"full"``; ``"octant"`` only for diagonal strains)
+///   and ``"density"`` (the grain-pair density ρ in 1/m, default 1/t of the paper).
+///   ``n_theta`` is the circle's and is refused in 3D.
 ///
 /// - ``preset``: ``"glass_beads"``, ``"toyoura"`` or ``"masado"`` (Table 1 of the paper), or
 ///   None, in which case ``params`` must give every parameter.
@@ -40,21 +135,42 @@ use crate::scene_source;
 #[pyclass(module = "gma", name = "Material", frozen)]
 #[derive(Debug)]
 pub struct PyMaterial {
-    pub(crate) material: BatchMaterial,
+    pub(crate) material: AnyMaterial,
     preset: Option<&'static str>,
     /// The specimen's initial void ratio e₀ (a scene's, a given one, or Eqn. 61's).
     initial_void_ratio: f64,
 }
 
 impl PyMaterial {
-    /// The material of `spec`; `initial_void_ratio` None gives Eqn. 61 of its parameters.
+    /// The 2D material of `spec`; `initial_void_ratio` None gives Eqn. 61 of its parameters.
     pub(crate) fn from_spec(
         py: Python<'_>,
         spec: BatchSpec,
         preset: Option<&'static str>,
         initial_void_ratio: Option<f64>,
     ) -> PyResult<Self> {
-        let e0 = initial_void_ratio.unwrap_or_else(|| gma_solver::initial_void_ratio(&spec.params));
+        let material = BatchMaterial::new(spec).map_err(|e| to_py(py, e))?;
+        Self::of(AnyMaterial::Plane(material), preset, initial_void_ratio)
+    }
+
+    /// The 3D material of `spec`, as [`PyMaterial::from_spec`].
+    pub(crate) fn from_solid_spec(
+        py: Python<'_>,
+        spec: SolidSpec,
+        preset: Option<&'static str>,
+        initial_void_ratio: Option<f64>,
+    ) -> PyResult<Self> {
+        let material = BatchMaterial::solid(spec).map_err(|e| to_py(py, e))?;
+        Self::of(AnyMaterial::Solid(material), preset, initial_void_ratio)
+    }
+
+    fn of(
+        material: AnyMaterial,
+        preset: Option<&'static str>,
+        initial_void_ratio: Option<f64>,
+    ) -> PyResult<Self> {
+        let e0 =
+            initial_void_ratio.unwrap_or_else(|| gma_solver::initial_void_ratio(material.params()));
         if !(e0.is_finite() && e0 >= 0.0) {
             return Err(crate::convert::invalid(
                 "initial_void_ratio",
@@ -62,13 +178,12 @@ impl PyMaterial {
                 "a finite void ratio ≥ 0",
             ));
         }
-        let material = BatchMaterial::new(spec).map_err(|e| to_py(py, e))?;
         Ok(Self { material, preset, initial_void_ratio: e0 })
     }
 
     fn params_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let d = PyDict::new(py);
-        for (name, value) in self.material.spec().params.named() {
+        for (name, value) in self.material.params().named() {
             d.set_item(name, value)?;
         }
         Ok(d)
@@ -76,7 +191,7 @@ impl PyMaterial {
 
     fn effects_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let d = PyDict::new(py);
-        for (name, on) in effect_flags(&self.material.spec().effects) {
+        for (name, on) in effect_flags(self.material.effects()) {
             d.set_item(name, on)?;
         }
         Ok(d)
@@ -119,7 +234,7 @@ fn scaled_to_k_c(preset: Option<&str>, values: Vec<(String, f64)>) -> PyResult<V
 #[pymethods]
 impl PyMaterial {
     #[new]
-    #[pyo3(signature = (preset=Some("toyoura"), n_theta=None, effects=None, max_iterations=None, params=None, initial_void_ratio=None, *, scale_with_k_c=false, **overrides))]
+    #[pyo3(signature = (preset=Some("toyoura"), n_theta=None, effects=None, max_iterations=None, params=None, initial_void_ratio=None, *, dimension=None, grid=None, scale_with_k_c=false, **overrides))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
@@ -129,12 +244,57 @@ impl PyMaterial {
         max_iterations: Option<&Bound<'_, PyAny>>,
         params: Option<&Bound<'_, PyDict>>,
         initial_void_ratio: Option<&Bound<'_, PyAny>>,
+        dimension: Option<&Bound<'_, PyAny>>,
+        grid: Option<&Bound<'_, PyAny>>,
         scale_with_k_c: bool,
         overrides: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<Self> {
         let e0 = initial_void_ratio
             .map(|v| number("initial_void_ratio", v, "a finite void ratio ≥ 0"))
             .transpose()?;
+        let expected = "2 (the plane, the paper's model) or 3 (space, docs/model.md §10)";
+        let dimension = match dimension {
+            Some(v) => integer("dimension", v, 2, expected)?,
+            None => 2,
+        };
+        let grid = match (dimension, grid) {
+            (2, None) => None,
+            (2, Some(g)) => {
+                return Err(invalid(
+                    "grid",
+                    crate::convert::describe(g),
+                    "no grid with dimension=2: it describes a grid of the sphere (dimension=3); \
+                     a 2D material has n_theta",
+                ));
+            }
+            (3, Some(g)) => {
+                let g = g.cast::<PyDict>().map_err(|_| {
+                    invalid(
+                        "grid",
+                        crate::convert::describe(g),
+                        "a dict such as {\"kind\": \"lebedev\", \"points\": 302}",
+                    )
+                })?;
+                if let Some(n) = n_theta {
+                    return Err(invalid(
+                        "n_theta",
+                        crate::convert::describe(n),
+                        "no n_theta with dimension=3: it is the circle's; the sphere's grid is \
+                         grid={\"kind\": ...}",
+                    ));
+                }
+                Some(solid_grid(g)?)
+            }
+            (3, None) => {
+                return Err(invalid(
+                    "grid",
+                    "None",
+                    "a grid of the sphere with dimension=3, e.g. {\"kind\": \"lebedev\", \
+                     \"points\": 302}",
+                ));
+            }
+            (d, _) => return Err(invalid("dimension", d, expected)),
+        };
         let n_theta = match n_theta {
             Some(v) => integer("n_theta", v, 4, "an even number of directions ≥ 4")?,
             None => gma_scene::DEFAULT_N_THETA,
@@ -163,16 +323,38 @@ impl PyMaterial {
         }
         let values: Vec<(&str, f64)> = values.iter().map(|(k, v)| (k.as_str(), *v)).collect();
         let flags: Vec<(&str, bool)> = flags.iter().map(|(k, v)| (k.as_str(), *v)).collect();
+        let name = preset.and_then(Specimen::from_name).map(Specimen::name);
+        if let Some(grid) = grid {
+            let named = named_material(preset, &values, &flags).map_err(|e| to_py(py, e))?;
+            let spec = SolidSpec::on(named, grid, max_iterations).map_err(|e| to_py(py, e))?;
+            return Self::from_solid_spec(py, spec, name, e0);
+        }
         let spec = BatchSpec::from_names(preset, &values, &flags, n_theta, max_iterations)
             .map_err(|e| to_py(py, e))?;
+        Self::from_spec(py, spec, name, e0)
+    }
+
+    /// A 3D material from its spec as JSON (what pickling writes), with its preset name and
+    /// e₀.
+    #[classmethod]
+    fn _from_solid_json(
+        _cls: &Bound<'_, PyType>,
+        py: Python<'_>,
+        json: &str,
+        preset: Option<&str>,
+        initial_void_ratio: f64,
+    ) -> PyResult<Self> {
+        let spec: SolidSpec = serde_json::from_str(json)
+            .map_err(|e| invalid("state", "the JSON given", &format!("a 3D material ({e})")))?;
         let preset = preset.and_then(Specimen::from_name).map(Specimen::name);
-        Self::from_spec(py, spec, preset, e0)
+        Self::from_solid_spec(py, spec, preset, Some(initial_void_ratio))
     }
 
     /// The material of a scene (a path, or TOML text if the string has a newline): its
-    /// parameters after ``overrides``, its effects, ``n_theta``, ``solver.max_iterations`` and
-    /// its initial void ratio (``material.initial_void_ratio``, else Eqn. 61 of the parameters
-    /// after ``overrides``, as ``gma run`` has it).
+    /// parameters after ``overrides``, its effects, ``n_theta`` (2D) or its grid of the sphere
+    /// (3D, ``dimension = 3``; a node file relative to the scene file), ``solver.max_iterations``
+    /// and its initial void ratio (``material.initial_void_ratio``, else Eqn. 61 of the
+    /// parameters after ``overrides``, as ``gma run`` has it).
     #[classmethod]
     #[pyo3(signature = (scene, overrides=None))]
     fn from_scene(
@@ -189,12 +371,30 @@ impl PyMaterial {
             None => SceneSource::Toml(&text),
         };
         let scene = load_scene(source, &over).map_err(|e| to_py(py, e))?;
-        Self::from_spec(
-            py,
-            BatchSpec::from_scene(&scene),
-            scene.preset.map(Specimen::name),
-            Some(scene.geometry.initial_void_ratio),
-        )
+        let (preset, e0) =
+            (scene.preset.map(Specimen::name), Some(scene.geometry.initial_void_ratio));
+        if scene.dimension.number() == 3 {
+            let spec = SolidSpec::from_scene(&scene).map_err(|e| to_py(py, e))?;
+            return Self::from_solid_spec(py, spec, preset, e0);
+        }
+        Self::from_spec(py, BatchSpec::from_scene(&scene), preset, e0)
+    }
+
+    /// The dimension: 2 (the plane) or 3 (space).
+    #[getter]
+    fn dimension(&self) -> usize {
+        self.material.dimension()
+    }
+
+    /// The grid of the sphere of a 3D material as a dict (``kind``, ``points`` or ``polar``
+    /// and ``azimuth``, ``reduction``, ``density``; a grid read from a node file is
+    /// ``{"kind": "given", "points": n}``), None in 2D.
+    #[getter]
+    fn grid<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyDict>>> {
+        match &self.material {
+            AnyMaterial::Plane(_) => Ok(None),
+            AnyMaterial::Solid(m) => grid_dict(py, m.grid()).map(Some),
+        }
     }
 
     /// The parameters (dict: name → value in SI units).
@@ -222,13 +422,17 @@ impl PyMaterial {
         self.preset
     }
 
-    /// The number of directions over the full circle, N_θ.
+    /// The number of directions over the full circle, N_θ (None in 3D).
     #[getter]
-    fn n_theta(&self) -> usize {
-        self.material.spec().n_theta
+    fn n_theta(&self) -> Option<usize> {
+        match &self.material {
+            AnyMaterial::Plane(m) => Some(m.spec().n_theta),
+            AnyMaterial::Solid(_) => None,
+        }
     }
 
-    /// The number of computed directions per point, N_θ/2.
+    /// The number of computed directions per point (N_θ/2 in 2D; the reduced grid's nodes in
+    /// 3D).
     #[getter]
     fn n_directions(&self) -> usize {
         self.material.n_directions()
@@ -237,14 +441,22 @@ impl PyMaterial {
     /// The iteration cap of every KKT solve.
     #[getter]
     fn max_iterations(&self) -> usize {
-        self.material.spec().max_iterations
+        self.material.max_iterations()
     }
 
-    /// The angles θ (radians, in [0, π)) of the computed directions, shape (n_directions,);
-    /// each stands for θ and θ + π.
+    /// 2D: the angles θ (radians, in [0, π)) of the computed directions, shape
+    /// (n_directions,), each standing for θ and θ + π. 3D: their unit vectors, shape
+    /// (n_directions, 3) (on the antipodal grid each stands for n and −n).
     #[getter]
-    fn directions<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        PyArray1::from_vec(py, self.material.directions())
+    fn directions<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        match &self.material {
+            AnyMaterial::Plane(m) => Ok(PyArray1::from_vec(py, m.directions()).into_any()),
+            AnyMaterial::Solid(m) => {
+                let v = m.direction_vectors();
+                let n = v.len();
+                Ok(PyArray1::from_iter(py, v.into_iter().flatten()).reshape([n, 3])?.into_any())
+            }
+        }
     }
 
     fn __eq__(&self, other: &Bound<'_, PyAny>) -> bool {
@@ -256,27 +468,28 @@ impl PyMaterial {
     }
 
     fn __hash__(&self) -> u64 {
-        let s = self.material.spec();
-        let mut h = s.n_theta as u64 ^ ((s.max_iterations as u64) << 20);
+        let m = &self.material;
+        let size = self.n_theta().unwrap_or(m.n_directions() << 1 | 1) as u64;
+        let mut h = size ^ ((m.max_iterations() as u64) << 20);
         h = h.rotate_left(7) ^ self.initial_void_ratio.to_bits();
-        for (_, v) in s.params.named() {
+        for (_, v) in m.params().named() {
             h = h.rotate_left(7) ^ v.to_bits();
         }
-        for (i, (_, on)) in effect_flags(&s.effects).into_iter().enumerate() {
+        for (i, (_, on)) in effect_flags(m.effects()).into_iter().enumerate() {
             h ^= u64::from(on) << (50 + i);
         }
         h
     }
 
-    fn __repr__(&self) -> String {
-        let s = self.material.spec();
+    fn __repr__(&self, py: Python<'_>) -> PyResult<String> {
+        let params = self.material.params();
         let base = self.preset.and_then(Specimen::from_name).map(Specimen::params);
         let changed: Vec<String> = Param::ALL
             .iter()
-            .filter(|p| base.is_none_or(|b| p.get(&b) != p.get(&s.params)))
-            .map(|p| format!("{}={:e}", p.name(), p.get(&s.params)))
+            .filter(|p| base.is_none_or(|b| p.get(&b) != p.get(params)))
+            .map(|p| format!("{}={:e}", p.name(), p.get(params)))
             .collect();
-        let off: Vec<String> = effect_flags(&s.effects)
+        let off: Vec<String> = effect_flags(self.material.effects())
             .iter()
             .filter(|(_, on)| !on)
             .map(|(n, _)| format!("\"{n}\": False"))
@@ -285,25 +498,38 @@ impl PyMaterial {
             Some(p) => format!("preset=\"{p}\""),
             None => "preset=None".to_owned(),
         }];
-        parts.push(format!("n_theta={}", s.n_theta));
+        match &self.material {
+            AnyMaterial::Plane(m) => parts.push(format!("n_theta={}", m.spec().n_theta)),
+            AnyMaterial::Solid(m) => {
+                parts.push("dimension=3".to_owned());
+                parts.push(format!("grid={}", grid_dict(py, m.grid())?.repr()?));
+            }
+        }
         if !off.is_empty() {
             parts.push(format!("effects={{{}}}", off.join(", ")));
         }
-        if s.max_iterations != gma_law::DEFAULT_MAX_ITERATIONS {
-            parts.push(format!("max_iterations={}", s.max_iterations));
+        let max_iterations = self.material.max_iterations();
+        if max_iterations != gma_law::DEFAULT_MAX_ITERATIONS {
+            parts.push(format!("max_iterations={max_iterations}"));
         }
         parts.extend(changed);
-        if self.initial_void_ratio.to_bits() != gma_solver::initial_void_ratio(&s.params).to_bits()
-        {
+        if self.initial_void_ratio.to_bits() != gma_solver::initial_void_ratio(params).to_bits() {
             parts.push(format!("initial_void_ratio={:e}", self.initial_void_ratio));
         }
-        format!("gma.Material({})", parts.join(", "))
+        Ok(format!("gma.Material({})", parts.join(", ")))
     }
 
-    /// Pickling: the constructor with every parameter given.
+    /// Pickling: the constructor with every parameter given (2D), the spec as JSON (3D, so a
+    /// grid of given nodes travels with them).
     fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyTuple>> {
         let py = slf.py();
         let this = slf.get();
+        if let AnyMaterial::Solid(m) = &this.material {
+            let json = serde_json::to_string(m.spec())
+                .map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(e.to_string()))?;
+            let restore = slf.get_type().getattr("_from_solid_json")?;
+            return (restore, (json, this.preset, this.initial_void_ratio)).into_pyobject(py);
+        }
         let args = (
             this.preset,
             this.n_theta(),
