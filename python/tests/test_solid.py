@@ -143,7 +143,7 @@ def test_a_3d_scene_gives_its_material(tmp_path):
     }
     assert pickle.loads(pickle.dumps(m)) == m, "the nodes travel with the pickle"
     m = gma.Material.from_scene(text.replace('"file"\npath = "six.txt"', '"lebedev"\npoints = 50'))
-    assert m.grid["points"] == 50 and m.n_directions == 50, "reduction = \"full\""
+    assert m.grid["points"] == 50 and m.n_directions == 50, 'reduction = "full"'
     assert "dimension=3" in repr(m)
 
 
