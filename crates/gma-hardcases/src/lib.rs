@@ -17,20 +17,25 @@
 //! [`LawAudit`] drives one direction through a path of pair displacements, [`PointAudit`]
 //! drives every direction of a grid through a path of strains (and can replay a
 //! [`gma_solver::History`] step by step), and [`iterations_needed`] measures the work of one
-//! update as the smallest iteration cap under which it converges. This crate tests; it is
-//! not used by the simulator.
+//! update as the smallest iteration cap under which it converges. [`PointAudit`] is written
+//! once over the dimension ([`Grid`]): the plane's [`OrientationGrid`] and the sphere's
+//! [`gma_homogenizer::SolidGrid`] (`docs/model.md` §10, beyond the paper), whose histories
+//! ([`gma_solver::MaterialPoint`]'s and [`gma_solver::SolidPoint`]'s) it replays alike. This
+//! crate tests; it is not used by the simulator.
 #![deny(missing_docs)]
 
 use std::f64::consts::FRAC_2_PI;
 use std::fmt;
 use std::sync::atomic::{AtomicU64, Ordering};
 
-use gma_homogenizer::{Homogenized, Homogenizer, OrientationGrid, Reduction, StepError};
-use gma_kinematics::Sym2;
+use gma_homogenizer::{
+    Direction, Grid, Homogenized, Homogenizer, OrientationGrid, StepError, Tensor, TensorOf,
+};
+use gma_kinematics::{Sym2, Sym3, UnitDirection, UnitVector};
 use gma_law::{
     DEFAULT_MAX_ITERATIONS, Effects, GmaLaw, KktReport, LawError, PairLaw, PairResponse, PairState,
 };
-use gma_solver::History;
+use gma_solver::{History, HistoryPoint, SolidHistoryPoint};
 
 /// The independent transcription of the KKT table of `docs/model.md` §3 (and of the formulas
 /// of §2) and its audit of one update: the file `crates/gma-law/tests/transcription/mod.rs`,
@@ -42,19 +47,56 @@ pub mod transcription;
 /// The largest non-dimensional KKT residual accepted (`docs/model.md` §3).
 pub const KKT_LIMIT: f64 = 1e-10;
 
+/// A direction of a grid as a violation names it: its angle in the plane, its unit vector in
+/// space.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum At {
+    /// The angle θ of a direction of the plane, in degrees.
+    Theta(f64),
+    /// The unit vector `n` of a direction of space.
+    Vector([f64; 3]),
+}
+
+impl fmt::Display for At {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            At::Theta(theta) => write!(f, "θ = {theta:.6}°"),
+            At::Vector([a, b, c]) => write!(f, "n = ({a:.6}, {b:.6}, {c:.6})"),
+        }
+    }
+}
+
+/// A direction type that can say where it points, for [`Site`].
+pub trait Located: Direction {
+    /// Where the direction points.
+    fn at(&self) -> At;
+}
+
+impl Located for UnitDirection {
+    fn at(&self) -> At {
+        At::Theta(self.theta.to_degrees())
+    }
+}
+
+impl Located for UnitVector {
+    fn at(&self) -> At {
+        At::Vector(self.vector())
+    }
+}
+
 /// Where a check was made: the step (1-based) and, for a grid, the direction.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Site {
     /// The step number along the path (1-based).
     pub step: usize,
-    /// The index of the computed node and its angle in degrees, for a grid.
-    pub direction: Option<(usize, f64)>,
+    /// The index of the computed node and where it points, for a grid.
+    pub direction: Option<(usize, At)>,
 }
 
 impl fmt::Display for Site {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self.direction {
-            Some((i, theta)) => write!(f, "step {}, direction {i} (θ = {theta:.6}°)", self.step),
+            Some((i, at)) => write!(f, "step {}, direction {i} ({at})", self.step),
             None => write!(f, "step {}", self.step),
         }
     }
@@ -133,8 +175,9 @@ pub enum Violation {
     Homogenized {
         /// The step number.
         step: usize,
-        /// The strain of the step.
-        strain: Sym2,
+        /// The strain of the step, its independent components in the order of
+        /// [`Tensor::components`] (`(11, 22, 12)` or `(11, 22, 33, 12, 13, 23)`).
+        strain: Vec<f64>,
         /// What is wrong.
         detail: String,
     },
@@ -143,8 +186,9 @@ pub enum Violation {
     Replay {
         /// The step number.
         step: usize,
-        /// The strain of the step.
-        strain: Sym2,
+        /// The strain of the step, its independent components in the order of
+        /// [`Tensor::components`] (`(11, 22, 12)` or `(11, 22, 33, 12, 13, 23)`).
+        strain: Vec<f64>,
         /// What differs.
         detail: String,
     },
@@ -161,8 +205,9 @@ pub enum Violation {
     StepFailed {
         /// The step number.
         step: usize,
-        /// The strain of the step.
-        strain: Sym2,
+        /// The strain of the step, its independent components in the order of
+        /// [`Tensor::components`] (`(11, 22, 12)` or `(11, 22, 33, 12, 13, 23)`).
+        strain: Vec<f64>,
         /// The homogenizer's error.
         source: Box<StepError<LawError>>,
     },
@@ -487,66 +532,203 @@ impl<'a, E: Effects> LawAudit<'a, E> {
     }
 }
 
-/// Every direction of a grid driven through a path of strains, checked at every step.
+/// A recorded point of a history that [`PointAudit::replay`] re-runs: the strain of the step
+/// and the stress and energy density the point recorded for it.
+pub trait Recorded {
+    /// The tensor of the dimension.
+    type Tensor;
+    /// The strain of the step.
+    fn strain(&self) -> Self::Tensor;
+    /// The recorded homogenised stress.
+    fn stress(&self) -> Self::Tensor;
+    /// The recorded elastic energy density.
+    fn elastic_energy(&self) -> f64;
+}
+
+impl Recorded for HistoryPoint {
+    type Tensor = Sym2;
+    fn strain(&self) -> Sym2 {
+        self.strain
+    }
+    fn stress(&self) -> Sym2 {
+        self.stress
+    }
+    fn elastic_energy(&self) -> f64 {
+        self.elastic_energy
+    }
+}
+
+impl Recorded for SolidHistoryPoint {
+    type Tensor = Sym3;
+    fn strain(&self) -> Sym3 {
+        self.strain
+    }
+    fn stress(&self) -> Sym3 {
+        self.stress
+    }
+    fn elastic_energy(&self) -> f64 {
+        self.elastic_energy
+    }
+}
+
+/// The independent components of a strain, for a [`Violation`].
+fn components<T: Tensor>(g: &T) -> Vec<f64> {
+    g.components().as_ref().to_vec()
+}
+
+/// Every direction of a grid driven through a path of strains, checked at every step: in the
+/// plane ([`OrientationGrid`], the default) or in space ([`gma_homogenizer::SolidGrid`]).
 #[derive(Debug)]
-pub struct PointAudit<'a, E: Effects> {
-    homogenizer: Homogenizer<'a, GmaLaw<E>>,
+pub struct PointAudit<'a, E: Effects, G: Grid = OrientationGrid> {
+    homogenizer: Homogenizer<'a, GmaLaw<E>, G>,
     states: Vec<PairState>,
     trial: Vec<PairState>,
-    strain: Sym2,
+    strain: TensorOf<G>,
     stats: Stats,
 }
 
-impl<'a, E: Effects> PointAudit<'a, E> {
+impl<'a, E: Effects, G: Grid> PointAudit<'a, E, G>
+where
+    G::Direction: Located,
+{
     /// An audit of a virgin material on the homogenizer's grid.
-    pub fn new(homogenizer: Homogenizer<'a, GmaLaw<E>>) -> Self {
-        let states = homogenizer.virgin_states();
-        Self {
-            homogenizer,
-            trial: states.clone(),
-            states,
-            strain: Sym2::ZERO,
-            stats: Stats::default(),
-        }
+    pub fn new(homogenizer: Homogenizer<'a, GmaLaw<E>, G>) -> Self {
+        Self::from_states(homogenizer, homogenizer.virgin_states(), TensorOf::<G>::default())
+    }
+
+    /// An audit from converged `states` (one per computed node) at the strain `strain`.
+    ///
+    /// # Panics
+    /// If `states` does not have one entry per computed node.
+    #[track_caller]
+    pub fn from_states(
+        homogenizer: Homogenizer<'a, GmaLaw<E>, G>,
+        states: Vec<PairState>,
+        strain: TensorOf<G>,
+    ) -> Self {
+        assert_eq!(states.len(), homogenizer.grid().len(), "one state per computed node");
+        Self { homogenizer, trial: states.clone(), states, strain, stats: Stats::default() }
     }
 
     /// One checked step of every direction to the strain `g`.
     ///
     /// # Errors
     /// A failed step, a broken per-direction invariant or a non-finite stress.
-    pub fn step_to(&mut self, g: &Sym2) -> Result<Homogenized, Violation> {
+    pub fn step_to(&mut self, g: &TensorOf<G>) -> Result<Homogenized<TensorOf<G>>, Violation> {
         self.stats.steps += 1;
         let step = self.stats.steps;
         let h = self.homogenizer.step(g, &self.states, &mut self.trial).map_err(|source| {
-            Violation::StepFailed { step, strain: *g, source: Box::new(source) }
+            Violation::StepFailed { step, strain: components(g), source: Box::new(source) }
         })?;
         let law = self.homogenizer.law();
-        let grid: &OrientationGrid = self.homogenizer.grid();
+        let grid = self.homogenizer.grid();
         let l = law.pair_length();
         for (i, ((node, old), new)) in
             grid.nodes().iter().zip(&self.states).zip(&self.trial).enumerate()
         {
             let (u_eta, u_tau_sq) = node.direction.pair_displacements(g, l);
             let r = law.response(new, u_eta, u_tau_sq);
-            let site = Site { step, direction: Some((i, node.direction.theta.to_degrees())) };
+            let site = Site { step, direction: Some((i, node.direction.at())) };
             let kkt = check_direction(law, site, old, new, u_eta, u_tau_sq, &r)?;
             self.stats.record(kkt);
         }
-        let bad = |detail: String| Violation::Homogenized { step, strain: *g, detail };
-        if !h.stress.is_finite() || !h.energy.is_finite() {
+        let bad = |detail: String| Violation::Homogenized { step, strain: components(g), detail };
+        if !h.stress.finite() || !h.energy.is_finite() {
             return Err(bad(format!("stress {:?}, energy {}", h.stress, h.energy)));
         }
         if h.energy < 0.0 {
             return Err(bad(format!("negative energy density {}", h.energy)));
         }
-        if grid.reduction() == Reduction::Quadrant && h.stress.xy != 0.0 {
-            return Err(bad(format!("S12 = {} on a quadrant grid", h.stress.xy)));
+        // The components a reduction cancels exactly (S12 on a quadrant grid, the shear
+        // stresses on an octant grid) are exactly zero.
+        if grid.symmetrize(h) != h {
+            return Err(bad(format!("stress {:?} not symmetric under the reduction", h.stress)));
         }
         std::mem::swap(&mut self.states, &mut self.trial);
         self.strain = *g;
         Ok(h)
     }
 
+    /// Checked steps through every strain of `path`; returns the stress after each.
+    ///
+    /// # Errors
+    /// As [`PointAudit::step_to`].
+    pub fn path(
+        &mut self,
+        path: &[TensorOf<G>],
+    ) -> Result<Vec<Homogenized<TensorOf<G>>>, Violation> {
+        path.iter().map(|g| self.step_to(g)).collect()
+    }
+
+    /// Replays a history recorded by a material point on the same grid and law (a
+    /// [`gma_solver::MaterialPoint`] in the plane, a [`gma_solver::SolidPoint`] in space),
+    /// checking every direction of every recorded step and that the replayed stress and
+    /// energy equal the recorded ones bit for bit (the point commits exactly the states a
+    /// step from the last converged state gives, so a replay must reproduce them).
+    ///
+    /// # Errors
+    /// As [`PointAudit::step_to`], or [`Violation::Replay`] for a mismatch.
+    pub fn replay<P: Recorded<Tensor = TensorOf<G>>>(
+        &mut self,
+        history: &History<P, G::Direction>,
+    ) -> Result<(), Violation> {
+        for p in &history.points[1..] {
+            let h = self.step_to(&p.strain())?;
+            if h.stress != p.stress() || h.energy != p.elastic_energy() {
+                return Err(Violation::Replay {
+                    step: self.stats.steps,
+                    strain: components(&p.strain()),
+                    detail: format!(
+                        "replayed S = {:?}, U = {:e}; recorded S = {:?}, U = {:e}",
+                        h.stress,
+                        h.energy,
+                        p.stress(),
+                        p.elastic_energy()
+                    ),
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// The converged state of every computed direction.
+    pub fn states(&self) -> &[PairState] {
+        &self.states
+    }
+
+    /// The strain of the last converged step.
+    pub fn strain(&self) -> &TensorOf<G> {
+        &self.strain
+    }
+
+    /// The homogenizer.
+    pub fn homogenizer(&self) -> &Homogenizer<'a, GmaLaw<E>, G> {
+        &self.homogenizer
+    }
+
+    /// What was checked.
+    pub fn stats(&self) -> &Stats {
+        &self.stats
+    }
+
+    /// The total and the largest [`iterations_needed`] over the directions of a step from the
+    /// current converged states to `g`, without taking the step.
+    pub fn iterations_to(&self, g: &TensorOf<G>) -> (usize, usize) {
+        let law = self.homogenizer.law();
+        let l = law.pair_length();
+        let mut total = 0;
+        let mut max = 0;
+        for (node, old) in self.homogenizer.grid().nodes().iter().zip(&self.states) {
+            let (u_eta, u_tau_sq) = node.direction.pair_displacements(g, l);
+            let n = iterations_needed(law, old, u_eta, u_tau_sq).unwrap_or(usize::MAX);
+            total += n;
+            max = max.max(n);
+        }
+        (total, max)
+    }
+}
+
+impl<E: Effects> PointAudit<'_, E> {
     /// One checked step to the oedometric state of vertical strain `g` (`G22 = −g`).
     ///
     /// # Errors
@@ -561,66 +743,6 @@ impl<'a, E: Effects> PointAudit<'a, E> {
     /// As [`PointAudit::step_to`].
     pub fn vertical_path(&mut self, path: &[f64]) -> Result<Vec<Homogenized>, Violation> {
         path.iter().map(|&g| self.vertical(g)).collect()
-    }
-
-    /// Replays a history recorded by a [`gma_solver::MaterialPoint`] on the same grid and law,
-    /// checking every direction of every recorded step and that the replayed stress and
-    /// energy equal the recorded ones bit for bit (the point commits exactly the states a
-    /// step from the last converged state gives, so a replay must reproduce them).
-    ///
-    /// # Errors
-    /// As [`PointAudit::step_to`], or [`Violation::Replay`] for a mismatch.
-    pub fn replay(&mut self, history: &History) -> Result<(), Violation> {
-        for p in &history.points[1..] {
-            let h = self.step_to(&p.strain)?;
-            if h.stress != p.stress || h.energy != p.elastic_energy {
-                return Err(Violation::Replay {
-                    step: self.stats.steps,
-                    strain: p.strain,
-                    detail: format!(
-                        "replayed S = {:?}, U = {:e}; recorded S = {:?}, U = {:e}",
-                        h.stress, h.energy, p.stress, p.elastic_energy
-                    ),
-                });
-            }
-        }
-        Ok(())
-    }
-
-    /// The converged state of every computed direction.
-    pub fn states(&self) -> &[PairState] {
-        &self.states
-    }
-
-    /// The strain of the last converged step.
-    pub fn strain(&self) -> &Sym2 {
-        &self.strain
-    }
-
-    /// The homogenizer.
-    pub fn homogenizer(&self) -> &Homogenizer<'a, GmaLaw<E>> {
-        &self.homogenizer
-    }
-
-    /// What was checked.
-    pub fn stats(&self) -> &Stats {
-        &self.stats
-    }
-
-    /// The total and the largest [`iterations_needed`] over the directions of a step from the
-    /// current converged states to `g`, without taking the step.
-    pub fn iterations_to(&self, g: &Sym2) -> (usize, usize) {
-        let law = self.homogenizer.law();
-        let l = law.pair_length();
-        let mut total = 0;
-        let mut max = 0;
-        for (node, old) in self.homogenizer.grid().nodes().iter().zip(&self.states) {
-            let (u_eta, u_tau_sq) = node.direction.pair_displacements(g, l);
-            let n = iterations_needed(law, old, u_eta, u_tau_sq).unwrap_or(usize::MAX);
-            total += n;
-            max = max.max(n);
-        }
-        (total, max)
     }
 }
 

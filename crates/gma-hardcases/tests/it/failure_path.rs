@@ -9,7 +9,7 @@
 //! and displacements with the default cap and then satisfies every invariant; and a moderate
 //! cap that fails a large step is rescued by the halvings, giving the uncapped result.
 
-use gma_hardcases::{LawAudit, Site, check_direction, log_case, rel};
+use gma_hardcases::{At, LawAudit, Site, check_direction, log_case, rel};
 use gma_homogenizer::{Homogenizer, StepError};
 use gma_law::{LawError, PairLaw};
 use gma_solver::{Geometry, MaterialPoint, Program, SolverError, Stage, Stop};
@@ -60,7 +60,7 @@ fn a_forced_failure_carries_everything_needed_to_replay_it() {
     }
     // Replay with the default cap: it converges and satisfies every invariant.
     let (new, r) = law.update(&state, u_eta, u_tau * u_tau).unwrap();
-    let site = Site { step, direction: Some((index, theta_deg)) };
+    let site = Site { step, direction: Some((index, At::Theta(theta_deg))) };
     let kkt = check_direction(&law, site, &state, &new, u_eta, u_tau * u_tau, &r).unwrap();
     let mut audit = LawAudit::from_state(&law, state);
     audit.step(u_eta, u_tau * u_tau).unwrap();
