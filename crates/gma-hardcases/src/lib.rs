@@ -672,8 +672,22 @@ where
         &mut self,
         history: &History<P, G::Direction>,
     ) -> Result<(), Violation> {
+        self.replay_observed(history, |_, _| {})
+    }
+
+    /// [`PointAudit::replay`], calling `observer` with the audit and the old states after
+    /// every replayed step (the new states are [`PointAudit::states`]).
+    ///
+    /// # Errors
+    /// As [`PointAudit::replay`].
+    pub fn replay_observed<P: Recorded<Tensor = TensorOf<G>>>(
+        &mut self,
+        history: &History<P, G::Direction>,
+        mut observer: impl FnMut(&Self, &[PairState]),
+    ) -> Result<(), Violation> {
         for p in &history.points[1..] {
             let h = self.step_to(&p.strain())?;
+            observer(self, &self.trial);
             if h.stress != p.stress() || h.energy != p.elastic_energy() {
                 return Err(Violation::Replay {
                     step: self.stats.steps,

@@ -15,20 +15,7 @@ use gma_hardcases::{PointAudit, Stats, linspace, log_case, rel};
 use gma_homogenizer::Homogenizer;
 use gma_law::PairState;
 
-use crate::common::{full, quadrant, toyoura};
-
-fn state_difference(a: &[PairState], b: &[PairState]) -> f64 {
-    a.iter()
-        .zip(b)
-        .map(|(x, y)| {
-            (x.d_eta() - y.d_eta())
-                .abs()
-                .max((x.d_tau() - y.d_tau()).abs())
-                .max((x.lambda_c - y.lambda_c).abs() / 0.01)
-                .max((x.lambda_t - y.lambda_t).abs() / 0.01)
-        })
-        .fold(0.0, f64::max)
-}
+use crate::common::{full, quadrant, state_difference, toyoura};
 
 fn state_relative_difference(a: &[PairState], b: &[PairState]) -> f64 {
     a.iter()

@@ -15,7 +15,7 @@ use gma_law::{EffectSet, GmaLaw, LawError, Params};
 
 use crate::common::{full, quadrant, toyoura};
 
-fn coupled(fraction_of_limit: f64) -> Params {
+pub(crate) fn coupled(fraction_of_limit: f64) -> Params {
     let mut p = toyoura();
     p.sigma_tc = -fraction_of_limit * 2.0 * (p.sigma_tt * p.sigma_cc).sqrt();
     p

@@ -13,18 +13,18 @@ use proptest::prelude::*;
 
 use crate::common::quadrant;
 
-fn cases() -> u32 {
+pub(crate) fn cases() -> u32 {
     std::env::var("PROPTEST_CASES").ok().and_then(|s| s.parse().ok()).unwrap_or(256)
 }
 
 /// `10^x` for `x` uniform in `[lo, hi]`.
-fn log_uniform(lo: f64, hi: f64) -> impl Strategy<Value = f64> {
+pub(crate) fn log_uniform(lo: f64, hi: f64) -> impl Strategy<Value = f64> {
     (lo..=hi).prop_map(|x| 10f64.powf(x))
 }
 
 /// Valid parameters around Table 1, spanning decades: stiffnesses and moduli relative to
 /// `k_c`, lengths relative to `L`, `σ_tc` as a fraction of the convexity limit (both signs).
-fn params() -> impl Strategy<Value = Params> {
+pub(crate) fn params() -> impl Strategy<Value = Params> {
     (
         (
             log_uniform(6.0, 10.0),

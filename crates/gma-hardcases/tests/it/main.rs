@@ -17,3 +17,4 @@ mod c10_coupled_plasticity;
 mod c11_deformation_limits;
 mod c12_randomised;
 mod failure_path;
+mod s01_space_suite;
