@@ -18,7 +18,7 @@ use gma_solver::{Program, Stage, Stop};
 
 use crate::common::{full, max_of, quadrant, run_checked, toyoura};
 
-fn brittle() -> Params {
+pub(crate) fn brittle() -> Params {
     let mut p = toyoura();
     p.b_c = 0.006 * p.l;
     p.b_t = 0.1 * p.b_c;

@@ -18,3 +18,4 @@ mod c11_deformation_limits;
 mod c12_randomised;
 mod failure_path;
 mod s01_space_suite;
+mod s02_space_cases;
