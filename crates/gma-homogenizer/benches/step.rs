@@ -2,7 +2,10 @@
 //! pool: where parallelism pays on this machine, and so where
 //! `DEFAULT_PARALLEL_THRESHOLD` belongs; and in 3D (`step3d`), a loading step of the full law
 //! on Lebedev rules of 110, 302 and 590 points, full, antipodal and octant-reduced, with and
-//! without the 6×6 consistent tangent (`docs/model.md` §10).
+//! without the 6×6 consistent tangent (`docs/model.md` §10); and (`step3d_effects`) the same
+//! loading step at Lebedev 302 (antipodal) with every effect on and with each effect off, each
+//! a [`MaterialSpec`] built by [`build`], in which the effects that are off are not computed
+//! (`docs/hard-cases.md`, "In space").
 //!
 //! The states are those of an oedometric loading to `G = 0.05` (steps of 1e-3), and the
 //! measured step goes on to `G = 0.0501`: the typical loading step, with damage and plasticity
@@ -20,10 +23,11 @@ use std::time::Duration;
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group};
 use gma_homogenizer::Homogenized;
 use gma_homogenizer::{
-    Grid, Homogenizer, OrientationGrid, Parallelism, SolidGrid, SphereGrid, SphereReduction,
+    Grid, Homogenizer, MaterialSpec, OrientationGrid, Parallelism, SolidGrid, SphereGrid,
+    SphereReduction, build,
 };
 use gma_kinematics::{Sym2, Sym3};
-use gma_law::{Full, GmaLaw, PairState, Specimen};
+use gma_law::{EffectFlags, Full, GmaLaw, PairState, Specimen};
 
 /// The grid sizes measured.
 const N_THETA: [usize; 6] = [64, 90, 360, 1024, 4096, 16384];
@@ -127,7 +131,51 @@ fn step3d(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, step, step3d);
+/// Every effect on, then each one off.
+fn effect_variants() -> Vec<(&'static str, EffectFlags)> {
+    let all = EffectFlags::default();
+    let off = |f: fn(&mut EffectFlags)| {
+        let mut e = all;
+        f(&mut e);
+        e
+    };
+    vec![
+        ("all", all),
+        ("no_duffing", off(|e| e.duffing = false)),
+        ("no_tension_compression", off(|e| e.tension_compression = false)),
+        ("no_normal_damage", off(|e| e.normal_damage = false)),
+        ("no_tangential_damage", off(|e| e.tangential_damage = false)),
+        ("no_plasticity", off(|e| e.plasticity = false)),
+    ]
+}
+
+fn step3d_effects(c: &mut Criterion) {
+    let mut group = c.benchmark_group("step3d_effects");
+    group.sample_size(30).warm_up_time(Duration::from_millis(300));
+    group.measurement_time(Duration::from_secs(2));
+    let sphere = SphereGrid::lebedev(302, SphereReduction::Antipodal).expect("an offered rule");
+    let grid = SolidGrid::with_default_density(sphere);
+    group.throughput(Throughput::Elements(grid.len() as u64));
+    for (name, effects) in effect_variants() {
+        let mut spec = MaterialSpec::new(Specimen::Toyoura.params(), grid.clone());
+        spec.effects = effects;
+        spec.parallelism = Parallelism::Sequential;
+        let material = build(&spec).expect("Table 1 is valid");
+        let mut old = vec![PairState::VIRGIN; grid.len()];
+        let mut new = old.clone();
+        for i in 1..=50 {
+            material.step(&strain3(1e-3 * i as f64), &old, &mut new).expect("the path converges");
+            std::mem::swap(&mut old, &mut new);
+        }
+        let g = strain3(0.0501);
+        group.bench_function(BenchmarkId::new(name, 302), |b| {
+            b.iter(|| black_box(material.step(black_box(&g), &old, &mut new).unwrap()))
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, step, step3d, step3d_effects);
 
 fn main() {
     if let Some(which) = std::env::var_os("GMA_CALLGRIND") {
