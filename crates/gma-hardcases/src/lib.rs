@@ -545,31 +545,25 @@ pub trait Recorded {
     fn elastic_energy(&self) -> f64;
 }
 
-impl Recorded for HistoryPoint {
-    type Tensor = Sym2;
-    fn strain(&self) -> Sym2 {
-        self.strain
-    }
-    fn stress(&self) -> Sym2 {
-        self.stress
-    }
-    fn elastic_energy(&self) -> f64 {
-        self.elastic_energy
-    }
+/// The recorded points of the plane and of space, whose fields have the same names.
+macro_rules! recorded {
+    ($($point:ty => $tensor:ty),*) => {$(
+        impl Recorded for $point {
+            type Tensor = $tensor;
+            fn strain(&self) -> $tensor {
+                self.strain
+            }
+            fn stress(&self) -> $tensor {
+                self.stress
+            }
+            fn elastic_energy(&self) -> f64 {
+                self.elastic_energy
+            }
+        }
+    )*};
 }
 
-impl Recorded for SolidHistoryPoint {
-    type Tensor = Sym3;
-    fn strain(&self) -> Sym3 {
-        self.strain
-    }
-    fn stress(&self) -> Sym3 {
-        self.stress
-    }
-    fn elastic_energy(&self) -> f64 {
-        self.elastic_energy
-    }
-}
+recorded!(HistoryPoint => Sym2, SolidHistoryPoint => Sym3);
 
 /// The independent components of a strain, for a [`Violation`].
 fn components<T: Tensor>(g: &T) -> Vec<f64> {

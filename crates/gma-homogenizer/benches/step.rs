@@ -90,6 +90,21 @@ fn strain3(g: f64) -> Sym3 {
     Sym3::new([0.0, 0.0, -g, 0.0, 0.0, 0.0])
 }
 
+/// The converged states of `nodes` directions after the 3D oedometric loading to `G = 0.05`
+/// (steps of 1e-3) through `step`.
+fn loaded3(
+    nodes: usize,
+    step: impl Fn(&Sym3, &[PairState], &mut [PairState]) -> Result<(), String>,
+) -> Vec<PairState> {
+    let mut old = vec![PairState::VIRGIN; nodes];
+    let mut new = old.clone();
+    for i in 1..=50 {
+        step(&strain3(1e-3 * i as f64), &old, &mut new).expect("the path converges");
+        std::mem::swap(&mut old, &mut new);
+    }
+    old
+}
+
 fn step3d(c: &mut Criterion) {
     let law = GmaLaw::<Full>::new(Specimen::Toyoura.params()).expect("Table 1 is valid");
     let mut group = c.benchmark_group("step3d");
@@ -104,12 +119,10 @@ fn step3d(c: &mut Criterion) {
             let sphere = SphereGrid::lebedev(points, reduction).expect("an offered rule");
             let grid = SolidGrid::with_default_density(sphere);
             let h = Homogenizer::new(&law, &grid).with_parallelism(Parallelism::Sequential);
-            let mut old = vec![PairState::VIRGIN; grid.len()];
+            let old = loaded3(grid.len(), |g, old, new| {
+                h.step(g, old, new).map(|_| ()).map_err(|e| e.to_string())
+            });
             let mut new = old.clone();
-            for i in 1..=50 {
-                h.step(&strain3(1e-3 * i as f64), &old, &mut new).expect("the path converges");
-                std::mem::swap(&mut old, &mut new);
-            }
             let g = strain3(0.0501);
             group.throughput(Throughput::Elements(grid.len() as u64));
             group.bench_with_input(BenchmarkId::new(name, points), &points, |b, _| {
@@ -161,12 +174,10 @@ fn step3d_effects(c: &mut Criterion) {
         spec.effects = effects;
         spec.parallelism = Parallelism::Sequential;
         let material = build(&spec).expect("Table 1 is valid");
-        let mut old = vec![PairState::VIRGIN; grid.len()];
+        let old = loaded3(grid.len(), |g, old, new| {
+            material.step(g, old, new).map(|_| ()).map_err(|e| e.to_string())
+        });
         let mut new = old.clone();
-        for i in 1..=50 {
-            material.step(&strain3(1e-3 * i as f64), &old, &mut new).expect("the path converges");
-            std::mem::swap(&mut old, &mut new);
-        }
         let g = strain3(0.0501);
         group.bench_function(BenchmarkId::new(name, 302), |b| {
             b.iter(|| black_box(material.step(black_box(&g), &old, &mut new).unwrap()))

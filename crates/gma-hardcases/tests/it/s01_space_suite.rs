@@ -17,7 +17,7 @@ use gma_hardcases::{PointAudit, Stats, linspace, log_case, rel};
 use gma_homogenizer::{Direction, Grid, Homogenizer, SolidGrid, SphereReduction, StepError};
 use gma_kinematics::Sym3;
 use gma_law::{EffectSet, GmaLaw, PairState};
-use gma_solver::{Quantity, SolidPoint, SolidStage};
+use gma_solver::{Quantity, SolidError, SolidPoint, SolidStage};
 
 use crate::c10_coupled_plasticity::coupled;
 use crate::common::{
@@ -158,17 +158,12 @@ fn linear_springs_give_the_isotropic_constants_and_plastic_closed_form() {
     for t in linspace(0.0, 1.0, 20).into_iter().skip(1) {
         let g = Sym3::new(direction.components().map(|x| t * x));
         let h = audit.step_to(&g).unwrap_or_else(|v| panic!("{v}"));
-        let tr = g.xx + g.yy + g.zz;
-        let want = Sym3::new([
-            lambda * tr + 2.0 * mu * g.xx,
-            lambda * tr + 2.0 * mu * g.yy,
-            lambda * tr + 2.0 * mu * g.zz,
-            2.0 * mu * g.xy,
-            2.0 * mu * g.xz,
-            2.0 * mu * g.yz,
-        ]);
-        let scale = want.components().iter().fold(0.0f64, |m, v| m.max(v.abs()));
-        for (a, b) in h.stress.components().iter().zip(want.components()) {
+        // S = λ tr(G) I + 2μ G, component by component (the first three are normal).
+        let want = g.components().map(|x| 2.0 * mu * x);
+        let want: Vec<f64> =
+            (0..6).map(|i| want[i] + if i < 3 { lambda * g.trace() } else { 0.0 }).collect();
+        let scale = want.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        for (a, b) in h.stress.components().iter().zip(&want) {
             worst = worst.max((a - b).abs() / scale);
         }
     }
@@ -320,7 +315,8 @@ fn deformation_limits_and_bad_strains_are_refused() {
             .run(&[SolidStage::oedometric(g11, 5e-3)])
             .unwrap_err();
         eprintln!("G11 = {g11}: {err}");
-        assert!(!err.to_string().is_empty());
+        assert!(matches!(err, SolidError::InvalidStage { stage: 0, value, .. } if value == g11));
+        assert!(err.to_string().contains("expected a normal strain G > -0.5"), "{err}");
     }
     let mut audit = PointAudit::new(Homogenizer::new(&law, &grid));
     let nan = audit.step_to(&oed(f64::NAN)).unwrap_err();
