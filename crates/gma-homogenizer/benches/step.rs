@@ -15,7 +15,8 @@
 //! With `GMA_CALLGRIND=1` each sequential step is run once (`run_step`, never inlined) instead
 //! of timed, for instruction counts: `GMA_CALLGRIND=1 valgrind --tool=callgrind
 //! --toggle-collect='*run_step*' <bench binary>` counts every grid's step together, so run it
-//! with `GMA_CALLGRIND=<N_θ>` to count one grid.
+//! with `GMA_CALLGRIND=<N_θ>` to count one grid; `GMA_CALLGRIND=effects:<variant>` (`all`,
+//! `no_duffing`, …) runs one 3D effect variant's step once, in `run_material_step`.
 
 use std::hint::black_box;
 use std::time::Duration;
@@ -23,7 +24,7 @@ use std::time::Duration;
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group};
 use gma_homogenizer::Homogenized;
 use gma_homogenizer::{
-    Grid, Homogenizer, MaterialSpec, OrientationGrid, Parallelism, SolidGrid, SphereGrid,
+    Grid, Homogenizer, Material, MaterialSpec, OrientationGrid, Parallelism, SolidGrid, SphereGrid,
     SphereReduction, build,
 };
 use gma_kinematics::{Sym2, Sym3};
@@ -162,25 +163,53 @@ fn effect_variants() -> Vec<(&'static str, EffectFlags)> {
     ]
 }
 
+/// A loaded material of one effect variant at Lebedev 302 (antipodal), sequential.
+struct Variant {
+    name: &'static str,
+    material: Box<dyn Material<SolidGrid>>,
+    old: Vec<PairState>,
+}
+
+/// Every variant of [`effect_variants`], built by [`build`] and loaded by [`loaded3`].
+fn effect_materials() -> Vec<Variant> {
+    let sphere = SphereGrid::lebedev(302, SphereReduction::Antipodal).expect("an offered rule");
+    let grid = SolidGrid::with_default_density(sphere);
+    effect_variants()
+        .into_iter()
+        .map(|(name, effects)| {
+            let mut spec = MaterialSpec::new(Specimen::Toyoura.params(), grid.clone());
+            spec.effects = effects;
+            spec.parallelism = Parallelism::Sequential;
+            let material = build(&spec).expect("Table 1 is valid");
+            let old = loaded3(grid.len(), |g, old, new| {
+                material.step(g, old, new).map(|_| ()).map_err(|e| e.to_string())
+            });
+            Variant { name, material, old }
+        })
+        .collect()
+}
+
+/// One step of a variant: what is timed, and what callgrind counts.
+#[inline(never)]
+fn run_material_step(
+    m: &dyn Material<SolidGrid>,
+    g: &Sym3,
+    old: &[PairState],
+    new: &mut [PairState],
+) -> Homogenized<Sym3> {
+    m.step(black_box(g), old, new).unwrap()
+}
+
 fn step3d_effects(c: &mut Criterion) {
     let mut group = c.benchmark_group("step3d_effects");
     group.sample_size(30).warm_up_time(Duration::from_millis(300));
     group.measurement_time(Duration::from_secs(2));
-    let sphere = SphereGrid::lebedev(302, SphereReduction::Antipodal).expect("an offered rule");
-    let grid = SolidGrid::with_default_density(sphere);
-    group.throughput(Throughput::Elements(grid.len() as u64));
-    for (name, effects) in effect_variants() {
-        let mut spec = MaterialSpec::new(Specimen::Toyoura.params(), grid.clone());
-        spec.effects = effects;
-        spec.parallelism = Parallelism::Sequential;
-        let material = build(&spec).expect("Table 1 is valid");
-        let old = loaded3(grid.len(), |g, old, new| {
-            material.step(g, old, new).map(|_| ()).map_err(|e| e.to_string())
-        });
-        let mut new = old.clone();
-        let g = strain3(0.0501);
-        group.bench_function(BenchmarkId::new(name, 302), |b| {
-            b.iter(|| black_box(material.step(black_box(&g), &old, &mut new).unwrap()))
+    let g = strain3(0.0501);
+    for v in effect_materials() {
+        let mut new = v.old.clone();
+        group.throughput(Throughput::Elements(v.old.len() as u64));
+        group.bench_function(BenchmarkId::new(v.name, 302), |b| {
+            b.iter(|| black_box(run_material_step(&*v.material, &g, &v.old, &mut new)))
         });
     }
     group.finish();
@@ -190,6 +219,15 @@ criterion_group!(benches, step, step3d, step3d_effects);
 
 fn main() {
     if let Some(which) = std::env::var_os("GMA_CALLGRIND") {
+        // `GMA_CALLGRIND=effects:<variant>`: the 3D step of one effect variant, once.
+        if let Some(name) = which.to_str().and_then(|w| w.strip_prefix("effects:")) {
+            for v in effect_materials().into_iter().filter(|v| v.name == name) {
+                let mut new = v.old.clone();
+                let s = run_material_step(&*v.material, &strain3(0.0501), &v.old, &mut new);
+                println!("{}: S33 = {:e}", v.name, s.stress.zz);
+            }
+            return;
+        }
         let law = GmaLaw::<Full>::new(Specimen::Toyoura.params()).expect("Table 1 is valid");
         let which: Option<usize> = which.to_str().and_then(|s| s.parse().ok());
         for n_theta in N_THETA.into_iter().filter(|&n| which.is_none_or(|w| w == n)) {

@@ -10,8 +10,8 @@
 //! a general strain, and with compression plasticity each direction's `λ_c` its closed form;
 //! many cycles shake down; the rules converge to the 5810-point rule; tiny steps equal one
 //! step and a small reversal is elastic; both plastic variables become active together near
-//! the convexity limit; strains with an eigenvalue at or below −1/2 and NaN strains are
-//! refused, the octant reduction refuses a shear strain.
+//! the convexity limit; a stage to a normal strain at or below −1/2 (det F ≤ 0) and a NaN
+//! strain are refused, and the octant reduction refuses a shear strain.
 
 use gma_hardcases::{PointAudit, Stats, linspace, log_case, rel};
 use gma_homogenizer::{Direction, Grid, Homogenizer, SolidGrid, SphereReduction, StepError};
