@@ -1,7 +1,7 @@
 //! The cases space brings (`docs/model.md` §10, beyond the paper; `docs/hard-cases.md`, "In
 //! space"): the 6-point Lebedev rule, shear-dominated paths with many directions near the
-//! tension switch, a giant step along a general strain, near-full damage, and a randomised
-//! property over parameters and 3D strain paths.
+//! tension switch, a giant step along a general strain, near-full damage, a randomised
+//! property over parameters and 3D strain paths, and the failure path in space.
 //!
 //! Asserts: the 6-point rule (degree 3) integrates the second moments exactly, so under an
 //! isotropic strain it equals the 5810-point rule for the full law to round-off, while its
@@ -11,12 +11,14 @@
 //! axial direction; simple shear and triaxial extension after isotropic compression keep
 //! every invariant with many directions crossing or resting near `u_el = 0`, and replay bit
 //! for bit; one step along a general (all six components) proportional strain equals a
-//! thousand to 1e-9; near-full damage in space keeps `1 − D` positive and exact.
+//! thousand to 1e-9; near-full damage in space keeps `1 − D` positive and exact; a forced
+//! failure (one iteration per solve) names the direction by its `n`, leaves the converged
+//! state as it was and replays with the default cap through every invariant.
 
 use std::f64::consts::PI;
 
 use gma_hardcases::{LawAudit, PointAudit, Stats, linspace, log_case, rel};
-use gma_homogenizer::{Grid, Homogenizer, SphereReduction};
+use gma_homogenizer::{Direction, Grid, Homogenizer, SphereReduction};
 use gma_kinematics::Sym3;
 use gma_law::{EffectSet, Full, GmaLaw, PairLaw, PairState};
 use gma_solver::{Quantity, SolidStage};
@@ -275,4 +277,44 @@ proptest! {
         }
         log_case("s02 randomised (sphere)", audit.stats(), "");
     }
+}
+
+#[test]
+fn a_forced_failure_in_space_names_the_direction_and_replays() {
+    // The failure path in space: a law capped at one iteration per scalar solve.
+    let p = toyoura();
+    let capped = full(p).with_max_iterations(1);
+    let law = full(p);
+    let grid = lebedev(110, SphereReduction::Octant);
+    let material = Homogenizer::new(&capped, &grid);
+    let mut point =
+        gma_solver::SolidPoint::new(&material, crate::common::E0).unwrap().with_max_cuts(3);
+    let err = point.run(&[SolidStage::oedometric(-0.1, 1e-2)]).unwrap_err();
+    eprintln!("forced failure in space: {err}");
+    let message = err.to_string();
+    let gma_solver::SolidError::StepFailed { stage, step, cuts, source, .. } = err else {
+        panic!("expected a step failure, got {err:?}");
+    };
+    assert_eq!((stage, cuts, step), (0, 3, point.steps() + 1));
+    let gma_homogenizer::StepError::SphereDirection { index, n, source } = source else {
+        panic!("expected a direction of the sphere, got {source:?}");
+    };
+    assert_eq!(n, grid.nodes()[index].direction.vector());
+    let gma_law::LawError::KktNotConverged { iterations, residual, u_eta, u_tau, state, .. } =
+        *source
+    else {
+        panic!("expected a KKT failure");
+    };
+    assert!(iterations == 1 && residual.is_finite() && residual > 0.0);
+    // Nothing half-applied: the reported state is the point's converged one.
+    assert_eq!(state, point.states()[index]);
+    assert!(message.contains("halvings") && message.contains("iterations"), "{message}");
+    // Replayed with the default cap from that state, the update passes every invariant.
+    let (new, r) = law.update(&state, u_eta, u_tau * u_tau).unwrap();
+    let site = gma_hardcases::Site { step, direction: Some((index, gma_hardcases::At::Vector(n))) };
+    let kkt = gma_hardcases::check_direction(&law, site, &state, &new, u_eta, u_tau * u_tau, &r)
+        .unwrap_or_else(|v| panic!("{v}"));
+    let mut one = LawAudit::from_state(&law, state);
+    one.step(u_eta, u_tau * u_tau).unwrap();
+    log_case("s02 failure path (3D replay)", one.stats(), &format!("replayed KKT {kkt:.2e}"));
 }
