@@ -6,8 +6,9 @@
 //! thousand cases take well under a second in release). Failures found are kept in
 //! `tests/proptest-regressions/` and re-run first; the one found so far is also a named test.
 
-use gma_hardcases::{LawAudit, PointAudit, log_case};
-use gma_homogenizer::Homogenizer;
+use gma_hardcases::{LawAudit, Located, PointAudit, log_case};
+use gma_homogenizer::{Grid, Homogenizer, TensorOf};
+use gma_kinematics::Sym2;
 use gma_law::{Full, GmaLaw, Params};
 use proptest::prelude::*;
 
@@ -109,6 +110,26 @@ fn pair_history() -> impl Strategy<Value = Vec<(f64, f64)>> {
     })
 }
 
+/// Runs `path` on a virgin material of `law` on `grid` (of the plane or of space), every
+/// direction checked; a violation fails the case with the parameters and the path.
+pub(crate) fn grid_case<G: Grid>(
+    law: &GmaLaw<Full>,
+    grid: &G,
+    path: &[TensorOf<G>],
+    case: &str,
+) -> Result<(), TestCaseError>
+where
+    G::Direction: Located,
+{
+    let mut audit = PointAudit::new(Homogenizer::new(law, grid));
+    if let Err(v) = audit.path(path) {
+        let p = law.params();
+        return Err(TestCaseError::fail(format!("{v}\nparameters {p:?}\npath {path:?}")));
+    }
+    log_case(case, audit.stats(), "");
+    Ok(())
+}
+
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(cases()))]
 
@@ -132,12 +153,8 @@ proptest! {
         n_theta in prop::sample::select(vec![8usize, 12, 16, 24]),
     ) {
         let law = GmaLaw::<Full>::new(p).unwrap();
-        let grid = quadrant(n_theta);
-        let mut audit = PointAudit::new(Homogenizer::new(&law, &grid));
-        if let Err(v) = audit.vertical_path(&path) {
-            return Err(TestCaseError::fail(format!("{v}\nparameters {p:?}\npath {path:?}")));
-        }
-        log_case("c12 randomised (grid)", audit.stats(), "");
+        let path: Vec<Sym2> = path.iter().map(|&g| Sym2::new(0.0, -g, 0.0)).collect();
+        grid_case(&law, &quadrant(n_theta), &path, "c12 randomised (grid)")?;
     }
 }
 

@@ -9,14 +9,14 @@
 //! damages more than in compression; linear springs give the isotropic constants of §10.3 on
 //! a general strain, and with compression plasticity each direction's `λ_c` its closed form;
 //! many cycles shake down; the rules converge to the 5810-point rule; tiny steps equal one
-//! step and a small reversal is elastic; both plastic variables become active together near
+//! step, a small reversal is elastic and a huge reversing step equals 500; both plastic variables become active together near
 //! the convexity limit; a stage to a normal strain at or below −1/2 (det F ≤ 0) and a NaN
 //! strain are refused, and the octant reduction refuses a shear strain.
 
 use gma_hardcases::{PointAudit, Stats, linspace, log_case, rel};
 use gma_homogenizer::{Direction, Grid, Homogenizer, SolidGrid, SphereReduction, StepError};
 use gma_kinematics::Sym3;
-use gma_law::{EffectSet, GmaLaw, PairState};
+use gma_law::{EffectSet, Effects, GmaLaw, PairState};
 use gma_solver::{Quantity, SolidError, SolidPoint, SolidStage};
 
 use crate::c10_coupled_plasticity::coupled;
@@ -33,6 +33,38 @@ pub(crate) fn oed(g11: f64) -> Sym3 {
 pub(crate) fn axial(grid: &SolidGrid) -> usize {
     let n1 = |i: usize| grid.nodes()[i].direction.vector()[0].abs();
     (0..grid.len()).max_by(|&a, &b| n1(a).total_cmp(&n1(b))).expect("a grid has nodes")
+}
+
+/// An audit of `law` on `grid` after an oedometric loading to `g11` in `n` checked steps.
+fn loaded<'a, E: Effects>(
+    law: &'a GmaLaw<E>,
+    grid: &'a SolidGrid,
+    g11: f64,
+    n: usize,
+) -> PointAudit<'a, E, SolidGrid> {
+    let mut audit = PointAudit::new(Homogenizer::new(law, grid));
+    let path: Vec<Sym3> = linspace(0.0, g11, n)[1..].iter().map(|&g| oed(g)).collect();
+    audit.path(&path).unwrap_or_else(|v| panic!("{v}"));
+    audit
+}
+
+/// From `one`'s converged state, one step to the oedometric `G11 = to` against `n` steps to
+/// it from the same state, both checked: the many-step audit, the difference of the states
+/// ([`state_difference`]) and that of the stress components over the largest.
+fn one_against_many<'a, E: Effects>(
+    one: &mut PointAudit<'a, E, SolidGrid>,
+    to: f64,
+    n: usize,
+) -> (PointAudit<'a, E, SolidGrid>, f64, f64) {
+    let from = *one.strain();
+    let mut many = PointAudit::from_states(*one.homogenizer(), one.states().to_vec(), from);
+    let h1 = one.step_to(&oed(to)).unwrap_or_else(|v| panic!("{v}"));
+    let path: Vec<Sym3> = linspace(from.xx, to, n)[1..].iter().map(|&g| oed(g)).collect();
+    let hm = *many.path(&path).unwrap_or_else(|v| panic!("{v}")).last().unwrap();
+    let ds = state_difference(one.states(), many.states());
+    let (a, b) = (h1.stress.components(), hm.stress.components());
+    let scale = b.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    (many, ds, (0..6).map(|i| (a[i] - b[i]).abs() / scale).fold(0.0, f64::max))
 }
 
 /// Successive relative changes of a quantity over a list of runs.
@@ -93,12 +125,7 @@ fn giant_step_in_oedometric_compression_equals_a_thousand() {
     let law = full(toyoura());
     let grid = lebedev(302, SphereReduction::Octant);
     let mut one = PointAudit::new(Homogenizer::new(&law, &grid));
-    let mut many = PointAudit::new(Homogenizer::new(&law, &grid));
-    let h1 = one.step_to(&oed(-0.1)).unwrap_or_else(|v| panic!("{v}"));
-    let path: Vec<Sym3> = linspace(0.0, -0.1, 1000)[1..].iter().map(|&g| oed(g)).collect();
-    let hm = *many.path(&path).unwrap_or_else(|v| panic!("{v}")).last().unwrap();
-    let ds = state_difference(one.states(), many.states());
-    let dstress = rel(h1.stress.xx, hm.stress.xx).max(rel(h1.stress.yy, hm.stress.yy));
+    let (many, ds, dstress) = one_against_many(&mut one, -0.1, 1000);
     eprintln!("3D giant oedometric step: state {ds:.2e}, stress {dstress:.2e}");
     assert!(ds < 1e-9 && dstress < 1e-9);
     let mut stats = *one.stats();
@@ -247,17 +274,9 @@ fn lebedev_rules_converge_to_the_finest() {
 fn tiny_steps_equal_one_and_a_small_reversal_is_elastic() {
     let law = full(toyoura());
     let grid = lebedev(110, SphereReduction::Octant);
-    let start: Vec<Sym3> = linspace(0.0, -0.05, 50)[1..].iter().map(|&g| oed(g)).collect();
-    let mut one = PointAudit::new(Homogenizer::new(&law, &grid));
-    one.path(&start).unwrap();
-    let mut many =
-        PointAudit::from_states(Homogenizer::new(&law, &grid), one.states().to_vec(), oed(-0.05));
-    let h1 = one.step_to(&oed(-0.05 - 1e-6)).unwrap_or_else(|v| panic!("{v}"));
-    let tiny: Vec<Sym3> =
-        linspace(-0.05, -0.05 - 1e-6, 1000)[1..].iter().map(|&g| oed(g)).collect();
-    let hm = *many.path(&tiny).unwrap_or_else(|v| panic!("{v}")).last().unwrap();
-    let ds = state_difference(one.states(), many.states());
-    let dstress = rel(h1.stress.xx, hm.stress.xx);
+    let mut one = loaded(&law, &grid, -0.05, 50);
+    let (many, ds, dstress) = one_against_many(&mut one, -0.05 - 1e-6, 1000);
+    let h1 = one.homogenizer().evaluate(one.strain(), one.states());
     // Reversal: 1e-5 back is elastic; returning restores state and stress.
     let at = one.states().to_vec();
     one.step_to(&oed(-0.05 - 1e-6 + 1e-5)).unwrap();
@@ -265,7 +284,7 @@ fn tiny_steps_equal_one_and_a_small_reversal_is_elastic() {
     let back = one.step_to(&oed(-0.05 - 1e-6)).unwrap();
     let restore = rel(back.stress.xx, h1.stress.xx).max(rel(back.stress.yy, h1.stress.yy));
     eprintln!(
-        "3D tiny steps: state {ds:.2e}, S11 {dstress:.2e}; reversal restores S to {restore:.1e}"
+        "3D tiny steps: state {ds:.2e}, stress {dstress:.2e}; reversal restores S to {restore:.1e}"
     );
     assert!(ds < 1e-9 && dstress < 1e-9 && restore < 1e-14);
     let mut stats = *one.stats();
@@ -332,4 +351,22 @@ fn deformation_limits_and_bad_strains_are_refused() {
         "{shear}"
     );
     log_case("s01 deformation limits (3D)", &stats, "");
+}
+
+#[test]
+fn a_huge_reversing_step_equals_five_hundred() {
+    // From G11 = −0.1 straight back to −0.015 (tension plasticity active) against 500 steps.
+    let law = full(toyoura());
+    let grid = lebedev(110, SphereReduction::Octant);
+    let mut one = loaded(&law, &grid, -0.1, 50);
+    let before = one.states().to_vec();
+    let (many, ds, dstress) = one_against_many(&mut one, -0.015, 500);
+    let plastic = before.iter().zip(one.states()).filter(|(o, n)| n.lambda_t > o.lambda_t).count();
+    eprintln!(
+        "3D huge reversal: state {ds:.2e}, stress {dstress:.2e}, λ_t grew in {plastic} directions"
+    );
+    assert!(plastic > 0 && ds < 1e-9 && dstress < 1e-9);
+    let mut stats = *one.stats();
+    stats.merge(many.stats());
+    log_case("s01 huge reversal (3D)", &stats, &format!("state {ds:.1e}"));
 }

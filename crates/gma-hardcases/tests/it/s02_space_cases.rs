@@ -25,7 +25,7 @@ use gma_solver::{Quantity, SolidStage};
 use proptest::prelude::*;
 
 use crate::c02_damage_near_one::brittle;
-use crate::c12_randomised::{cases, log_uniform, params};
+use crate::c12_randomised::{cases, grid_case, log_uniform, params};
 use crate::common::{
     SolidHistory, full, lebedev, max_of, solid_checked, state_difference, toyoura,
 };
@@ -271,11 +271,7 @@ proptest! {
     ) {
         let law = GmaLaw::<Full>::new(p).unwrap();
         let grid = lebedev(points, SphereReduction::Antipodal);
-        let mut audit = PointAudit::new(Homogenizer::new(&law, &grid));
-        if let Err(v) = audit.path(&path) {
-            return Err(TestCaseError::fail(format!("{v}\nparameters {p:?}\npath {path:?}")));
-        }
-        log_case("s02 randomised (sphere)", audit.stats(), "");
+        grid_case(&law, &grid, &path, "s02 randomised (sphere)")?;
     }
 }
 
