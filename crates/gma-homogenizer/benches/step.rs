@@ -2,7 +2,10 @@
 //! pool: where parallelism pays on this machine, and so where
 //! `DEFAULT_PARALLEL_THRESHOLD` belongs; and in 3D (`step3d`), a loading step of the full law
 //! on Lebedev rules of 110, 302 and 590 points, full, antipodal and octant-reduced, with and
-//! without the 6×6 consistent tangent (`docs/model.md` §10).
+//! without the 6×6 consistent tangent (`docs/model.md` §10); and (`step3d_effects`) the same
+//! loading step at Lebedev 302 (antipodal) with every effect on and with each effect off, each
+//! a [`MaterialSpec`] built by [`build`], in which the effects that are off are not computed
+//! (`docs/hard-cases.md`, "In space").
 //!
 //! The states are those of an oedometric loading to `G = 0.05` (steps of 1e-3), and the
 //! measured step goes on to `G = 0.0501`: the typical loading step, with damage and plasticity
@@ -12,7 +15,8 @@
 //! With `GMA_CALLGRIND=1` each sequential step is run once (`run_step`, never inlined) instead
 //! of timed, for instruction counts: `GMA_CALLGRIND=1 valgrind --tool=callgrind
 //! --toggle-collect='*run_step*' <bench binary>` counts every grid's step together, so run it
-//! with `GMA_CALLGRIND=<N_θ>` to count one grid.
+//! with `GMA_CALLGRIND=<N_θ>` to count one grid; `GMA_CALLGRIND=effects:<variant>` (`all`,
+//! `no_duffing`, …) runs one 3D effect variant's step once, in `run_material_step`.
 
 use std::hint::black_box;
 use std::time::Duration;
@@ -20,10 +24,11 @@ use std::time::Duration;
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group};
 use gma_homogenizer::Homogenized;
 use gma_homogenizer::{
-    Grid, Homogenizer, OrientationGrid, Parallelism, SolidGrid, SphereGrid, SphereReduction,
+    Grid, Homogenizer, Material, MaterialSpec, OrientationGrid, Parallelism, SolidGrid, SphereGrid,
+    SphereReduction, build,
 };
 use gma_kinematics::{Sym2, Sym3};
-use gma_law::{Full, GmaLaw, PairState, Specimen};
+use gma_law::{EffectFlags, Full, GmaLaw, PairState, Specimen};
 
 /// The grid sizes measured.
 const N_THETA: [usize; 6] = [64, 90, 360, 1024, 4096, 16384];
@@ -86,6 +91,21 @@ fn strain3(g: f64) -> Sym3 {
     Sym3::new([0.0, 0.0, -g, 0.0, 0.0, 0.0])
 }
 
+/// The converged states of `nodes` directions after the 3D oedometric loading to `G = 0.05`
+/// (steps of 1e-3) through `step`.
+fn loaded3(
+    nodes: usize,
+    step: impl Fn(&Sym3, &[PairState], &mut [PairState]) -> Result<(), String>,
+) -> Vec<PairState> {
+    let mut old = vec![PairState::VIRGIN; nodes];
+    let mut new = old.clone();
+    for i in 1..=50 {
+        step(&strain3(1e-3 * i as f64), &old, &mut new).expect("the path converges");
+        std::mem::swap(&mut old, &mut new);
+    }
+    old
+}
+
 fn step3d(c: &mut Criterion) {
     let law = GmaLaw::<Full>::new(Specimen::Toyoura.params()).expect("Table 1 is valid");
     let mut group = c.benchmark_group("step3d");
@@ -100,12 +120,10 @@ fn step3d(c: &mut Criterion) {
             let sphere = SphereGrid::lebedev(points, reduction).expect("an offered rule");
             let grid = SolidGrid::with_default_density(sphere);
             let h = Homogenizer::new(&law, &grid).with_parallelism(Parallelism::Sequential);
-            let mut old = vec![PairState::VIRGIN; grid.len()];
+            let old = loaded3(grid.len(), |g, old, new| {
+                h.step(g, old, new).map(|_| ()).map_err(|e| e.to_string())
+            });
             let mut new = old.clone();
-            for i in 1..=50 {
-                h.step(&strain3(1e-3 * i as f64), &old, &mut new).expect("the path converges");
-                std::mem::swap(&mut old, &mut new);
-            }
             let g = strain3(0.0501);
             group.throughput(Throughput::Elements(grid.len() as u64));
             group.bench_with_input(BenchmarkId::new(name, points), &points, |b, _| {
@@ -127,10 +145,89 @@ fn step3d(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, step, step3d);
+/// Every effect on, then each one off.
+fn effect_variants() -> Vec<(&'static str, EffectFlags)> {
+    let all = EffectFlags::default();
+    let off = |f: fn(&mut EffectFlags)| {
+        let mut e = all;
+        f(&mut e);
+        e
+    };
+    vec![
+        ("all", all),
+        ("no_duffing", off(|e| e.duffing = false)),
+        ("no_tension_compression", off(|e| e.tension_compression = false)),
+        ("no_normal_damage", off(|e| e.normal_damage = false)),
+        ("no_tangential_damage", off(|e| e.tangential_damage = false)),
+        ("no_plasticity", off(|e| e.plasticity = false)),
+    ]
+}
+
+/// A loaded material of one effect variant at Lebedev 302 (antipodal), sequential.
+struct Variant {
+    name: &'static str,
+    material: Box<dyn Material<SolidGrid>>,
+    old: Vec<PairState>,
+}
+
+/// Every variant of [`effect_variants`], built by [`build`] and loaded by [`loaded3`].
+fn effect_materials() -> Vec<Variant> {
+    let sphere = SphereGrid::lebedev(302, SphereReduction::Antipodal).expect("an offered rule");
+    let grid = SolidGrid::with_default_density(sphere);
+    effect_variants()
+        .into_iter()
+        .map(|(name, effects)| {
+            let mut spec = MaterialSpec::new(Specimen::Toyoura.params(), grid.clone());
+            spec.effects = effects;
+            spec.parallelism = Parallelism::Sequential;
+            let material = build(&spec).expect("Table 1 is valid");
+            let old = loaded3(grid.len(), |g, old, new| {
+                material.step(g, old, new).map(|_| ()).map_err(|e| e.to_string())
+            });
+            Variant { name, material, old }
+        })
+        .collect()
+}
+
+/// One step of a variant: what is timed, and what callgrind counts.
+#[inline(never)]
+fn run_material_step(
+    m: &dyn Material<SolidGrid>,
+    g: &Sym3,
+    old: &[PairState],
+    new: &mut [PairState],
+) -> Homogenized<Sym3> {
+    m.step(black_box(g), old, new).unwrap()
+}
+
+fn step3d_effects(c: &mut Criterion) {
+    let mut group = c.benchmark_group("step3d_effects");
+    group.sample_size(30).warm_up_time(Duration::from_millis(300));
+    group.measurement_time(Duration::from_secs(2));
+    let g = strain3(0.0501);
+    for v in effect_materials() {
+        let mut new = v.old.clone();
+        group.throughput(Throughput::Elements(v.old.len() as u64));
+        group.bench_function(BenchmarkId::new(v.name, 302), |b| {
+            b.iter(|| black_box(run_material_step(&*v.material, &g, &v.old, &mut new)))
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, step, step3d, step3d_effects);
 
 fn main() {
     if let Some(which) = std::env::var_os("GMA_CALLGRIND") {
+        // `GMA_CALLGRIND=effects:<variant>`: the 3D step of one effect variant, once.
+        if let Some(name) = which.to_str().and_then(|w| w.strip_prefix("effects:")) {
+            for v in effect_materials().into_iter().filter(|v| v.name == name) {
+                let mut new = v.old.clone();
+                let s = run_material_step(&*v.material, &strain3(0.0501), &v.old, &mut new);
+                println!("{}: S33 = {:e}", v.name, s.stress.zz);
+            }
+            return;
+        }
         let law = GmaLaw::<Full>::new(Specimen::Toyoura.params()).expect("Table 1 is valid");
         let which: Option<usize> = which.to_str().and_then(|s| s.parse().ok());
         for n_theta in N_THETA.into_iter().filter(|&n| which.is_none_or(|w| w == n)) {
