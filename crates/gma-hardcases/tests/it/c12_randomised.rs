@@ -186,3 +186,58 @@ fn regression_strong_coupling_with_stiff_duffing_from_the_virgin_state() {
     audit.step(-2.9874489437160546e-4, 0.0).unwrap_or_else(|v| panic!("{v}"));
     log_case("c12 regression (strong coupling)", audit.stats(), "");
 }
+
+/// A case proptest found: stiff Duffing springs (`k_nn = 7.7e7`, `|N| ≈ 310 k_c L` at step 17)
+/// whose force the transcription once checked to an absolute 1e-12 `k_c L`; the law and the
+/// transcription differ by 3e-13 of `|N|` (round-off of the force itself), which the check now
+/// measures against `max(k_c L, |N|)` (`docs/hard-cases.md`, what the suite found, item 7).
+#[test]
+fn regression_a_stiff_duffing_force_is_checked_relative_to_its_size() {
+    let p = Params {
+        k_c: 1e6,
+        k_t: 1e6,
+        k_tau: 1e6,
+        b_c: 0.04039089219397371,
+        b_t: 0.0007364972252097844,
+        b_tau0: 0.04039089219397371,
+        alpha: 8.092261893028126e-9,
+        alpha1: 1.0,
+        k_nn: 77073019.15021545,
+        sigma_t: 0.0,
+        sigma_c: 1427.5344398802974,
+        sigma_tt: 924630045.1889728,
+        sigma_cc: 1951668810.55837,
+        sigma_tc: -1635552307.841387,
+        l: 0.0014275344398802974,
+    };
+    p.validate().unwrap();
+    let law = GmaLaw::<Full>::new(p).unwrap();
+    let mut audit = LawAudit::new(&law);
+    let path = [
+        -0.013407334094096607,
+        -0.02529459575125057,
+        -0.02529459575125057,
+        -0.03579362992232883,
+        -0.03579362992232883,
+        -0.046664855982866994,
+        -0.04832966238766892,
+        -0.06130941049681674,
+        -0.0757287866829666,
+        -0.1038280561784221,
+        -0.12385380795130879,
+        -0.11496273686474871,
+        -0.11496273686474871,
+        -0.12037796868948944,
+        -0.12037796868948944,
+        -0.1385571788656581,
+        -0.14716434317469568,
+    ];
+    let mut largest = 0.0f64;
+    for u in path {
+        let r = audit.step(u * p.l, 0.0).unwrap_or_else(|v| panic!("{v}"));
+        largest = largest.max(r.normal_force.abs() / (p.k_c * p.l));
+    }
+    // The force the old absolute tolerance could not resolve.
+    assert!(largest > 100.0, "|N|/(k_c L) reached only {largest}");
+    log_case("c12 regression (stiff Duffing force)", audit.stats(), "");
+}

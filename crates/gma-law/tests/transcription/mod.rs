@@ -215,13 +215,16 @@ pub fn audit<E: Effects>(
     let kt = (1.0 - d_tau_new) * p.k_tau;
     let u = a * m.psi(u_el) + 0.5 * kt * u_tau_sq;
     ensure((r.u_el - u_el).abs() <= 1e-15 * p.l, || format!("u_el at {}", at()))?;
-    ensure((r.normal_force - a * m.f(u_el)).abs() <= 1e-12 * force, || {
+    // Relative to the larger of the scale and the value: two evaluations of a stiff Duffing
+    // force (|N| of hundreds of k_c L) differ by round-off of |N|, not of k_c L.
+    let n_expected = a * m.f(u_el);
+    ensure((r.normal_force - n_expected).abs() <= 1e-12 * force.max(n_expected.abs()), || {
         format!("N = {:e}, (1 − D_η) f = {:e} at {}", r.normal_force, a * m.f(u_el), at())
     })?;
     ensure((r.tangential_stiffness - kt).abs() <= 1e-12 * p.k_tau, || {
         format!("k_tau at {}", at())
     })?;
-    ensure((r.energy - u).abs() <= 1e-12 * energy, || {
+    ensure((r.energy - u).abs() <= 1e-12 * energy.max(u.abs()), || {
         format!("U = {:e}, transcribed {u:e} at {}", r.energy, at())
     })?;
 
