@@ -1,4 +1,4 @@
-"""Karlsruhe fine sand in three dimensions: the model in space against an oedometer and a triaxial test.
+"""Karlsruhe fine sand in 3D: the model in space against an oedometer and a triaxial test.
 
 Runs the scenes ``fixtures/scenes/kfs-oe9-3d.toml`` (the oedometer test OE9) and
 ``fixtures/scenes/kfs-tmd14-3d.toml`` (the drained triaxial test TMD14) with the parameters the
@@ -19,9 +19,9 @@ from pathlib import Path
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
+import matplotlib.pyplot as plt
 
-import gma  # noqa: E402
+import gma
 
 ROOT = Path(__file__).resolve().parents[2]
 

@@ -35,7 +35,8 @@ class Material:
     a dict with the keys of a 3D scene's ``[grid]`` such as ``{"kind": "lebedev",
     "points": 302}``, ``{"kind": "product", "polar": 8, "azimuth": 16}`` or
     ``{"kind": "file", "path": ...}``, and optional ``"reduction"`` (``"antipodal"``
-    by default) and ``"density"`` (1/m)). Immutable and picklable.
+    by default) and ``"density"`` (1/m); without ``grid``, Lebedev 590 antipodal, the
+    default of ``docs/accuracy-3d.md``). Immutable and picklable.
 
     ``effects`` overrides "all on" by name (``duffing``, ``tension_compression``,
     ``normal_damage``, ``tangential_damage``, ``plasticity``); ``params`` and keyword

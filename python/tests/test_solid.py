@@ -114,8 +114,6 @@ def test_the_wrong_number_of_columns_and_bad_grids_are_value_errors():
     with pytest.raises(ValueError, match="n_theta"):
         gma.Material("toyoura", n_theta=64, dimension=3, grid=LEBEDEV)
     with pytest.raises(ValueError, match="grid"):
-        gma.Material("toyoura", dimension=3)
-    with pytest.raises(ValueError, match="grid"):
         gma.Material("toyoura", grid=LEBEDEV)
     with pytest.raises(ValueError, match="dimension = 4"):
         gma.Material("toyoura", dimension=4, grid=LEBEDEV)
@@ -181,3 +179,42 @@ def test_the_3d_dissipated_energy_is_non_negative_and_non_decreasing():
         assert (d >= last).all() and (d >= 0).all()
         last = d
     assert last[0] > 0
+
+
+def test_a_3d_material_without_a_grid_uses_the_scenes_default_rule():
+    m = gma.Material("toyoura", dimension=3)
+    assert m.grid["kind"] == "lebedev" and m.grid["points"] == 590
+    assert m.grid["reduction"] == "antipodal"
+    assert m.directions.shape == (295, 3)
+    with pytest.raises(ValueError, match="n_theta"):
+        gma.Material("toyoura", dimension=3, n_theta=64)
+
+
+def test_run_scene_runs_a_scene_in_space_to_its_stop():
+    text = """
+name = "triaxial"
+dimension = 3
+[material]
+preset = "toyoura"
+[grid]
+kind = "lebedev"
+points = 110
+reduction = "octant"
+[[stage]]
+kind = "isotropic"
+p_kpa = 500
+[[stage]]
+kind = "drained_triaxial"
+eps1 = 0.2
+until = { q_kpa = 400 }
+"""
+    h = gma.run_scene(text)
+    assert h["q_kPa"][-1] == pytest.approx(400.0, rel=1e-10)
+    shear = h["stage"] == 1
+    # The cell pressure is held: sigma22 = sigma33 = 500 kPa at every step of the shearing.
+    np.testing.assert_allclose(h["sigma22_kPa"][shear], 500.0, rtol=1e-10)
+    np.testing.assert_allclose(h["sigma33_kPa"][shear], 500.0, rtol=1e-10)
+    # p = sigma3 + q/3 on a drained triaxial path.
+    np.testing.assert_allclose(h["p_kPa"][shear], 500.0 + h["q_kPa"][shear] / 3.0, rtol=1e-10)
+    with pytest.raises(ValueError, match="stage"):
+        gma.run_scene(text.replace('kind = "isotropic"', 'kind = "load"'))

@@ -179,10 +179,20 @@ pub fn run_study(args: &Args) -> anyhow::Result<()> {
         if r.lambda[0] == 0.0 { "before" } else { "after" },
         r.lambda[1]
     ));
+    page.paragraph(format!(
+        "The columns: {}; \"worst\" is the largest of them, \"nodes\" the directions computed \
+         after the octant reduction.",
+        SHORT
+            .iter()
+            .zip(QUANTITIES)
+            .map(|(s, q)| format!("\"{s}\" is {q}"))
+            .collect::<Vec<_>>()
+            .join("; ")
+    ));
     let mut header = vec!["rule", "points", "nodes", "s/step"];
     header.extend(SHORT);
     header.push("worst");
-    let mut table = |rows: &[Outcome]| -> anyhow::Result<KeyTable> {
+    let table = |rows: &[Outcome]| -> anyhow::Result<KeyTable> {
         let mut t = KeyTable::new(header.clone()).significant_digits(2);
         for o in rows {
             let mut row = vec![

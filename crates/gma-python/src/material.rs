@@ -106,7 +106,8 @@ fn grid_dict<'py>(py: Python<'py>, grid: &SolidGrid) -> PyResult<Bound<'py, PyDi
 ///
 /// - ``dimension``: 2 (the paper's plane model, the default) or 3 (space, ``docs/model.md``
 ///   §10: stress in Pa, Voigt vectors of 6 components).
-/// - ``grid`` (3D only, required there): the grid of the sphere as a dict with the keys of a
+/// - ``grid`` (3D only; default Lebedev 590, antipodal, as in a scene): the grid of the sphere
+///   as a dict with the keys of a
 ///   3D scene's ``[grid]`` table: ``{"kind": "lebedev", "points": 302}``,
 ///   ``{"kind": "product", "polar": N, "azimuth": M}`` or ``{"kind": "file", "path": ...}``
 ///   (relative to the working directory), with optional ``"reduction"`` (``"antipodal"`` by
@@ -286,12 +287,20 @@ impl PyMaterial {
                 Some(solid_grid(g)?)
             }
             (3, None) => {
-                return Err(invalid(
-                    "grid",
-                    "None",
-                    "a grid of the sphere with dimension=3, e.g. {\"kind\": \"lebedev\", \
-                     \"points\": 302}",
-                ));
+                if let Some(n) = n_theta {
+                    return Err(invalid(
+                        "n_theta",
+                        crate::convert::describe(n),
+                        "no n_theta with dimension=3: it is the circle's; the sphere's grid is \
+                         grid={\"kind\": ...}",
+                    ));
+                }
+                // The scenes' default: Lebedev 590, antipodal (docs/accuracy-3d.md).
+                Some(
+                    SolidGridSpec::default()
+                        .build("grid")
+                        .map_err(|e| pyo3::exceptions::PyValueError::new_err(e.to_string()))?,
+                )
             }
             (d, _) => return Err(invalid("dimension", d, expected)),
         };

@@ -67,6 +67,18 @@ pub struct SolidGridSpec {
     pub density: f64,
 }
 
+impl Default for SolidGridSpec {
+    /// The grid of a 3D scene (or material) that gives none: Lebedev
+    /// [`DEFAULT_LEBEDEV_POINTS`], [`DEFAULT_SPHERE_REDUCTION`], [`DEFAULT_PAIR_DENSITY`].
+    fn default() -> Self {
+        Self {
+            rule: SphereRuleSpec::Lebedev { points: DEFAULT_LEBEDEV_POINTS },
+            reduction: DEFAULT_SPHERE_REDUCTION,
+            density: DEFAULT_PAIR_DENSITY,
+        }
+    }
+}
+
 const KINDS: [&str; 3] = ["lebedev", "product", "file"];
 
 /// The keys each kind takes besides `kind`, `reduction` and `density`.
@@ -316,11 +328,7 @@ pub(crate) fn read_dimension(
             }
             let mut spec = match root.table("grid")? {
                 Some(table) => SolidGridSpec::from_table(table, "grid")?,
-                None => SolidGridSpec {
-                    rule: SphereRuleSpec::Lebedev { points: DEFAULT_LEBEDEV_POINTS },
-                    reduction: DEFAULT_SPHERE_REDUCTION,
-                    density: DEFAULT_PAIR_DENSITY,
-                },
+                None => SolidGridSpec::default(),
             };
             if let Some(dir) = dir {
                 spec = spec.resolve(dir);

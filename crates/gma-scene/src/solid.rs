@@ -369,7 +369,7 @@ pub fn describe_solid_stage(stage: &SolidStage) -> String {
             Measure::Strain(i) if coaxial && i >= 3 => continue,
             Measure::Strain(i) => (format!("G{}", SUFFIX[i]), 1.0, ""),
             Measure::Stress(i) => (format!("S{}", SUFFIX[i]), 1.0, " Pa"),
-            Measure::Cauchy(k) if k == [0.0, 1.0, -1.0] => {
+            Measure::Cauchy([0.0, 1.0, -1.0]) => {
                 parts.push("sigma22 = sigma33".to_owned());
                 continue;
             }
