@@ -258,6 +258,14 @@ impl PyMaterial {
             Some(v) => integer("dimension", v, 2, expected)?,
             None => 2,
         };
+        if let (3, Some(n)) = (dimension, n_theta) {
+            return Err(invalid(
+                "n_theta",
+                crate::convert::describe(n),
+                "no n_theta with dimension=3: it is the circle's; the sphere's grid is \
+                 grid={\"kind\": ...}",
+            ));
+        }
         let grid = match (dimension, grid) {
             (2, None) => None,
             (2, Some(g)) => {
@@ -276,25 +284,9 @@ impl PyMaterial {
                         "a dict such as {\"kind\": \"lebedev\", \"points\": 302}",
                     )
                 })?;
-                if let Some(n) = n_theta {
-                    return Err(invalid(
-                        "n_theta",
-                        crate::convert::describe(n),
-                        "no n_theta with dimension=3: it is the circle's; the sphere's grid is \
-                         grid={\"kind\": ...}",
-                    ));
-                }
                 Some(solid_grid(g)?)
             }
             (3, None) => {
-                if let Some(n) = n_theta {
-                    return Err(invalid(
-                        "n_theta",
-                        crate::convert::describe(n),
-                        "no n_theta with dimension=3: it is the circle's; the sphere's grid is \
-                         grid={\"kind\": ...}",
-                    ));
-                }
                 // The scenes' default: Lebedev 590, antipodal (docs/accuracy-3d.md).
                 Some(
                     SolidGridSpec::default()

@@ -8,15 +8,15 @@ use gma_homogenizer::{
 };
 use gma_law::{EffectFlags, LawError, Param, Params, Specimen};
 use gma_solver::{
-    Control, Geometry, MAX_STAGE_STEPS, MAX_STRAIN_COMPONENT, MIN_MAX_STEP, MixedStage,
-    PAPER_RADIUS, PAPER_SIDE, PathStage, SolidStage, Stage, StageKind, Stop, initial_void_ratio,
+    Control, Geometry, MAX_STAGE_STEPS, MIN_MAX_STEP, MixedStage, PAPER_RADIUS, PAPER_SIDE,
+    PathStage, SolidStage, Stage, StageKind, Stop, initial_void_ratio,
 };
 use serde::Serialize;
 
 use crate::SceneError;
 use crate::grid::{Dimension, read_dimension};
 use crate::read::{Section, join, number};
-use crate::solid::read_solid_stage;
+use crate::solid::{read_solid_stage, strain_target};
 
 /// The default number of grain-pair directions `N_θ` (`docs/model.md` §4).
 pub const DEFAULT_N_THETA: usize = 360;
@@ -859,27 +859,7 @@ fn read_mixed(
         let key = given[0];
         let v = s.required_f64(key, "the value at the end of the stage")?;
         controls[i] = if key == *g {
-            if v <= -0.5 && i < 2 {
-                return Err(SceneError::Invalid {
-                    key: join(s.path, key),
-                    value: number(v),
-                    expected: format!(
-                        "{} > -0.5 (a normal strain ≤ −½ is not a deformation)",
-                        key.to_uppercase()
-                    ),
-                });
-            }
-            if v.abs() > MAX_STRAIN_COMPONENT {
-                return Err(SceneError::Invalid {
-                    key: join(s.path, key),
-                    value: number(v),
-                    expected: format!(
-                        "|{}| ≤ {MAX_STRAIN_COMPONENT} (the extension at which an unloading \
-                         stops too; beyond, a stage could need an unbounded number of steps)",
-                        key.to_uppercase()
-                    ),
-                });
-            }
+            strain_target(s, key, v, i < 2)?;
             Control::Strain(v)
         } else if Some(key) == *mpa {
             // σ = −S/t in MPa, compression positive (Eqn. 59).

@@ -69,7 +69,7 @@ fn axial(s: &Section) -> Result<f64, SceneError> {
         }),
         (true, false) => {
             let g = s.required_f64("g11", "the axial Green strain at the end of the stage")?;
-            strain_value(s, "g11", g, true).map(|_| g)
+            strain_target(s, "g11", g, true).map(|_| g)
         }
         (false, true) => {
             let e = s.required_f64("eps1", "the axial strain at the end of the stage")?;
@@ -89,13 +89,21 @@ fn axial(s: &Section) -> Result<f64, SceneError> {
     }
 }
 
-fn strain_value(s: &Section, key: &str, v: f64, normal: bool) -> Result<(), SceneError> {
+/// Checks a strain component's target `v` given as `key` (a normal component if `normal`), in
+/// the plane's mixed stages and in space: a deformation, and within the range a stage may
+/// reach.
+pub(crate) fn strain_target(
+    s: &Section,
+    key: &str,
+    v: f64,
+    normal: bool,
+) -> Result<(), SceneError> {
     if normal && v <= -0.5 {
         return Err(SceneError::Invalid {
             key: join(s.path, key),
             value: number(v),
             expected: format!(
-                "{} > -0.5 (a normal strain <= -1/2 is not a deformation)",
+                "{} > -0.5 (a normal strain ≤ −½ is not a deformation)",
                 key.to_uppercase()
             ),
         });
@@ -104,7 +112,11 @@ fn strain_value(s: &Section, key: &str, v: f64, normal: bool) -> Result<(), Scen
         return Err(SceneError::Invalid {
             key: join(s.path, key),
             value: number(v),
-            expected: format!("|{}| <= {MAX_STRAIN_COMPONENT}", key.to_uppercase()),
+            expected: format!(
+                "|{}| ≤ {MAX_STRAIN_COMPONENT} (the extension at which an unloading stops too; \
+                 beyond, a stage could need an unbounded number of steps)",
+                key.to_uppercase()
+            ),
         });
     }
     Ok(())
@@ -158,7 +170,7 @@ fn mixed(s: &Section) -> Result<Vec<Condition>, SceneError> {
         let t = target(s, key)?;
         let condition = if key == g {
             if let Target::Value(v) = t {
-                strain_value(s, key, v, i < 3)?;
+                strain_target(s, key, v, i < 3)?;
             }
             Condition { measure: Measure::Strain(i), target: t }
         } else if key == st {
@@ -265,7 +277,7 @@ pub(crate) fn read_solid_stage(s: &Section) -> Result<SolidStage, SceneError> {
         }
         "simple_shear" => {
             let g = s.required_f64("g12", "the Green shear strain at the end of the stage")?;
-            strain_value(s, "g12", g, false)?;
+            strain_target(s, "g12", g, false)?;
             SolidStage::simple_shear(g, max_step)
         }
         _ => SolidStage::new(mixed(s)?, max_step),
