@@ -159,6 +159,20 @@ fn cmd_check(path: &Path, sets: &[String]) -> Result<(), Failure> {
 }
 
 fn cmd_presets(json: bool) -> Result<()> {
+    // Written with `writeln!`, so that a closed pipe (`gma presets | head`) ends the listing
+    // quietly instead of panicking in `println!`.
+    match write_presets(&mut std::io::stdout().lock(), json) {
+        Err(e)
+            if e.downcast_ref::<std::io::Error>().map(|e| e.kind())
+                == Some(std::io::ErrorKind::BrokenPipe) =>
+        {
+            Ok(())
+        }
+        other => other,
+    }
+}
+
+fn write_presets(out: &mut impl std::io::Write, json: bool) -> Result<()> {
     if json {
         let value: serde_json::Map<String, serde_json::Value> = Specimen::ALL
             .iter()
@@ -166,14 +180,15 @@ fn cmd_presets(json: bool) -> Result<()> {
                 (s.name().to_owned(), serde_json::to_value(s.params()).expect("plain numbers"))
             })
             .collect();
-        println!("{}", serde_json::to_string_pretty(&value)?);
+        writeln!(out, "{}", serde_json::to_string_pretty(&value)?)?;
         return Ok(());
     }
     let names: Vec<&str> = Specimen::ALL.iter().map(|s| s.name()).collect();
-    println!(
+    writeln!(
+        out,
         "{:<10} {:>14} {:>14} {:>14}  {:<6} across presets",
         "parameter", names[0], names[1], names[2], "unit"
-    );
+    )?;
     let all: Vec<Params> = Specimen::ALL.iter().map(|s| s.params()).collect();
     for param in Param::ALL {
         let v: Vec<f64> = all.iter().map(|p| param.get(p)).collect();
@@ -181,17 +196,22 @@ fn cmd_presets(json: bool) -> Result<()> {
         // Every digit Table 1 gives, without the round-off of the k_c multiples
         // (`--json` has the exact values).
         let r = |x: f64| gma_scene::readable(x);
-        println!(
+        writeln!(
+            out,
             "{:<10} {:>14} {:>14} {:>14}  {:<6} {how}",
             param.name(),
             r(v[0]),
             r(v[1]),
             r(v[2]),
             param.unit()
-        );
+        )?;
     }
     let e0: Vec<f64> = all.iter().map(gma_solver::initial_void_ratio).collect();
-    println!("{:<10} {:>14.4} {:>14.4} {:>14.4}  1   (Eqns. 60-61)", "e0", e0[0], e0[1], e0[2]);
+    writeln!(
+        out,
+        "{:<10} {:>14.4} {:>14.4} {:>14.4}  1   (Eqns. 60-61)",
+        "e0", e0[0], e0[1], e0[2]
+    )?;
     Ok(())
 }
 

@@ -267,3 +267,19 @@ fn the_shipped_mixed_scenes_run_and_say_what_their_stages_do() {
         assert!(out.join(format!("figures/{f}.png")).exists(), "{f}");
     }
 }
+
+#[test]
+fn a_closed_pipe_ends_the_presets_listing_without_a_panic() {
+    // `gma presets | head -0`: the reader is gone before the listing is written.
+    let mut child = Command::new(env!("CARGO_BIN_EXE_gma"))
+        .arg("presets")
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("the binary runs");
+    drop(child.stdout.take());
+    let out = child.wait_with_output().expect("it ends");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    assert!(out.status.success(), "{:?}: {stderr}", out.status);
+}
