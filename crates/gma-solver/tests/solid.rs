@@ -165,7 +165,7 @@ fn a_triaxial_cycle_unloads_to_zero_deviator_and_reloads_with_growing_dissipatio
 fn the_octant_reduction_equals_the_full_rule_on_oedometric_and_triaxial_paths() {
     let oed = [SolidStage::oedometric(-0.02, 1e-3)];
     let tri = [SolidStage::drained_triaxial(-0.2, 1e-3).until(Quantity::QKpa, 200.0)];
-    for (stages, tol) in [(&oed[..], 1e-14), (&tri[..], 1e-12)] {
+    for (stages, tol) in [(&oed[..], 1e-14), (&tri[..], 1e-14)] {
         let full = after_isotropic(lebedev(302, SphereReduction::Full), 50.0, stages);
         let octant = after_isotropic(lebedev(302, SphereReduction::Octant), 50.0, stages);
         assert_eq!(full.len(), octant.len());
