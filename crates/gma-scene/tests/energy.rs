@@ -11,6 +11,14 @@ fn root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
 }
 
+/// The energies of one history point, in either dimension.
+struct Energies {
+    dissipated: f64,
+    hardening_energy: f64,
+    work: f64,
+    defect: f64,
+}
+
 #[test]
 fn the_dissipated_energy_never_decreases_on_any_fixture_scene() {
     let mut scenes = 0;
@@ -21,12 +29,38 @@ fn the_dissipated_energy_never_decreases_on_any_fixture_scene() {
         }
         let scene = Scene::from_path(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
         // A scene that does not run to its end is another test's business; every step it
-        // took is checked here.
-        let points = match run(&scene, &mut |_| {}) {
-            Ok(out) => out.points,
-            Err(e) => {
-                eprintln!("{}: {e}", path.display());
-                continue;
+        // took is checked here. A scene in space keeps the same four energies (per unit
+        // volume).
+        let points: Vec<Energies> = if scene.dimension.number() == 3 {
+            match gma_scene::run_space(&scene, &mut |_| {}) {
+                Ok(out) => out
+                    .points
+                    .iter()
+                    .map(|p| Energies {
+                        dissipated: p.dissipated,
+                        hardening_energy: p.hardening_energy,
+                        work: p.work,
+                        defect: p.energy_defect(),
+                    })
+                    .collect(),
+                Err(e) => panic!("{}: {e}", path.display()),
+            }
+        } else {
+            match run(&scene, &mut |_| {}) {
+                Ok(out) => out
+                    .points
+                    .iter()
+                    .map(|p| Energies {
+                        dissipated: p.dissipated,
+                        hardening_energy: p.hardening_energy,
+                        work: p.work,
+                        defect: p.energy_defect(),
+                    })
+                    .collect(),
+                Err(e) => {
+                    eprintln!("{}: {e}", path.display());
+                    continue;
+                }
             }
         };
         scenes += 1;
@@ -60,7 +94,7 @@ fn the_dissipated_energy_never_decreases_on_any_fixture_scene() {
         // The defect: the frozen-coefficient stress is not ∂U/∂G (docs/model.md §9.5) and the
         // forces are taken at the end of each step, so the balance does not close exactly;
         // on these scenes it stays below 1 % of the largest work (0.8 % at most, simple shear).
-        let defect = points.iter().fold(0.0f64, |m, p| m.max(p.energy_defect().abs()));
+        let defect = points.iter().fold(0.0f64, |m, p| m.max(p.defect.abs()));
         eprintln!(
             "{name}: work {work:e}, dissipated {:e}, largest |defect| {defect:e}",
             last.dissipated
