@@ -8,15 +8,15 @@ use gma_homogenizer::{
 };
 use gma_law::{EffectFlags, LawError, Param, Params, Specimen};
 use gma_solver::{
-    Control, Geometry, MAX_STAGE_STEPS, MIN_MAX_STEP, MixedStage, PAPER_RADIUS, PAPER_SIDE,
-    PathStage, SolidStage, Stage, StageKind, Stop, initial_void_ratio,
+    Control, Geometry, MixedStage, PAPER_RADIUS, PAPER_SIDE, PathStage, SolidStage, Stage,
+    StageKind, Stop, initial_void_ratio,
 };
 use serde::Serialize;
 
 use crate::SceneError;
 use crate::grid::{Dimension, read_dimension};
-use crate::read::{Section, join, number};
-use crate::solid::{read_solid_stage, strain_target};
+use crate::read::{Section, join};
+use crate::solid::{read_max_step, read_solid_stage, strain_target};
 
 /// The default number of grain-pair directions `N_θ` (`docs/model.md` §4).
 pub const DEFAULT_N_THETA: usize = 360;
@@ -688,18 +688,7 @@ fn read_stage(
             key: join(s.path, "kind"),
             expected: "one of \"load\", \"unload\", \"mixed\"".into(),
         })?;
-    let max_step =
-        s.f64("max_step", "the largest strain increment per step")?.unwrap_or(DEFAULT_MAX_STEP);
-    if !(MIN_MAX_STEP..0.5).contains(&max_step) {
-        return Err(SceneError::Invalid {
-            key: join(s.path, "max_step"),
-            value: number(max_step),
-            expected: format!(
-                "a strain increment in [{MIN_MAX_STEP:e}, 0.5): a stage spans at most 1.5 in G, \
-                 and a smaller step would need more than {MAX_STAGE_STEPS:e} steps"
-            ),
-        });
-    }
+    let max_step = read_max_step(s)?;
     let own = s.f64_array("snapshots", "strains (load/unload) or stage fractions (mixed)")?;
     if kind == "mixed" {
         s.only(&MIXED_KEYS)?;

@@ -122,6 +122,24 @@ pub(crate) fn strain_target(
     Ok(())
 }
 
+/// A stage's `max_step` (default [`DEFAULT_MAX_STEP`]), in the plane and in space.
+pub(crate) fn read_max_step(s: &Section) -> Result<f64, SceneError> {
+    let max_step =
+        s.f64("max_step", "the largest strain increment per step")?.unwrap_or(DEFAULT_MAX_STEP);
+    if !(MIN_MAX_STEP..0.5).contains(&max_step) {
+        return Err(SceneError::Invalid {
+            key: join(s.path, "max_step"),
+            value: number(max_step),
+            expected: format!(
+                "a strain increment in [{MIN_MAX_STEP:e}, 0.5): a strain component spans at \
+                 most 2 in a stage, and a smaller step would need more than {MAX_STAGE_STEPS:e} \
+                 steps"
+            ),
+        });
+    }
+    Ok(max_step)
+}
+
 /// A condition's target: a number, or the string `"hold"`.
 fn target(s: &Section, key: &str) -> Result<Target, SceneError> {
     match s.table.get(key) {
@@ -254,18 +272,7 @@ pub(crate) fn read_solid_stage(s: &Section) -> Result<SolidStage, SceneError> {
         valid.extend(mixed_keys.iter().map(String::as_str));
     }
     s.only(&valid)?;
-    let max_step =
-        s.f64("max_step", "the largest strain increment per step")?.unwrap_or(DEFAULT_MAX_STEP);
-    if !(MIN_MAX_STEP..0.5).contains(&max_step) {
-        return Err(SceneError::Invalid {
-            key: join(s.path, "max_step"),
-            value: number(max_step),
-            expected: format!(
-                "a strain increment in [{MIN_MAX_STEP:e}, 0.5): a smaller step would need more \
-                 than {MAX_STAGE_STEPS:e} steps"
-            ),
-        });
-    }
+    let max_step = read_max_step(s)?;
     let mut stage = match kind {
         "oedometric" => SolidStage::oedometric(axial(s)?, max_step),
         "drained_triaxial" => SolidStage::drained_triaxial(axial(s)?, max_step),

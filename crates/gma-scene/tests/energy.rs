@@ -19,6 +19,12 @@ struct Energies {
     defect: f64,
 }
 
+impl Energies {
+    fn of(dissipated: f64, hardening_energy: f64, work: f64, defect: f64) -> Self {
+        Self { dissipated, hardening_energy, work, defect }
+    }
+}
+
 #[test]
 fn the_dissipated_energy_never_decreases_on_any_fixture_scene() {
     let mut scenes = 0;
@@ -32,29 +38,19 @@ fn the_dissipated_energy_never_decreases_on_any_fixture_scene() {
         // took is checked here. A scene in space keeps the same four energies (per unit
         // volume).
         let points: Vec<Energies> = if scene.dimension.number() == 3 {
-            match gma_scene::run_space(&scene, &mut |_| {}) {
-                Ok(out) => out
-                    .points
-                    .iter()
-                    .map(|p| Energies {
-                        dissipated: p.dissipated,
-                        hardening_energy: p.hardening_energy,
-                        work: p.work,
-                        defect: p.energy_defect(),
-                    })
-                    .collect(),
-                Err(e) => panic!("{}: {e}", path.display()),
-            }
+            let out = gma_scene::run_space(&scene, &mut |_| {})
+                .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+            out.points
+                .iter()
+                .map(|p| Energies::of(p.dissipated, p.hardening_energy, p.work, p.energy_defect()))
+                .collect()
         } else {
             match run(&scene, &mut |_| {}) {
                 Ok(out) => out
                     .points
                     .iter()
-                    .map(|p| Energies {
-                        dissipated: p.dissipated,
-                        hardening_energy: p.hardening_energy,
-                        work: p.work,
-                        defect: p.energy_defect(),
+                    .map(|p| {
+                        Energies::of(p.dissipated, p.hardening_energy, p.work, p.energy_defect())
                     })
                     .collect(),
                 Err(e) => {

@@ -118,18 +118,10 @@ impl SolidHistoryPoint {
         self.work - self.elastic_energy - self.hardening_energy - self.dissipated
     }
 
-    /// The value of a stop quantity at this point.
+    /// The value of a stop quantity at this point (the same function of the strain and the
+    /// stress that the stop is found with).
     pub fn quantity(&self, q: Quantity) -> f64 {
-        match q {
-            Quantity::Strain(i) => self.strain.components()[i],
-            Quantity::Stress(i) => self.stress.components()[i],
-            Quantity::SigmaKpa(i) => self.sigma_kpa.components()[i],
-            Quantity::PKpa => self.p_kpa,
-            Quantity::QKpa => self.q_kpa,
-            Quantity::Eta => self.q_kpa / self.p_kpa,
-            Quantity::Eps1 => self.eps1,
-            Quantity::Epsv => self.epsv,
-        }
+        q.at(&self.strain, &self.stress)
     }
 }
 
