@@ -1,12 +1,13 @@
 //! `gma fit`: calibrate the model on a measured oedometer test and write the result —
 //! `fit.json`, the scene that reproduces the fitted curve, the fitted history and the points
-//! as CSV, and the figures — into a directory that appears only once it is complete.
+//! as CSV, and the figures — into a directory that appears only once it is complete. Several
+//! tests, or a triaxial test, go to the joint fit (`joint.rs`).
 
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 
-use anyhow::{Context, Result};
-use gma_fit::{FitConfig, FitError, FitOutcome, Measurements, axial_strain, scene_toml};
+use anyhow::Result;
+use gma_fit::{FitConfig, FitError, FitOutcome, TestData, axial_strain, scene_toml};
 use gma_law::Param;
 use gma_report::{Axis, LegendPosition, LineFigure, LinePanel, Marker, Series, Table, palette};
 
@@ -15,16 +16,22 @@ use crate::Failure;
 /// The options of `gma fit`.
 #[derive(Debug, clap::Args)]
 #[command(
-    after_help = "Example:\n  gma fit fixtures/kfs/OE6.csv --config fixtures/kfs/fit.toml --out results/fit-OE6\n\n\
-    DATA.csv: a header, stress as sigma_kpa or sigma_mpa, axial strain as strain_percent or\n\
-    strain (compression positive), optionally void_ratio; rows in test order.\n\
+    after_help = "Examples:\n  gma fit fixtures/kfs/OE6.csv --config fixtures/kfs/fit.toml --out results/fit-OE6\n  \
+    gma fit fixtures/kfs/OE6.csv fixtures/kfs-triaxial/TMD8.csv --config fixtures/kfs/fit-3d.toml\n\n\
+    DATA.csv, an oedometer test: a header, stress as sigma_kpa or sigma_mpa, axial strain as\n\
+    strain_percent or strain (compression positive), optionally void_ratio; rows in test order.\n\
+    A drained triaxial test: eps1_percent, epsv_percent, q_kpa, p_kpa, void_ratio (from the\n\
+    start of shearing; the cell pressure is p - q/3 of the first row); needs dimension = 3.\n\
     FIT.toml: see docs/calibration.md (without --config: preset toyoura, the default free set).\n\n\
-    Output: DIR/fit.json, DIR/fitted.toml (gma run reproduces the fit), DIR/history.csv,\n\
-    DIR/points.csv, DIR/figures/*.{svg,png}. Bad input: exit code 2 and nothing written."
+    Output, one oedometer test: DIR/fit.json, DIR/fitted.toml (gma run reproduces the fit),\n\
+    DIR/history.csv, DIR/points.csv, DIR/figures/*.{svg,png}. Several tests (or a triaxial\n\
+    test): DIR/fit.json, and the same files per test in DIR/<test>/.\n\
+    Bad input: exit code 2 and nothing written."
 )]
 pub struct Args {
-    /// The measured test (CSV).
-    data: PathBuf,
+    /// The measured tests (CSV): one oedometer test, or several tests fitted jointly.
+    #[arg(required = true, num_args = 1..)]
+    data: Vec<PathBuf>,
     /// The fit configuration (TOML; see docs/calibration.md).
     #[arg(long)]
     config: Option<PathBuf>,
@@ -33,7 +40,7 @@ pub struct Args {
     out: Option<PathBuf>,
 }
 
-fn input(message: String) -> Failure {
+pub(crate) fn input(message: String) -> Failure {
     Failure { code: 2, error: anyhow::anyhow!(message) }
 }
 
@@ -46,31 +53,37 @@ pub fn run(args: &Args) -> Result<(), Failure> {
         None => FitConfig::from_toml("[material]\npreset = \"toyoura\"\n")
             .expect("the default configuration is valid"),
     };
-    let data = Measurements::from_path(&args.data, config.initial_void_ratio)
-        .map_err(|e| input(format!("{}: {e}", args.data.display())))?;
-    let out = args.out.clone().unwrap_or_else(|| {
-        Path::new("results").join(format!("fit-{}", data.name.replace(['/', '\\'], "_")))
-    });
-    let outcome = gma_fit::fit(data, &config).map_err(|e| match e {
-        FitError::Config(ref c) => {
-            let file = args.config.as_ref().map_or("FIT.toml".into(), |p| p.display().to_string());
-            input(format!("{file}: {c}"))
+    let mut tests = Vec::new();
+    for path in &args.data {
+        tests.push(
+            TestData::from_path(path, config.initial_void_ratio)
+                .map_err(|e| input(format!("{}: {e}", path.display())))?,
+        );
+    }
+    let default_out =
+        |name: &str| Path::new("results").join(format!("fit-{}", name.replace(['/', '\\'], "_")));
+    let config_file = args.config.as_ref().map_or("FIT.toml".into(), |p| p.display().to_string());
+    let plane = matches!(config.base.dimension, gma_scene::Dimension::Plane);
+    let data = match (tests.pop(), tests.is_empty()) {
+        (Some(TestData::Oedometer(data)), true) if plane => data,
+        (last, _) => {
+            tests.extend(last);
+            let out = args.out.clone().unwrap_or_else(|| {
+                default_out(&tests.iter().map(TestData::name).collect::<Vec<_>>().join("+"))
+            });
+            return crate::joint::run(tests, &config, &config_file, &args.data, &out);
         }
-        e if e.is_input() => input(format!("{}: {e}", args.data.display())),
-        e => Failure { code: 1, error: anyhow::anyhow!("{}: {e}", args.data.display()) },
+    };
+    let data_path = &args.data[0];
+    let out = args.out.clone().unwrap_or_else(|| default_out(&data.name));
+    let outcome = gma_fit::fit(data, &config).map_err(|e| match e {
+        FitError::Config(ref c) => input(format!("{config_file}: {c}")),
+        e if e.is_input() => input(format!("{}: {e}", data_path.display())),
+        e => Failure { code: 1, error: anyhow::anyhow!("{}: {e}", data_path.display()) },
     })?;
 
-    let temp = crate::sibling(&out, &format!(".partial-{}", std::process::id()));
-    if let Err(e) = write_all(&temp, &outcome, &args.data) {
-        let _ = std::fs::remove_dir_all(&temp);
-        return Err(e.context(format!("writing the fit of {}", args.data.display())).into());
-    }
-    if out.exists() {
-        std::fs::remove_dir_all(&out)
-            .with_context(|| format!("replacing the old results in {}", out.display()))?;
-    }
-    std::fs::rename(&temp, &out)
-        .with_context(|| format!("moving the results into {}", out.display()))?;
+    crate::publish(&out, &|dir| write_all(dir, &outcome, data_path))
+        .map_err(|e| e.context(format!("writing the fit of {}", data_path.display())))?;
 
     let r = &outcome.report;
     let warn = |n: &str| {
@@ -131,21 +144,7 @@ fn write_all(dir: &Path, outcome: &FitOutcome, data_path: &Path) -> Result<()> {
     let mut scene = outcome.scene.clone();
     scene.output.history = true;
     scene.output.plots = true;
-    let note = |p: Param| -> Option<String> {
-        let report = r.parameters.iter().find(|q| q.name == p.name())?;
-        if free.contains(&p.name()) {
-            Some(match report.identifiable {
-                Some(false) => "fitted, not identifiable".to_owned(),
-                _ if report.at_bound => "fitted, on its bound".to_owned(),
-                _ => match report.relative_standard_error {
-                    Some(rel) => format!("fitted, ± {:.1} %", 100.0 * rel),
-                    None => "fitted".to_owned(),
-                },
-            })
-        } else {
-            report.tied_to.as_ref().map(|t| format!("tied to {t}"))
-        }
-    };
+    let note = |p: Param| parameter_note(&r.parameters, &free, p);
     std::fs::write(dir.join("fitted.toml"), scene_toml(&scene, &comments, &note))?;
 
     // The same columns and units as `gma run` writes for the same history.
@@ -175,6 +174,28 @@ fn write_all(dir: &Path, outcome: &FitOutcome, data_path: &Path) -> Result<()> {
         .write_csv(dir.join("points.csv"))?;
 
     figures(&dir.join("figures"), outcome)
+}
+
+/// The trailing comment of a parameter's line in a fitted scene: how it was fitted (its
+/// relative standard error), or what it is tied to.
+pub(crate) fn parameter_note(
+    parameters: &[gma_fit::ParameterReport],
+    free: &[&str],
+    p: Param,
+) -> Option<String> {
+    let report = parameters.iter().find(|q| q.name == p.name())?;
+    if free.contains(&p.name()) {
+        Some(match report.identifiable {
+            Some(false) => "fitted, not identifiable".to_owned(),
+            _ if report.at_bound => "fitted, on its bound".to_owned(),
+            _ => match report.relative_standard_error {
+                Some(rel) => format!("fitted, ± {:.1} %", 100.0 * rel),
+                None => "fitted".to_owned(),
+            },
+        })
+    } else {
+        report.tied_to.as_ref().map(|t| format!("tied to {t}"))
+    }
 }
 
 /// The data as markers and the model as lines, branch by branch; outliers as crosses.

@@ -18,6 +18,7 @@ use gma_scene::{RunError, RunOutput, SavedState, Scene, SceneError};
 use gma_solver::HistoryPoint;
 
 mod fit;
+mod joint;
 mod output;
 mod solid;
 
@@ -339,14 +340,21 @@ fn run_in_space(scene: &Scene, path: &Path, out: &Path) -> Result<(), Failure> {
             });
         }
     };
-    let temp = sibling(out, &format!(".partial-{}", std::process::id()));
-    if let Err(e) = solid::write_solid(&temp, scene, &run, elapsed) {
-        let _ = std::fs::remove_dir_all(&temp);
-        return Err(e.context(format!("writing the results of {}", path.display())).into());
-    }
-    replace_dir(&temp, out)?;
+    publish(out, &|dir| solid::write_solid(dir, scene, &run, elapsed))
+        .map_err(|e| e.context(format!("writing the results of {}", path.display())))?;
     report_ok(scene, out, run.steps, elapsed);
     Ok(())
+}
+
+/// Writes results into a temporary sibling of `out` with `write`, then moves them into place:
+/// `out` appears only once it is complete, and replaces what was there.
+fn publish(out: &Path, write: &dyn Fn(&Path) -> Result<()>) -> Result<()> {
+    let temp = sibling(out, &format!(".partial-{}", std::process::id()));
+    if let Err(e) = write(&temp) {
+        let _ = std::fs::remove_dir_all(&temp);
+        return Err(e);
+    }
+    replace_dir(&temp, out).map_err(|f| f.error)
 }
 
 /// Moves the finished results `temp` to `out`, replacing old results.

@@ -274,3 +274,82 @@ fn strain_only_data_take_e0_from_the_configuration() {
     assert!((row["void_ratio"].as_f64().unwrap() - expected).abs() < 1e-12, "{row}");
     assert!((row["void_ratio"].as_f64().unwrap() - 0.70260).abs() < 1e-5, "{row}");
 }
+
+const COARSE_3D: &str = "dimension = 3\n[material]\npreset = \"toyoura\"\nk_c = 5.74e7\n\
+                         [grid]\nkind = \"lebedev\"\npoints = 50\nreduction = \"octant\"\n\
+                         [fit]\nfree = [\"k_c\", \"k_tau\"]\nstarts = 1\nmax_step = 4e-3\n";
+
+#[test]
+fn a_joint_fit_of_an_oedometer_and_a_triaxial_test_writes_each_test_that_gma_run_reproduces() {
+    let dir = Scratch::new("joint");
+    let config = dir.file("fit.toml", COARSE_3D);
+    let out = dir.0.join("result");
+    let oe = root().join("fixtures/kfs/OE9.csv");
+    let tmd = root().join("fixtures/kfs-triaxial/TMD14.csv");
+    let o = gma(&[
+        "fit",
+        oe.to_str().unwrap(),
+        tmd.to_str().unwrap(),
+        "--config",
+        config.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let line: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(line["tests"], serde_json::json!(["OE9", "TMD14"]));
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("fit.json")).unwrap()).unwrap();
+    let tests = report["tests"].as_array().unwrap();
+    assert!(tests[0]["rms_void_ratio"].as_f64().unwrap() > 0.0);
+    assert!(tests[0]["rms_q_kpa"].is_null());
+    assert!(tests[1]["rms_q_kpa"].as_f64().unwrap() > 0.0);
+    assert!(tests[1]["rms_epsv_percent"].as_f64().unwrap() > 0.0);
+    // One test of each kind: the overall RMS of a quantity is that test's own.
+    assert_eq!(report["rms_q_kpa"], tests[1]["rms_q_kpa"]);
+    assert_eq!(report["rms_void_ratio"], tests[0]["rms_void_ratio"]);
+    // σ3 = p − q/3 of TMD14's first row.
+    let s3 = tests[1]["cell_pressure_kpa"].as_f64().unwrap();
+    assert!((s3 - (298.97 - 1.6 / 3.0)).abs() < 1e-9, "{s3}");
+    for name in ["OE9", "TMD14"] {
+        let sub = out.join(name);
+        for f in ["fitted.toml", "history.csv", "points.csv"] {
+            assert!(sub.join(f).is_file(), "{name}/{f}");
+        }
+        let again = dir.0.join(format!("again-{name}"));
+        let r = gma(&[
+            "run",
+            sub.join("fitted.toml").to_str().unwrap(),
+            "--out",
+            again.to_str().unwrap(),
+        ]);
+        assert!(r.status.success(), "{name}: {}", text(&r.stderr));
+        assert_eq!(
+            std::fs::read_to_string(sub.join("history.csv")).unwrap(),
+            std::fs::read_to_string(again.join("history.csv")).unwrap(),
+            "{name}: gma run on the fitted scene gives the fitted history"
+        );
+    }
+    assert!(out.join("TMD14/figures/q_eps1.png").is_file());
+    assert!(out.join("OE9/figures/e_log_sigma.png").is_file());
+}
+
+#[test]
+fn a_triaxial_test_in_a_plane_configuration_exits_with_2_and_writes_nothing() {
+    let dir = Scratch::new("tri2d");
+    let config = dir.file("fit.toml", COARSE);
+    let out = dir.0.join("result");
+    let tmd = root().join("fixtures/kfs-triaxial/TMD8.csv");
+    let o = gma(&[
+        "fit",
+        tmd.to_str().unwrap(),
+        "--config",
+        config.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o.stderr));
+    let e = text(&o.stderr);
+    assert!(e.contains("dimension = 3") && e.contains("TMD8"), "{e}");
+    assert_eq!(dir.entries(), vec!["fit.toml".to_owned()]);
+}

@@ -157,7 +157,8 @@ pub struct FitConfig {
 }
 
 /// The keys of each table of `FIT.toml` that `gma-fit` reads itself.
-const TOP_KEYS: [&str; 7] = ["material", "geometry", "grid", "effects", "solver", "data", "fit"];
+const TOP_KEYS: [&str; 8] =
+    ["dimension", "material", "geometry", "grid", "effects", "solver", "data", "fit"];
 const FIT_KEYS: [&str; 15] = [
     "free",
     "starts",
@@ -322,16 +323,25 @@ impl FitConfig {
         // stages are the data's, set by `Problem::new`).
         let mut scene = Table::new();
         scene.insert("name".into(), Value::String("fit".into()));
+        let space = matches!(table.get("dimension"), Some(Value::Integer(3)));
+        if let Some(d) = table.get("dimension") {
+            scene.insert("dimension".into(), d.clone());
+        }
         for name in ["material", "geometry", "grid", "effects", "solver"] {
             if let Some(t) = section(name)? {
                 scene.insert(name.into(), Value::Table(t.clone()));
             }
         }
         let mut stage = Table::new();
-        stage.insert("kind".into(), Value::String("load".into()));
-        let mut until = Table::new();
-        until.insert("strain".into(), Value::Float(0.01));
-        stage.insert("until".into(), Value::Table(until));
+        if space {
+            stage.insert("kind".into(), Value::String("oedometric".into()));
+            stage.insert("eps1".into(), Value::Float(0.01));
+        } else {
+            stage.insert("kind".into(), Value::String("load".into()));
+            let mut until = Table::new();
+            until.insert("strain".into(), Value::Float(0.01));
+            stage.insert("until".into(), Value::Table(until));
+        }
         scene.insert("stage".into(), Value::Array(vec![Value::Table(stage)]));
         let text = toml::to_string(&scene).map_err(|e| SceneError::Syntax {
             message: format!("the scene sections cannot be written back as TOML: {e}"),

@@ -526,7 +526,7 @@ impl Measurements {
     }
 }
 
-fn csv_error(e: &csv::Error, fallback_line: usize) -> DataError {
+pub(crate) fn csv_error(e: &csv::Error, fallback_line: usize) -> DataError {
     let line = e.position().map_or(fallback_line, |p| p.line() as usize);
     let message = match e.kind() {
         csv::ErrorKind::UnequalLengths { expected_len, len, .. } => {

@@ -4,17 +4,16 @@
 
 use std::time::Instant;
 
-use gma_law::{Param, Params};
+use gma_law::Params;
 use gma_scene::{RunOutput, Scene, readable};
-use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::FitError;
 use crate::config::{FitConfig, Loss};
 use crate::data::{Branch, BranchKind, Measurements};
-use crate::lm::{self, Settings, Status};
+use crate::lm::Status;
+use crate::optimum::optimise;
 use crate::problem::{Coordinate, Problem, Space};
-use crate::{profile, stats};
 
 /// One parameter of the fitted material.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -303,7 +302,7 @@ pub fn start_points(coords: &[Coordinate], starts: usize, seed: u64) -> Vec<Vec<
         .collect()
 }
 
-fn rms(r: &[f64]) -> f64 {
+pub(crate) fn rms(r: &[f64]) -> f64 {
     (r.iter().map(|x| x * x).sum::<f64>() / r.len().max(1) as f64).sqrt()
 }
 
@@ -326,108 +325,23 @@ impl Problem {
         let first_simulation = self.simulations();
         let coords = self.coordinates().to_vec();
         let config = self.config();
-        let bounds: Vec<(f64, f64)> = coords.iter().map(|c| c.x_bounds()).collect();
-        let values =
-            |x: &[f64]| -> Vec<f64> { coords.iter().zip(x).map(|(c, &v)| c.from_x(v)).collect() };
-
-        // The start values must run: anything else is a problem of the input.
-        if let Err(e) = self.residuals(&self.start_values()) {
-            return Err(FitError::StartValues { input: e.is_input(), message: e.to_string() });
-        }
-        let residual_fn = |x: &[f64]| self.residuals(&values(x)).ok();
-        let settings = Settings {
-            max_iterations: config.max_iterations,
-            ftol: config.ftol,
-            xtol: config.xtol,
-            gtol: config.gtol,
-            diff_step: config.diff_step,
-            loss: config.loss,
-            f_scale: config.f_scale,
-            stat_tol: config.stat_tol,
-            dof: self.residual_rows().len() - coords.len(),
-        };
-        let mut starts = Vec::new();
-        let mut best: Option<(usize, lm::Outcome)> = None;
-        // The starts run in parallel (each one's Jacobian columns too): their trial steps are
-        // sequential, and another start keeps the cores busy meanwhile. Each start is
-        // deterministic, so the result does not depend on the scheduling.
-        let points: Vec<Vec<f64>> = start_points(&coords, config.starts, config.seed);
-        let outcomes: Vec<lm::Outcome> = points
-            .par_iter()
-            .map(|x0| lm::minimize(&residual_fn, x0, &bounds, &settings))
-            .collect();
-        for (k, (x0, out)) in points.into_iter().zip(outcomes).enumerate() {
-            let ok = out.status != Status::StartFailed;
-            starts.push(StartReport {
-                index: k,
-                from: values(&x0),
-                to: values(&out.x),
-                status: out.status,
-                converged: out.status.converged(),
-                gauss_newton_step: out.stationarity.map(|s| s.step),
-                promised_decrease: out.stationarity.and_then(|s| s.promised),
-                iterations: out.iterations,
-                cost: ok.then_some(out.cost),
-                rms_void_ratio: ok.then(|| rms(&out.r)),
-            });
-            if ok && best.as_ref().is_none_or(|(_, b)| out.cost < b.cost) {
-                best = Some((k, out));
-            }
-        }
-        let (best_start, best) = best.expect("start 0 runs: checked above");
-        let final_values = values(&best.x);
-        let params = self.params_of(&final_values);
+        let opt = optimise(
+            &|v: &[f64]| self.residuals(v),
+            &coords,
+            config,
+            self.residual_rows().len() - coords.len(),
+            &|| self.simulations(),
+            Some(rms),
+        )?;
+        let best_start = opt.best_start;
+        let analysis = &opt.analysis;
+        let params = self.params_of(&opt.values);
         let history = self.simulate(&params)?;
         let model = self.model_void_ratios(&history)?;
         let rows = self.residual_rows();
         let points = &self.data().points;
         let r: Vec<f64> = rows.iter().map(|&k| model[k] - points[k].void_ratio).collect();
-
         let names: Vec<&str> = coords.iter().map(|c| c.param.name()).collect();
-        let log: Vec<bool> = coords.iter().map(|c| c.space == Space::Log).collect();
-        let jac = lm::jacobian(&residual_fn, &best.x, &r, &bounds, config.diff_step).ok_or_else(
-            || FitError::Simulation {
-                input: false,
-                message: "the Jacobian at the optimum cannot be computed (a simulation next to it \
-                          fails on both sides)"
-                    .into(),
-            },
-        )?;
-        let on_bound: Vec<bool> = (0..coords.len())
-            .map(|j| best.x[j] <= bounds[j].0 || best.x[j] >= bounds[j].1)
-            .collect();
-        let analysis =
-            stats::analyse(&jac, &r, config.loss, config.f_scale, &names, &log, &on_bound)
-                .ok_or_else(|| FitError::NotFinite {
-                    what: "the SVD of the Jacobian at the optimum".into(),
-                })?;
-
-        // The profile of every parameter with a standard error, in parallel.
-        let before_profiles = self.simulations();
-        let cost_hat = crate::problem::cost(config.loss, config.f_scale, &r);
-        let s2 = analysis.sd * analysis.sd;
-        let profiles: Vec<Option<profile::Profile>> = (0..coords.len())
-            .into_par_iter()
-            .map(|j| {
-                let se = analysis.se_x[j]?;
-                let slope: Vec<f64> = (0..coords.len())
-                    .map(|i| analysis.cov_x[i][j] / analysis.cov_x[j][j])
-                    .map(|v| if v.is_finite() { v } else { 0.0 })
-                    .collect();
-                Some(profile::profile(
-                    &residual_fn,
-                    &best.x,
-                    cost_hat,
-                    &bounds,
-                    j,
-                    &settings,
-                    s2,
-                    se,
-                    &slope,
-                ))
-            })
-            .collect();
-        let profile_simulations = self.simulations() - before_profiles;
 
         let mut notes = Vec::new();
         let data = self.data();
@@ -453,86 +367,8 @@ impl Problem {
                     .into(),
             );
         }
-        let mut parameters = Vec::new();
-        let mut not_identifiable = Vec::new();
-        for p in Param::ALL {
-            let start = p.get(&self.start());
-            let value = p.get(&params);
-            let mut report = ParameterReport {
-                name: p.name().into(),
-                unit: p.unit().into(),
-                fitted: false,
-                tied_to: None,
-                space: None,
-                start,
-                value,
-                lower: None,
-                upper: None,
-                at_bound: false,
-                standard_error: None,
-                relative_standard_error: None,
-                unprojected_standard_error: None,
-                profile: None,
-                identifiable: None,
-            };
-            if let Some(t) = self.ties().iter().find(|t| t.param == p) {
-                report.tied_to = Some(t.target.name().into());
-            }
-            if let Some(j) = coords.iter().position(|c| c.param == p) {
-                let c = &coords[j];
-                report.fitted = true;
-                report.space = Some(c.space);
-                // A log coordinate's implicit lower bound 0 is no bound in the coordinate.
-                let no_lower = c.space == Space::Log && c.lower == 0.0;
-                report.lower = (c.lower.is_finite() && !no_lower).then_some(c.lower);
-                report.upper = c.upper.is_finite().then_some(c.upper);
-                report.at_bound = on_bound[j];
-                if report.at_bound {
-                    notes.push(format!(
-                        "{} ended on its bound ({value:e}): it is held there, has no standard \
-                         error or profile, and the others' are conditional on it",
-                        p.name()
-                    ));
-                }
-                let to_si = |se: f64| match c.space {
-                    Space::Log => value * se,
-                    Space::Linear => c.scale * se,
-                };
-                report.standard_error = analysis.se_x[j].map(to_si);
-                report.relative_standard_error =
-                    report.standard_error.filter(|_| value != 0.0).map(|se| se / value.abs());
-                report.unprojected_standard_error = analysis.unprojected_se_x[j].map(to_si);
-                if let Some(pr) = &profiles[j] {
-                    report.profile = Some(ProfileReport {
-                        level: profile::PROFILE_LEVEL,
-                        lower: pr.lower.map(|x| c.from_x(x)),
-                        upper: pr.upper.map(|x| c.from_x(x)),
-                        half_width: pr.lower.zip(pr.upper).map(|(a, b)| 0.5 * (b - a)),
-                        points: pr
-                            .points
-                            .iter()
-                            .map(|&(x, d)| ProfilePoint { value: c.from_x(x), delta_ssr: d })
-                            .collect(),
-                    });
-                    if let Some((lower, _)) = &pr.lower_cost {
-                        notes.push(format!(
-                            "the profile of {} found a sum of squares {:.3} s² below the \
-                             optimum's: the fit had not reached the minimum",
-                            p.name(),
-                            2.0 * (cost_hat - lower) / s2
-                        ));
-                    }
-                }
-                if !on_bound[j] {
-                    report.identifiable = Some(analysis.unidentified[j].is_none());
-                }
-                if let Some(why) = &analysis.unidentified[j] {
-                    not_identifiable
-                        .push(NotIdentifiable { name: p.name().into(), why: why.clone() });
-                }
-            }
-            parameters.push(report);
-        }
+        let (parameters, not_identifiable) =
+            opt.parameters(&coords, self.ties(), &self.start(), &params, &mut notes);
 
         let mut standardized: Vec<Option<f64>> = vec![None; points.len()];
         for (i, &k) in rows.iter().enumerate() {
@@ -586,22 +422,8 @@ impl Problem {
                 }
             ));
         }
-        for u in &not_identifiable {
-            notes.push(format!("{} is not identifiable: {}", u.name, u.why));
-        }
-        let converged = best.status.converged();
-        if !converged {
-            let promise = best
-                .stationarity
-                .and_then(|s| s.promised)
-                .map(|p| format!(": the Gauss–Newton step still promises {p:.3} s²"))
-                .unwrap_or_default();
-            notes.push(format!(
-                "the best start ({best_start}) stopped ({}) before its projected gradient was \
-                 small{promise}",
-                best.status.name()
-            ));
-        }
+        opt.closing_notes(&not_identifiable, &mut notes);
+        let converged = opt.best.status.converged();
         let scene = self.scene_with(&params);
         let report = FitReport {
             test: data.name.clone(),
@@ -619,16 +441,16 @@ impl Problem {
             max_step: config.max_step,
             parameters,
             free: names.iter().map(|s| (*s).to_owned()).collect(),
-            correlation: analysis.correlation,
-            singular_values: analysis.singular_values,
+            correlation: analysis.correlation.clone(),
+            singular_values: analysis.singular_values.clone(),
             not_identifiable,
             outliers,
             outlier_threshold: config.outlier_threshold,
-            starts,
+            starts: opt.starts.clone(),
             best_start,
             converged,
             n_simulations: self.simulations() - first_simulation,
-            profile_simulations,
+            profile_simulations: opt.profile_simulations,
             wall_s: clock.elapsed().as_secs_f64(),
             branches: data.branches.clone(),
             points: point_reports,

@@ -35,11 +35,14 @@
 mod config;
 mod data;
 mod fit;
+mod joint;
 mod lm;
+mod optimum;
 mod problem;
 mod profile;
 mod scene_toml;
 mod stats;
+mod triaxial;
 
 pub use config::{
     Bound, DEFAULT_DIFF_STEP, DEFAULT_F_SCALE, DEFAULT_FREE, DEFAULT_MAX_ITERATIONS,
@@ -55,11 +58,16 @@ pub use fit::{
     FitOutcome, FitReport, NotIdentifiable, Outlier, ParameterReport, PointReport, ProfilePoint,
     ProfileReport, SplitMix64, StartReport, fit, start_points,
 };
+pub use joint::{
+    JointOutcome, JointProblem, JointReport, OedometerPoint, TestData, TestHistory, TestKind,
+    TestReport, TriaxialPoint,
+};
 pub use lm::Status;
 pub use problem::{Coordinate, Problem, Space, TiedParam};
 pub use profile::{PROFILE_LEVEL, PROFILE_RANGE};
 pub use scene_toml::scene_toml;
 pub use stats::{MAX_COORDINATE_ERROR, NULL_COMPONENT, RANK_RCOND, SD_FLOOR, ZERO_COLUMN};
+pub use triaxial::{CELL_PRESSURE_TOLERANCE, TRIAXIAL_COLUMNS, TriaxialData, TriaxialRow};
 
 use gma_scene::SceneError;
 

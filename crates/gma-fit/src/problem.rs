@@ -166,18 +166,7 @@ impl Problem {
         if rows.len() <= n {
             return Err(FitError::TooFewPoints { points: rows.len(), free: n });
         }
-        let start = config.base.params;
-        let coordinates =
-            config.free.iter().map(|&p| Coordinate::new(p, p.get(&start), config)).collect();
-        let ties = config
-            .ties
-            .iter()
-            .map(|t| TiedParam {
-                param: t.param,
-                target: t.target,
-                ratio: t.param.get(&start) / t.target.get(&start),
-            })
-            .collect();
+        let (coordinates, ties) = free_coordinates(config);
         Ok(Self {
             data,
             scene,
@@ -249,15 +238,7 @@ impl Problem {
     #[track_caller]
     pub fn params_of(&self, values: &[f64]) -> Params {
         assert_eq!(values.len(), self.coordinates.len(), "one value per free parameter");
-        let mut p = self.scene.params;
-        for (c, &v) in self.coordinates.iter().zip(values) {
-            c.param.set(&mut p, v);
-        }
-        for t in &self.ties {
-            let v = t.ratio * t.target.get(&p);
-            t.param.set(&mut p, v);
-        }
-        p
+        params_with(&self.scene.params, &self.coordinates, &self.ties, values)
     }
 
     /// The scene of the test with these parameters.
@@ -273,12 +254,7 @@ impl Problem {
     /// [`FitError::Parameter`] for parameters that are not a valid law,
     /// [`FitError::Simulation`] when the run does not complete.
     pub fn simulate(&self, params: &Params) -> Result<RunOutput, FitError> {
-        params.validate().map_err(|e| match e {
-            LawError::InvalidParameter { name, value, expected } => {
-                FitError::Parameter { name, value, expected }
-            }
-            other => FitError::Simulation { input: true, message: other.to_string() },
-        })?;
+        validate(params)?;
         self.simulations.fetch_add(1, Ordering::Relaxed);
         gma_scene::run(&self.scene_with(params), &mut |_| {}).map_err(|e| match e {
             RunError::Input(e) => FitError::Simulation { input: true, message: e.to_string() },
@@ -302,7 +278,12 @@ impl Problem {
             .points
             .iter()
             .map(|p| {
-                let e = interpolate(stage(p.branch), p.sigma_kpa / 1e3);
+                let e = interpolate(
+                    stage(p.branch),
+                    p.sigma_kpa / 1e3,
+                    |q| q.sigma22_mpa,
+                    |q| q.void_ratio,
+                );
                 if e.is_finite() {
                     Ok(e)
                 } else {
@@ -338,23 +319,7 @@ impl Problem {
     /// # Errors
     /// [`FitError::Shape`] for a wrong number of values, else as [`Problem::residuals_of`].
     pub fn residuals(&self, values: &[f64]) -> Result<Vec<f64>, FitError> {
-        if values.len() != self.coordinates.len() {
-            return Err(FitError::Shape {
-                what: format!("{} values", values.len()),
-                expected: format!(
-                    "one value per free parameter ({}: {})",
-                    self.coordinates.len(),
-                    self.free().iter().map(|p| p.name()).collect::<Vec<_>>().join(", ")
-                ),
-            });
-        }
-        if let Some((c, v)) = self.coordinates.iter().zip(values).find(|(_, v)| !v.is_finite()) {
-            return Err(FitError::Parameter {
-                name: c.param.name(),
-                value: *v,
-                expected: "a finite number",
-            });
-        }
+        check_values(&self.coordinates, values)?;
         self.residuals_of(&self.params_of(values))
     }
 
@@ -363,6 +328,74 @@ impl Problem {
     pub fn cost(&self, residuals: &[f64]) -> f64 {
         cost(self.config.loss, self.config.f_scale, residuals)
     }
+}
+
+/// The coordinates of the free parameters of `config` (start values: the base material's) and
+/// its ties, in the ratio of their start values.
+pub(crate) fn free_coordinates(config: &FitConfig) -> (Vec<Coordinate>, Vec<TiedParam>) {
+    let start = config.base.params;
+    let coordinates =
+        config.free.iter().map(|&p| Coordinate::new(p, p.get(&start), config)).collect();
+    let ties = config
+        .ties
+        .iter()
+        .map(|t| TiedParam {
+            param: t.param,
+            target: t.target,
+            ratio: t.param.get(&start) / t.target.get(&start),
+        })
+        .collect();
+    (coordinates, ties)
+}
+
+/// Every parameter: `base` with the free ones at `values` and the tied ones following them.
+pub(crate) fn params_with(
+    base: &Params,
+    coordinates: &[Coordinate],
+    ties: &[TiedParam],
+    values: &[f64],
+) -> Params {
+    let mut p = *base;
+    for (c, &v) in coordinates.iter().zip(values) {
+        c.param.set(&mut p, v);
+    }
+    for t in ties {
+        let v = t.ratio * t.target.get(&p);
+        t.param.set(&mut p, v);
+    }
+    p
+}
+
+/// One finite value per free parameter, or the error that says what is wrong.
+pub(crate) fn check_values(coordinates: &[Coordinate], values: &[f64]) -> Result<(), FitError> {
+    if values.len() != coordinates.len() {
+        return Err(FitError::Shape {
+            what: format!("{} values", values.len()),
+            expected: format!(
+                "one value per free parameter ({}: {})",
+                coordinates.len(),
+                coordinates.iter().map(|c| c.param.name()).collect::<Vec<_>>().join(", ")
+            ),
+        });
+    }
+    if let Some((c, v)) = coordinates.iter().zip(values).find(|(_, v)| !v.is_finite()) {
+        return Err(FitError::Parameter {
+            name: c.param.name(),
+            value: *v,
+            expected: "a finite number",
+        });
+    }
+    Ok(())
+}
+
+/// The parameters as a valid law, or the error naming the one that is not.
+pub(crate) fn validate(params: &Params) -> Result<(), FitError> {
+    params.validate().map_err(|e| match e {
+        LawError::InvalidParameter { name, value, expected } => {
+            FitError::Parameter { name, value, expected }
+        }
+        other => FitError::Simulation { input: true, message: other.to_string() },
+    })
 }
 
 /// `½ f² Σ ρ((rᵢ/f)²)`.
@@ -379,22 +412,25 @@ fn sanitize(name: &str) -> String {
     if s.is_empty() { "data".into() } else { s }
 }
 
-/// The void ratio of a branch's history at stress `sigma` (MPa), interpolated linearly in the
-/// stress on the first segment that brackets it; outside the branch's range (by round-off at
-/// its ends), the nearer end's value.
-fn interpolate(branch: &[HistoryPoint], sigma: f64) -> f64 {
+/// The value of a branch's history at `x` of a key that runs monotonically along it,
+/// interpolated linearly in the key on the first segment that brackets it; outside the
+/// branch's range (by round-off at its ends), the nearer end's value.
+pub(crate) fn interpolate<P>(
+    branch: &[P],
+    x: f64,
+    key: impl Fn(&P) -> f64,
+    value: impl Fn(&P) -> f64,
+) -> f64 {
     for w in branch.windows(2) {
-        let (a, b) = (w[0].sigma22_mpa, w[1].sigma22_mpa);
-        if (a - sigma) * (b - sigma) <= 0.0 {
+        let (a, b) = (key(&w[0]), key(&w[1]));
+        if (a - x) * (b - x) <= 0.0 {
             if a == b {
-                return w[0].void_ratio;
+                return value(&w[0]);
             }
-            let t = (sigma - a) / (b - a);
-            return w[0].void_ratio + t * (w[1].void_ratio - w[0].void_ratio);
+            let t = (x - a) / (b - a);
+            return value(&w[0]) + t * (value(&w[1]) - value(&w[0]));
         }
     }
-    let nearest = branch
-        .iter()
-        .min_by(|p, q| (p.sigma22_mpa - sigma).abs().total_cmp(&(q.sigma22_mpa - sigma).abs()));
-    nearest.map_or(f64::NAN, |p| p.void_ratio)
+    let nearest = branch.iter().min_by(|p, q| (key(p) - x).abs().total_cmp(&(key(q) - x).abs()));
+    nearest.map_or(f64::NAN, value)
 }

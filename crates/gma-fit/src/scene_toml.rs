@@ -2,8 +2,10 @@
 //! that reads back to the same bits, so that `gma run` on the file reproduces the run exactly.
 
 use gma_law::Param;
-use gma_scene::{Scene, Symmetry};
-use gma_solver::{MixedStage, StageKind, Stop};
+use gma_scene::{Dimension, Scene, SolidGridSpec, SphereRuleSpec, Symmetry, reduction_name};
+use gma_solver::{
+    COMPONENTS, Condition, Measure, MixedStage, Quantity, SolidStage, StageKind, Stop, Target,
+};
 
 /// A number as TOML, reading back to the same `f64`.
 fn num(x: f64) -> String {
@@ -31,7 +33,10 @@ fn quoted(s: &str) -> String {
 /// effects, solver settings, stages and outputs. `comments` are written as `#` lines at the
 /// top, and `note(param)` may add a trailing comment to a parameter's line.
 ///
-/// Only piston-driven stages (`load`/`unload`) are written; the fit's scenes have no other.
+/// In the plane only piston-driven stages (`load`/`unload`) are written; the fit's scenes have
+/// no other. In space every stage is written as its recipe (`oedometric`, `isotropic`,
+/// `drained_triaxial`) where it is one, else as `mixed`; a stage with a condition a `mixed`
+/// stage cannot state is written as a comment that says so.
 pub fn scene_toml(
     scene: &Scene,
     comments: &[String],
@@ -47,6 +52,9 @@ pub fn scene_toml(
     if let Some(d) = &scene.description {
         t.push_str(&format!("description = {}\n", quoted(d)));
     }
+    if let Dimension::Space(_) = scene.dimension {
+        t.push_str("dimension = 3\n");
+    }
     t.push_str("\n[material]\n");
     for p in Param::ALL {
         let line = format!("{} = {}", p.name(), num(p.get(&scene.params)));
@@ -58,16 +66,24 @@ pub fn scene_toml(
     t.push_str(&format!("initial_void_ratio = {}\n", num(scene.geometry.initial_void_ratio)));
     t.push_str("\n[geometry]\n");
     t.push_str(&format!("side = {}\n", num(scene.geometry.side)));
-    t.push_str(&format!("thickness = {}\n", num(scene.geometry.thickness)));
+    // In space there is no pseudo-thickness: the stress is a true stress.
+    if let Dimension::Plane = scene.dimension {
+        t.push_str(&format!("thickness = {}\n", num(scene.geometry.thickness)));
+    }
     t.push_str("\n[grid]\n");
-    t.push_str(&format!("n_theta = {}\n", scene.n_theta));
-    let symmetry = match scene.symmetry {
-        Symmetry::Auto => "auto",
-        Symmetry::None => "none",
-        Symmetry::Antipodal => "antipodal",
-        Symmetry::Quadrant => "quadrant",
-    };
-    t.push_str(&format!("symmetry = \"{symmetry}\"\n"));
+    match &scene.dimension {
+        Dimension::Plane => {
+            t.push_str(&format!("n_theta = {}\n", scene.n_theta));
+            let symmetry = match scene.symmetry {
+                Symmetry::Auto => "auto",
+                Symmetry::None => "none",
+                Symmetry::Antipodal => "antipodal",
+                Symmetry::Quadrant => "quadrant",
+            };
+            t.push_str(&format!("symmetry = \"{symmetry}\"\n"));
+        }
+        Dimension::Space(g) => t.push_str(&sphere_grid(g)),
+    }
     let e = scene.effects;
     t.push_str("\n[effects]\n");
     for (k, v) in [
@@ -96,7 +112,141 @@ pub fn scene_toml(
             num(s.max_step)
         ));
     }
+    for stage in &scene.solid_stages {
+        t.push_str(&solid_stage(stage));
+    }
     t.push_str("\n[output]\n");
     t.push_str(&format!("history = {}\nplots = {}\n", scene.output.history, scene.output.plots));
+    t
+}
+
+/// The `[grid]` keys of a grid of the sphere.
+fn sphere_grid(g: &SolidGridSpec) -> String {
+    let mut t = match &g.rule {
+        SphereRuleSpec::Lebedev { points } => format!("kind = \"lebedev\"\npoints = {points}\n"),
+        SphereRuleSpec::Product { polar, azimuth } => {
+            format!("kind = \"product\"\npolar = {polar}\nazimuth = {azimuth}\n")
+        }
+        SphereRuleSpec::File { path } => {
+            format!("kind = \"file\"\npath = {}\n", quoted(&path.display().to_string()))
+        }
+    };
+    t.push_str(&format!("reduction = \"{}\"\n", reduction_name(g.reduction)));
+    t.push_str(&format!("density = {}\n", num(g.density)));
+    t
+}
+
+/// The kPa value, compression positive, that a scene's `σ` key reads back as the Cauchy
+/// target `pa` (Pa, tension positive): the reader computes `−1e3 × kPa`, so the value is
+/// searched among the neighbours of `−pa / 1e3` for one that gives the same bits.
+fn kpa_of(pa: f64) -> f64 {
+    let guess = -pa / 1e3;
+    let mut candidates = vec![guess];
+    let (mut up, mut down) = (guess, guess);
+    for _ in 0..4 {
+        up = next(up, 1);
+        down = next(down, -1);
+        candidates.extend([up, down]);
+    }
+    candidates.into_iter().find(|&k| -1e3 * k == pa).unwrap_or(guess)
+}
+
+/// The neighbouring `f64` of a finite non-zero `x` away from (`dir = 1`) or towards
+/// (`dir = −1`) +∞ (`f64::next_up` needs a newer Rust than the workspace promises).
+fn next(x: f64, dir: i64) -> f64 {
+    if x == 0.0 || !x.is_finite() {
+        return x;
+    }
+    let step = if x > 0.0 { dir } else { -dir };
+    f64::from_bits((x.to_bits() as i64 + step) as u64)
+}
+
+fn unit(i: usize) -> [f64; 3] {
+    let mut c = [0.0; 3];
+    c[i] = 1.0;
+    c
+}
+
+/// One `[[stage]]` of a scene in space.
+fn solid_stage(stage: &SolidStage) -> String {
+    let c = &stage.conditions;
+    let value = |k: usize| match c.get(k).map(|c| c.target) {
+        Some(Target::Value(v)) => Some(v),
+        _ => None,
+    };
+    let is = |k: usize, m: Measure| c.get(k).is_some_and(|c| c.measure == m);
+    let coaxial =
+        c.len() == 6 && (3..6).all(|i| is(i, Measure::Strain(i)) && value(i) == Some(0.0));
+    let mut t = String::from("\n[[stage]]\n");
+    let recipe = if !coaxial {
+        None
+    } else if is(0, Measure::Strain(0))
+        && is(1, Measure::Strain(1))
+        && is(2, Measure::Strain(2))
+        && value(1) == Some(0.0)
+        && value(2) == Some(0.0)
+    {
+        value(0).map(|g| format!("kind = \"oedometric\"\ng11 = {}\n", num(g)))
+    } else if is(0, Measure::Strain(0))
+        && c[1] == (Condition { measure: Measure::Cauchy(unit(1)), target: Target::Hold })
+        && c[2] == (Condition { measure: Measure::Cauchy(unit(2)), target: Target::Hold })
+    {
+        value(0).map(|g| format!("kind = \"drained_triaxial\"\ng11 = {}\n", num(g)))
+    } else if (0..3).all(|i| is(i, Measure::Cauchy(unit(i))))
+        && value(0).is_some()
+        && value(0) == value(1)
+        && value(1) == value(2)
+    {
+        value(0).map(|v| format!("kind = \"isotropic\"\np_kpa = {}\n", num(kpa_of(v))))
+    } else {
+        None
+    };
+    match recipe {
+        Some(r) => t.push_str(&r),
+        None => {
+            t.push_str("kind = \"mixed\"\n");
+            for (i, cond) in c.iter().enumerate() {
+                let target = |v: f64| match cond.target {
+                    Target::Value(_) => num(v),
+                    Target::Hold => "\"hold\"".to_owned(),
+                };
+                let v = match cond.target {
+                    Target::Value(v) => v,
+                    Target::Hold => 0.0,
+                };
+                let line = match cond.measure {
+                    Measure::Strain(j) if j == i => format!("g{} = {}", COMPONENTS[i], target(v)),
+                    Measure::Stress(j) if j == i => {
+                        format!("s{}_pa = {}", COMPONENTS[i], target(v))
+                    }
+                    Measure::Cauchy(k) if i < 3 && k == unit(i) => {
+                        format!("sigma{}_kpa = {}", COMPONENTS[i], target(kpa_of(v)))
+                    }
+                    other => {
+                        return format!(
+                            "\n# A stage whose condition {i} ({other:?}) a scene file cannot \
+                             state was left out here.\n"
+                        );
+                    }
+                };
+                t.push_str(&line);
+                t.push('\n');
+            }
+        }
+    }
+    if let Some(stop) = stage.until {
+        let key = match stop.quantity {
+            Quantity::Strain(i) => format!("g{}", COMPONENTS[i]),
+            Quantity::Stress(i) => format!("s{}_pa", COMPONENTS[i]),
+            Quantity::SigmaKpa(i) => format!("sigma{}_kpa", COMPONENTS[i]),
+            Quantity::PKpa => "p_kpa".into(),
+            Quantity::QKpa => "q_kpa".into(),
+            Quantity::Eta => "eta".into(),
+            Quantity::Eps1 => "eps1".into(),
+            Quantity::Epsv => "epsv".into(),
+        };
+        t.push_str(&format!("until = {{ {key} = {} }}\n", num(stop.value)));
+    }
+    t.push_str(&format!("max_step = {}\n", num(stage.max_step)));
     t
 }

@@ -2,6 +2,7 @@
 //! noisy), identifiability, the KFS glitch, the fitted scene file, and every kind of bad input.
 
 mod input;
+mod joint;
 mod kfs;
 mod synthetic;
 
