@@ -17,7 +17,14 @@
 //!   determine projected out), profile-likelihood intervals, correlations, singular values,
 //!   parameters the data do not determine or that ended on a bound, outlying points. [`FitReport`] holds all
 //!   of it as plain serialisable data; [`FitOutcome`] adds the fitted scene and history.
-//! - [`scene_toml`] writes the fitted scene as a scene file that `gma run` reproduces.
+//! - [`scene_toml`] writes the fitted scene as a scene file that `gma run` reproduces, in the
+//!   plane or in space.
+//! - [`JointProblem`] fits several tests with one parameter set: oedometer tests (in the plane,
+//!   or in space) and drained triaxial tests ([`TriaxialData`], run in space as isotropic
+//!   compression and drained shearing), each test's residuals divided by its scale and the
+//!   root of their number ([`TestData::from_path`] tells the kinds apart by the header); its
+//!   [`JointReport`] has `rms_void_ratio`, `rms_q_kpa` and `rms_epsv_percent` per test and
+//!   overall. The multi-start and the analysis of the optimum are shared with [`Problem::fit`].
 //!
 //! Why hand-written: `levenberg-marquardt` (a MINPACK port) is built on nalgebra and has no
 //! bounds; `argmin` has no bounded least squares. `basin` has a bounded Levenberg–Marquardt
