@@ -1,7 +1,7 @@
 """Type stubs of gma's Rust extension module (re-exported by ``gma``)."""
 
 import os
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 
 import numpy as np
 import numpy.typing as npt
@@ -177,11 +177,20 @@ def parameters() -> dict[str, str]:
 def _rust_integrate_times(
     batch: Batch, strain: _F64, repeats: int, tangent: bool = True
 ) -> list[float]: ...
-def fit(data: str | os.PathLike[str], config: _Scene | None = None) -> dict[str, object]:
+def fit(
+    data: str | os.PathLike[str] | Sequence[str | os.PathLike[str]],
+    config: _Scene | None = None,
+) -> dict[str, object]:
     """Fits the model to a measured oedometer test as ``gma fit`` does; returns what
     ``fit.json`` holds (``rms_void_ratio``, ``parameters``, ``correlation``,
     ``singular_values``, ``not_identifiable``, ``outliers``, ``n_simulations``, ``wall_s``, …)
     plus ``fitted_scene`` (TOML text that ``run_scene`` reproduces the fit with).
+
+    ``data`` a list of files (oedometer and drained triaxial tests), or one triaxial test:
+    the joint fit with one parameter set; the dict is then its ``fit.json`` (``tests``, each
+    with ``rms_void_ratio``, ``rms_q_kpa``, ``rms_epsv_percent`` where they apply, the same
+    three overall, ``parameters``, …) plus ``fitted_scenes``, one TOML text per test. A
+    triaxial test needs ``dimension = 3`` in the configuration.
 
     ``config``: None (preset toyoura, the default free set), a FIT.toml path or its TOML text.
     Raises FileNotFoundError, ValueError (bad data or configuration) or RunError.

@@ -95,3 +95,45 @@ def test_the_fitted_material_carries_the_tests_void_ratio_into_the_die(fitted):
     assert res.e0 == e0
     expected = (1.0 + e0) * (1.0 - 0.005) - 1.0
     np.testing.assert_allclose(res.void_ratio, expected, rtol=0, atol=1e-14)
+
+
+CONFIG_3D = """
+dimension = 3
+[material]
+preset = "toyoura"
+k_c = 5.74e7
+[grid]
+kind = "lebedev"
+points = 50
+reduction = "octant"
+[fit]
+free = ["k_c", "k_tau"]
+starts = 1
+max_step = 4e-3
+"""
+TMD14 = ROOT / "fixtures" / "kfs-triaxial" / "TMD14.csv"
+OE9 = ROOT / "fixtures" / "kfs" / "OE9.csv"
+
+
+def test_a_list_of_tests_is_fitted_jointly_and_each_fitted_scene_reproduces_its_test():
+    r = gma.fit([OE9, TMD14], CONFIG_3D)
+    assert [t["name"] for t in r["tests"]] == ["OE9", "TMD14"]
+    oe, tri = r["tests"]
+    assert oe["rms_q_kpa"] is None and tri["rms_void_ratio"] is None
+    # The overall RMS of a quantity over one test of its kind is that test's own.
+    assert r["rms_q_kpa"] == tri["rms_q_kpa"] and r["rms_void_ratio"] == oe["rms_void_ratio"]
+    # The reported RMS q is the RMS of the reported points' misfits.
+    pts = tri["triaxial_points"][1:]
+    dq = np.array([p["model_q_kpa"] - p["q_kpa"] for p in pts])
+    assert np.sqrt(np.mean(dq**2)) == pytest.approx(tri["rms_q_kpa"], rel=1e-12)
+    assert tri["cell_pressure_kpa"] == pytest.approx(298.97 - 1.6 / 3, rel=1e-12)
+    # The fitted triaxial scene ends at the model's last deviator.
+    run = gma.run_scene(r["fitted_scenes"][1])
+    assert run["q_kPa"][-1] == pytest.approx(tri["triaxial_points"][-1]["model_q_kpa"], rel=1e-9)
+
+
+def test_a_triaxial_test_in_a_plane_configuration_raises_value_error():
+    with pytest.raises(ValueError, match="dimension = 3"):
+        gma.fit(TMD14, CONFIG)
+    with pytest.raises(ValueError, match="list of them"):
+        gma.fit([OE9, 3], CONFIG)

@@ -4,11 +4,11 @@
 
 use std::path::PathBuf;
 
-use gma_fit::{FitConfig, FitError, Measurements, Problem, Space};
+use gma_fit::{FitConfig, FitError, JointProblem, Measurements, Problem, Space, TestData};
 use numpy::{PyArray1, PyReadonlyArray1};
 use pyo3::exceptions::{PyFileNotFoundError, PyValueError};
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyList, PyString};
+use pyo3::types::{PyDict, PyList, PyString, PyTuple};
 
 use crate::convert::{RunError, describe, invalid};
 
@@ -50,12 +50,7 @@ fn config_path(path: PathBuf) -> PyResult<FitConfig> {
 }
 
 fn data_of(data: &Bound<'_, PyAny>, config: &FitConfig) -> PyResult<Measurements> {
-    let path: PathBuf = data.extract().map_err(|_| {
-        invalid("data", describe(data), "the measured test's CSV file (str or os.PathLike)")
-    })?;
-    if !path.is_file() {
-        return Err(PyFileNotFoundError::new_err(format!("{}: no such file", path.display())));
-    }
+    let path = path_of(data)?;
     Measurements::from_path(&path, config.initial_void_ratio)
         .map_err(|e| PyValueError::new_err(format!("{}: {e}", path.display())))
 }
@@ -81,7 +76,11 @@ fn to_python<'py>(py: Python<'py>, value: &impl serde::Serialize) -> PyResult<Bo
 /// ``fitted_scene``: the TOML text of a scene that ``gma.run_scene`` runs to reproduce the
 /// fitted curve. The GIL is released while the fit runs.
 ///
-/// ``data``: the CSV file (see docs/calibration.md). ``config``: None (preset toyoura, the
+/// ``data``: the CSV file (see docs/calibration.md), or a list of files (oedometer and drained
+/// triaxial tests) fitted jointly with one parameter set: then the dict is the joint fit's
+/// ``fit.json`` (``tests`` with ``rms_void_ratio``, ``rms_q_kpa``, ``rms_epsv_percent`` each,
+/// the same three overall, ``parameters``, …) plus ``fitted_scenes``, one TOML text per test.
+/// A triaxial test needs a configuration with ``dimension = 3``. ``config``: None (preset toyoura, the
 /// default free parameters), a FIT.toml path, or its TOML text.
 ///
 /// Raises FileNotFoundError, ValueError (bad data or configuration, naming the line, column
@@ -94,13 +93,65 @@ pub fn fit<'py>(
     config: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyAny>> {
     let config = config_of(config)?;
-    let data = data_of(data, &config)?;
-    let outcome = py.detach(|| gma_fit::fit(data, &config)).map_err(fit_error)?;
-    let out = to_python(py, &outcome.report)?;
-    let comments = vec![format!("Fitted by gma.fit to {}", outcome.report.test)];
-    let scene = gma_fit::scene_toml(&outcome.scene, &comments, &|_| None);
-    out.set_item("fitted_scene", scene)?;
-    Ok(out)
+    let paths: Vec<PathBuf> = if data.cast::<PyList>().is_ok() || data.cast::<PyTuple>().is_ok() {
+        let items: Vec<Bound<'py, PyAny>> = data.try_iter()?.collect::<PyResult<_>>()?;
+        items.iter().map(path_of).collect::<PyResult<_>>()?
+    } else {
+        vec![path_of(data)?]
+    };
+    let mut tests = Vec::new();
+    for path in &paths {
+        tests.push(
+            TestData::from_path(path, config.initial_void_ratio)
+                .map_err(|e| PyValueError::new_err(format!("{}: {e}", path.display())))?,
+        );
+    }
+    let plane = matches!(config.base.dimension, gma_scene::Dimension::Plane);
+    let single = data.cast::<PyList>().is_err() && data.cast::<PyTuple>().is_err();
+    match (tests.pop(), tests.is_empty()) {
+        (Some(TestData::Oedometer(one)), true) if plane && single => {
+            let outcome = py.detach(|| gma_fit::fit(one, &config)).map_err(fit_error)?;
+            let out = to_python(py, &outcome.report)?;
+            let comments = vec![format!("Fitted by gma.fit to {}", outcome.report.test)];
+            let scene = gma_fit::scene_toml(&outcome.scene, &comments, &|_| None);
+            out.set_item("fitted_scene", scene)?;
+            Ok(out)
+        }
+        (last, _) => {
+            tests.extend(last);
+            let outcome = py
+                .detach(|| JointProblem::new(tests, &config).and_then(|p| p.fit()))
+                .map_err(fit_error)?;
+            let out = to_python(py, &outcome.report)?;
+            let scenes: Vec<String> = outcome
+                .runs
+                .iter()
+                .zip(&outcome.report.tests)
+                .map(|((scene, _), t)| {
+                    let comments =
+                        vec![format!("Fitted by gma.fit jointly; this test: {}", t.name)];
+                    gma_fit::scene_toml(scene, &comments, &|_| None)
+                })
+                .collect();
+            out.set_item("fitted_scenes", scenes)?;
+            Ok(out)
+        }
+    }
+}
+
+/// A test file's path (it must exist).
+fn path_of(data: &Bound<'_, PyAny>) -> PyResult<PathBuf> {
+    let path: PathBuf = data.extract().map_err(|_| {
+        invalid(
+            "data",
+            describe(data),
+            "a measured test's CSV file (str or os.PathLike), or a list of them",
+        )
+    })?;
+    if !path.is_file() {
+        return Err(PyFileNotFoundError::new_err(format!("{}: no such file", path.display())));
+    }
+    Ok(path)
 }
 
 /// One test's least-squares problem, as ``gma.fit`` solves it: the residual function
