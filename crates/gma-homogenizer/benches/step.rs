@@ -16,7 +16,10 @@
 //! of timed, for instruction counts: `GMA_CALLGRIND=1 valgrind --tool=callgrind
 //! --toggle-collect='*run_step*' <bench binary>` counts every grid's step together, so run it
 //! with `GMA_CALLGRIND=<N_θ>` to count one grid; `GMA_CALLGRIND=effects:<variant>` (`all`,
-//! `no_duffing`, …) runs one 3D effect variant's step once, in `run_material_step`.
+//! `no_duffing`, …) runs one 3D effect variant's step once, in `run_material_step`;
+//! `GMA_CALLGRIND=sphere:<points>:<full|antipodal|octant>` runs the `step3d` loading step of
+//! one Lebedev rule and reduction once, in `run_sphere_step` (add `+tangent` to the reduction
+//! for the step with its 6×6 tangent).
 
 use std::hint::black_box;
 use std::time::Duration;
@@ -104,6 +107,53 @@ fn loaded3(
         std::mem::swap(&mut old, &mut new);
     }
     old
+}
+
+/// One step in space (with its tangent if asked): what callgrind counts for `step3d`.
+#[inline(never)]
+fn run_sphere_step(
+    h: &Homogenizer<'_, GmaLaw<Full>, SolidGrid>,
+    g: &Sym3,
+    old: &[PairState],
+    new: &mut [PairState],
+    tangent: bool,
+) -> f64 {
+    let s = h.step(black_box(g), old, new).unwrap();
+    let t = if tangent {
+        black_box(h.tangent(g, old, new));
+        1.0
+    } else {
+        0.0
+    };
+    s.stress.zz + t
+}
+
+/// `GMA_CALLGRIND=sphere:<points>:<reduction>[+tangent]`: one `step3d` step, once.
+fn callgrind_sphere(spec: &str) {
+    let law = GmaLaw::<Full>::new(Specimen::Toyoura.params()).expect("Table 1 is valid");
+    let mut parts = spec.split(':');
+    let points: usize =
+        parts.next().and_then(|p| p.parse().ok()).expect("sphere:<points>:<reduction>");
+    let reduction = parts.next().unwrap_or("full");
+    let (reduction, tangent) = match reduction.strip_suffix("+tangent") {
+        Some(r) => (r, true),
+        None => (reduction, false),
+    };
+    let r = match reduction {
+        "full" => SphereReduction::Full,
+        "antipodal" => SphereReduction::Antipodal,
+        "octant" => SphereReduction::Octant,
+        other => panic!("reduction {other}: expected full, antipodal or octant"),
+    };
+    let grid =
+        SolidGrid::with_default_density(SphereGrid::lebedev(points, r).expect("an offered rule"));
+    let h = Homogenizer::new(&law, &grid).with_parallelism(Parallelism::Sequential);
+    let old = loaded3(grid.len(), |g, old, new| {
+        h.step(g, old, new).map(|_| ()).map_err(|e| e.to_string())
+    });
+    let mut new = old.clone();
+    let v = run_sphere_step(&h, &strain3(0.0501), &old, &mut new, tangent);
+    println!("Lebedev {points} {reduction} ({} nodes, tangent {tangent}): {v:e}", grid.len());
 }
 
 fn step3d(c: &mut Criterion) {
@@ -219,6 +269,10 @@ criterion_group!(benches, step, step3d, step3d_effects);
 
 fn main() {
     if let Some(which) = std::env::var_os("GMA_CALLGRIND") {
+        if let Some(spec) = which.to_str().and_then(|w| w.strip_prefix("sphere:")) {
+            callgrind_sphere(spec);
+            return;
+        }
         // `GMA_CALLGRIND=effects:<variant>`: the 3D step of one effect variant, once.
         if let Some(name) = which.to_str().and_then(|w| w.strip_prefix("effects:")) {
             for v in effect_materials().into_iter().filter(|v| v.name == name) {
