@@ -76,11 +76,16 @@ pub fn run(args: &Args) -> Result<(), Failure> {
     };
     let data_path = &args.data[0];
     let out = args.out.clone().unwrap_or_else(|| default_out(&data.name));
-    let outcome = gma_fit::fit(data, &config).map_err(|e| match e {
+    let map = |e: FitError| match e {
         FitError::Config(ref c) => input(format!("{config_file}: {c}")),
         e if e.is_input() => input(format!("{}: {e}", data_path.display())),
         e => Failure { code: 1, error: anyhow::anyhow!("{}: {e}", data_path.display()) },
-    })?;
+    };
+    let problem = gma_fit::Problem::new(data, &config).map_err(map)?;
+    let monitor = FitMonitor::new(&config, problem.residual_rows().len(), "rms e");
+    let result = problem.fit_observed(&|p| monitor.observe(p));
+    monitor.finish();
+    let outcome = result.map_err(map)?;
 
     crate::publish(&out, &|dir| write_all(dir, &outcome, data_path))
         .map_err(|e| e.context(format!("writing the fit of {}", data_path.display())))?;
@@ -174,6 +179,96 @@ fn write_all(dir: &Path, outcome: &FitOutcome, data_path: &Path) -> Result<()> {
         .write_csv(dir.join("points.csv"))?;
 
     figures(&dir.join("figures"), outcome)
+}
+
+/// The progress of a running fit: on a terminal (stderr) a spinner with the start, its
+/// iteration and the best RMS so far; otherwise one JSON line per finished start on stderr (the
+/// result's line stays alone on stdout).
+pub(crate) struct FitMonitor {
+    bar: Option<indicatif::ProgressBar>,
+    /// `(best cost, starts done)`.
+    state: std::sync::Mutex<(f64, usize)>,
+    starts: usize,
+    residuals: usize,
+    linear: bool,
+    /// "weighted RMS" in a joint fit, "RMS e" in the fit of one test.
+    label: &'static str,
+}
+
+impl FitMonitor {
+    pub(crate) fn new(config: &FitConfig, residuals: usize, label: &'static str) -> Self {
+        let bar = std::io::stderr().is_terminal().then(|| {
+            let bar = indicatif::ProgressBar::new_spinner();
+            bar.set_style(
+                indicatif::ProgressStyle::with_template("{spinner} {elapsed} {msg}")
+                    .expect("a valid template"),
+            );
+            bar.enable_steady_tick(std::time::Duration::from_millis(200));
+            bar
+        });
+        Self {
+            bar,
+            state: std::sync::Mutex::new((f64::INFINITY, 0)),
+            starts: config.starts,
+            residuals,
+            linear: config.loss == gma_fit::Loss::Linear,
+            label,
+        }
+    }
+
+    /// The cost as an RMS residual (linear loss), or as itself.
+    fn shown(&self, cost: f64) -> String {
+        if self.linear {
+            format!("{} {:.4e}", self.label, (2.0 * cost / self.residuals.max(1) as f64).sqrt())
+        } else {
+            format!("cost {cost:.4e}")
+        }
+    }
+
+    pub(crate) fn observe(&self, p: gma_fit::FitProgress) {
+        let mut state = self.state.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+        match p {
+            gma_fit::FitProgress::Iteration { start, iteration, cost } => {
+                state.0 = state.0.min(cost);
+                if let Some(bar) = &self.bar {
+                    bar.set_message(format!(
+                        "start {start}: iteration {iteration}, {}; best so far {} ({}/{} starts \
+                         done)",
+                        self.shown(cost),
+                        self.shown(state.0),
+                        state.1,
+                        self.starts
+                    ));
+                }
+            }
+            gma_fit::FitProgress::StartDone { start, status, iterations, cost } => {
+                state.1 += 1;
+                if cost.is_finite() {
+                    state.0 = state.0.min(cost);
+                }
+                if self.bar.is_none() {
+                    let rms = (self.linear && cost.is_finite())
+                        .then(|| (2.0 * cost / self.residuals.max(1) as f64).sqrt());
+                    let line = serde_json::json!({
+                        "event": "start_done",
+                        "start": start,
+                        "of": self.starts,
+                        "status": status.name(),
+                        "iterations": iterations,
+                        "cost": cost.is_finite().then_some(cost),
+                        "rms": rms,
+                    });
+                    eprintln!("{line}");
+                }
+            }
+        }
+    }
+
+    pub(crate) fn finish(&self) {
+        if let Some(bar) = &self.bar {
+            bar.finish_and_clear();
+        }
+    }
 }
 
 /// The trailing comment of a parameter's line in a fitted scene: how it was fitted (its

@@ -12,7 +12,7 @@ use gma_fit::{
 use gma_report::{Axis, LegendPosition, LineFigure, LinePanel, Marker, Series, Table, palette};
 
 use crate::Failure;
-use crate::fit::{input, parameter_note};
+use crate::fit::{FitMonitor, input, parameter_note};
 
 /// Fits `tests` (read from `paths`) jointly with `config` and writes the results into `out`.
 pub fn run(
@@ -31,14 +31,17 @@ pub fn run(
     let problem = JointProblem::new(tests, config).map_err(map)?;
     if std::io::stderr().is_terminal() {
         eprintln!(
-            "fitting {} parameters to {} residuals of {} tests ({} starts)...",
+            "fitting {} parameters to {} residuals of {} tests ({} starts)",
             problem.coordinates().len(),
             problem.n_residuals(),
             paths.len(),
             config.starts
         );
     }
-    let outcome = problem.fit().map_err(map)?;
+    let monitor = FitMonitor::new(config, problem.n_residuals(), "weighted rms");
+    let result = problem.fit_observed(&|p| monitor.observe(p));
+    monitor.finish();
+    let outcome = result.map_err(map)?;
     crate::publish(out, &|dir| write_joint(dir, &outcome, &files))
         .map_err(|e| e.context(format!("writing the fit of {files}")))?;
 

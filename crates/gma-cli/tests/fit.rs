@@ -353,3 +353,41 @@ fn a_triaxial_test_in_a_plane_configuration_exits_with_2_and_writes_nothing() {
     assert!(e.contains("dimension = 3") && e.contains("TMD8"), "{e}");
     assert_eq!(dir.entries(), vec!["fit.toml".to_owned()]);
 }
+
+#[test]
+fn off_a_terminal_each_finished_start_is_one_json_line_on_stderr() {
+    let dir = Scratch::new("progress");
+    let config = dir.file("fit.toml", &COARSE.replace("starts = 1", "starts = 3"));
+    let out = dir.0.join("result");
+    let data = root().join("fixtures/kfs/OE12.csv");
+    let o = gma(&[
+        "fit",
+        data.to_str().unwrap(),
+        "--config",
+        config.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let lines: Vec<serde_json::Value> = text(&o.stderr)
+        .lines()
+        .filter(|l| l.starts_with('{'))
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    let mut starts: Vec<u64> = lines
+        .iter()
+        .filter(|l| l["event"] == "start_done")
+        .map(|l| l["start"].as_u64().unwrap())
+        .collect();
+    starts.sort_unstable();
+    assert_eq!(starts, vec![0, 1, 2], "{lines:?}");
+    // The best start's line has the RMS the report gives.
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("fit.json")).unwrap()).unwrap();
+    let best = report["best_start"].as_u64().unwrap();
+    let line = lines.iter().find(|l| l["start"] == best).unwrap();
+    let (a, b) = (line["rms"].as_f64().unwrap(), report["rms_void_ratio"].as_f64().unwrap());
+    assert!((a - b).abs() <= 1e-12 * b, "{a} vs {b}");
+    // stdout keeps the one result line.
+    assert_eq!(text(&o.stdout).lines().count(), 1);
+}

@@ -12,7 +12,7 @@ use crate::FitError;
 use crate::config::{FitConfig, Loss};
 use crate::data::{Branch, BranchKind, Measurements};
 use crate::lm::Status;
-use crate::optimum::optimise;
+use crate::optimum::{FitProgress, optimise};
 use crate::problem::{Coordinate, Problem, Space};
 
 /// One parameter of the fitted material.
@@ -321,6 +321,18 @@ impl Problem {
     /// [`FitError::StartValues`] when the material's own values cannot be simulated;
     /// [`FitError::Simulation`] when the optimum cannot be simulated again.
     pub fn fit(&self) -> Result<FitOutcome, FitError> {
+        self.fit_observed(&|_| {})
+    }
+
+    /// [`Problem::fit`], reporting its progress to `progress` (from the threads the starts
+    /// run on).
+    ///
+    /// # Errors
+    /// As [`Problem::fit`].
+    pub fn fit_observed(
+        &self,
+        progress: &(dyn Fn(FitProgress) + Sync),
+    ) -> Result<FitOutcome, FitError> {
         let clock = Instant::now();
         let first_simulation = self.simulations();
         let coords = self.coordinates().to_vec();
@@ -332,6 +344,7 @@ impl Problem {
             self.residual_rows().len() - coords.len(),
             &|| self.simulations(),
             Some(rms),
+            progress,
         )?;
         let best_start = opt.best_start;
         let analysis = &opt.analysis;

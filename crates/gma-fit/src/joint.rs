@@ -17,7 +17,7 @@ use crate::FitError;
 use crate::config::{FitConfig, Loss};
 use crate::data::{BranchKind, DataError, Measurements};
 use crate::fit::{NotIdentifiable, ParameterReport, StartReport, rms};
-use crate::optimum::optimise;
+use crate::optimum::{FitProgress, optimise};
 use crate::problem::{
     Coordinate, Problem, TiedParam, check_values, free_coordinates, interpolate, params_with,
     validate,
@@ -596,6 +596,17 @@ impl JointProblem {
     /// As [`JointProblem::residuals`] at the start values ([`FitError::StartValues`]), and
     /// when the optimum cannot be simulated again.
     pub fn fit(&self) -> Result<JointOutcome, FitError> {
+        self.fit_observed(&|_| {})
+    }
+
+    /// [`JointProblem::fit`], reporting its progress to `progress`.
+    ///
+    /// # Errors
+    /// As [`JointProblem::fit`].
+    pub fn fit_observed(
+        &self,
+        progress: &(dyn Fn(FitProgress) + Sync),
+    ) -> Result<JointOutcome, FitError> {
         let clock = Instant::now();
         let first_simulation = self.simulations();
         let config = &self.config;
@@ -606,6 +617,7 @@ impl JointProblem {
             self.n_residuals - self.coordinates.len(),
             &|| self.simulations(),
             None,
+            progress,
         )?;
         let params = self.params_of(&opt.values);
         let mut notes = vec![format!(

@@ -70,6 +70,7 @@ pub use joint::{
     TestReport, TriaxialPoint,
 };
 pub use lm::Status;
+pub use optimum::FitProgress;
 pub use problem::{Coordinate, Problem, Space, TiedParam};
 pub use profile::{PROFILE_LEVEL, PROFILE_RANGE};
 pub use scene_toml::scene_toml;

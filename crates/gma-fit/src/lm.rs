@@ -313,6 +313,17 @@ pub(crate) fn minimize(
     bounds: &[(f64, f64)],
     s: &Settings,
 ) -> Outcome {
+    minimize_observed(f, x0, bounds, s, &|_, _| {})
+}
+
+/// [`minimize`], calling `observe(iteration, cost)` after every accepted step.
+pub(crate) fn minimize_observed(
+    f: &dyn Residuals,
+    x0: &[f64],
+    bounds: &[(f64, f64)],
+    s: &Settings,
+    observe: &(dyn Fn(usize, f64) + Sync),
+) -> Outcome {
     let n = x0.len();
     let mut x: Vec<f64> = x0.iter().zip(bounds).map(|(&v, &(lo, hi))| v.clamp(lo, hi)).collect();
     let cost_of = |r: &[f64]| crate::problem::cost(s.loss, s.f_scale, r);
@@ -452,6 +463,7 @@ pub(crate) fn minimize(
                 x = trial;
                 r = r_new;
                 cost = new_cost;
+                observe(iteration, cost);
                 lambda *= (1.0 / 3.0f64).max(1.0 - (2.0 * rho - 1.0).powi(3));
                 nu = 2.0;
                 if reduction < s.ftol && rho > 0.25 {

@@ -18,6 +18,33 @@ use crate::{profile, stats};
 /// A residual function of the free parameters' values (SI).
 pub(crate) type ResidualFn<'a> = dyn Fn(&[f64]) -> Result<Vec<f64>, FitError> + Sync + 'a;
 
+/// What a running fit reports as it goes (`gma fit` shows it on a terminal, or writes a JSON
+/// line per start).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+#[serde(tag = "event", rename_all = "snake_case")]
+pub enum FitProgress {
+    /// A start accepted a step of its iteration.
+    Iteration {
+        /// The start (0: the material's values).
+        start: usize,
+        /// Its iteration (1-based).
+        iteration: usize,
+        /// The cost after the step.
+        cost: f64,
+    },
+    /// A start ended.
+    StartDone {
+        /// The start.
+        start: usize,
+        /// Why it stopped.
+        status: Status,
+        /// Its iterations.
+        iterations: usize,
+        /// Its final cost (infinite when it could not start).
+        cost: f64,
+    },
+}
+
 /// The best optimum of a multi-start and what its Jacobian says.
 pub(crate) struct Optimum {
     /// Every start.
@@ -57,6 +84,7 @@ pub(crate) fn optimise(
     dof: usize,
     simulations: &dyn Fn() -> usize,
     rms: Option<fn(&[f64]) -> f64>,
+    progress: &(dyn Fn(FitProgress) + Sync),
 ) -> Result<Optimum, FitError> {
     let bounds: Vec<(f64, f64)> = coords.iter().map(|c| c.x_bounds()).collect();
     let values =
@@ -85,8 +113,22 @@ pub(crate) fn optimise(
     // sequential, and another start keeps the cores busy meanwhile. Each start is
     // deterministic, so the result does not depend on the scheduling.
     let points: Vec<Vec<f64>> = start_points(coords, config.starts, config.seed);
-    let outcomes: Vec<lm::Outcome> =
-        points.par_iter().map(|x0| lm::minimize(&residual_fn, x0, &bounds, &settings)).collect();
+    let outcomes: Vec<lm::Outcome> = points
+        .par_iter()
+        .enumerate()
+        .map(|(start, x0)| {
+            let observe =
+                |iteration, cost| progress(FitProgress::Iteration { start, iteration, cost });
+            let out = lm::minimize_observed(&residual_fn, x0, &bounds, &settings, &observe);
+            progress(FitProgress::StartDone {
+                start,
+                status: out.status,
+                iterations: out.iterations,
+                cost: out.cost,
+            });
+            out
+        })
+        .collect();
     for (k, (x0, out)) in points.into_iter().zip(outcomes).enumerate() {
         let ok = out.status != Status::StartFailed;
         starts.push(StartReport {
