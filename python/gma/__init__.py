@@ -12,8 +12,10 @@ does the work (with the GIL released); this package gives it numpy arrays:
   ``history.csv``.
 - ``sweep(scene, grid, client=None)``: one run per parameter combination, on a Dask cluster
   or locally.
-- ``fit(data, config)``: calibration on a measured oedometer test, as ``gma fit``;
-  ``FitProblem`` is its residual function, for comparing other optimisers on it.
+- ``fit(data, config, client=None)``: calibration on measured tests (one oedometer test, or
+  several oedometer and triaxial tests jointly), as ``gma fit``, its starts on a Dask cluster
+  when a client is given; ``FitProblem`` is the one-test fit's residual function, for
+  comparing other optimisers on it.
 - ``presets()``, ``parameters()``, ``IntegrationError``, ``RunError``.
 
 Conventions: strains in Voigt order ``(ε11, ε22, γ12)`` with ``γ12 = 2 G12`` (Green–St-Venant
@@ -21,6 +23,7 @@ G), stresses ``(S11, S22, S12)`` in N/m, tangents ``K[p, i, j] = ∂S_i/∂ε_j`
 negative. See docs/python.md.
 """
 
+from ._fit import fit
 from ._gma import (
     HISTORY_COLUMNS,
     Batch,
@@ -30,7 +33,6 @@ from ._gma import (
     RunError,
     __version__,
     check_scene,
-    fit,
     parameters,
     presets,
     run_scene,

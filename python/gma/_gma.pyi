@@ -196,6 +196,16 @@ def fit(
     Raises FileNotFoundError, ValueError (bad data or configuration) or RunError.
     """
 
+def _fit_starts(tests: list[tuple[str, str]], config: _Scene | None, single: bool) -> int:
+    """The number of starts of the fit of ``tests`` ((name, CSV text) pairs), after checking
+    that it can be set up."""
+
+def _fit_start(
+    tests: list[tuple[str, str]], config: _Scene | None, single: bool, start: int, analyse: bool
+) -> dict[str, object]:
+    """The fit from the seeded start ``start`` alone: with ``analyse`` the report of where it
+    ends, without only ``{"starts": [...], "n_simulations": n}``."""
+
 class FitProblem:
     """One test's least-squares problem as ``fit`` solves it: the residual function
     ``e_model(σᵢ) − eᵢ`` of the free parameters, their coordinates and the fit's start

@@ -137,3 +137,24 @@ def test_a_triaxial_test_in_a_plane_configuration_raises_value_error():
         gma.fit(TMD14, CONFIG)
     with pytest.raises(ValueError, match="list of them"):
         gma.fit([OE9, 3], CONFIG)
+
+
+def test_a_fit_on_a_dask_cluster_gives_the_local_fit_bit_for_bit():
+    import distributed
+
+    config = CONFIG_3D.replace("starts = 1", "starts = 2")
+    local = gma.fit([OE9, TMD14], config)
+    with (
+        distributed.LocalCluster(
+            n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
+        ) as cluster,
+        distributed.Client(cluster) as client,
+    ):
+        remote = gma.fit([OE9, TMD14], config, client=client)
+        with pytest.raises(ValueError, match=r"distributed\.Client"):
+            gma.fit(OE9, CONFIG, client=object())
+    assert [p["value"] for p in remote["parameters"]] == [p["value"] for p in local["parameters"]]
+    assert remote["rms_q_kpa"] == local["rms_q_kpa"]
+    assert remote["best_start"] == local["best_start"]
+    assert [s["to"] for s in remote["starts"]] == [s["to"] for s in local["starts"]]
+    assert remote["fitted_scenes"] == local["fitted_scenes"]

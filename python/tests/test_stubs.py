@@ -33,7 +33,12 @@ def public(obj) -> set[str]:
 
 def test_every_public_name_has_a_stub_and_every_stub_exists():
     stubs = stubbed()
-    module_names = public(_gma) | {"__version__", "_rust_integrate_times"}
+    module_names = public(_gma) | {
+        "__version__",
+        "_rust_integrate_times",
+        "_fit_starts",
+        "_fit_start",
+    }
     assert stubs[""] - {"_Scene", "_F64"} <= module_names
     assert public(_gma) <= stubs[""]
     for cls in (gma.Material, gma.Batch, gma.FitProblem):

@@ -12,7 +12,7 @@ use crate::FitError;
 use crate::config::{FitConfig, Loss};
 use crate::data::{Branch, BranchKind, Measurements};
 use crate::lm::Status;
-use crate::optimum::{FitProgress, optimise};
+use crate::optimum::{FitProgress, RunOptions, optimise, run_starts};
 use crate::problem::{Coordinate, Problem, Space};
 
 /// One parameter of the fitted material.
@@ -321,16 +321,38 @@ impl Problem {
     /// [`FitError::StartValues`] when the material's own values cannot be simulated;
     /// [`FitError::Simulation`] when the optimum cannot be simulated again.
     pub fn fit(&self) -> Result<FitOutcome, FitError> {
-        self.fit_observed(&|_| {})
+        self.fit_with(None, &|_| {})
     }
 
-    /// [`Problem::fit`], reporting its progress to `progress` (from the threads the starts
+    /// The seeded starts `only` (all when None) without the analysis of an optimum: the
+    /// task of one start when the starts of a fit are spread over several machines (the
+    /// best of them is then analysed by [`Problem::fit_with`] on that start alone).
+    ///
+    /// # Errors
+    /// When the start values cannot be evaluated, or `only` names no start.
+    pub fn run_starts(&self, only: Option<&[usize]>) -> Result<Vec<StartReport>, FitError> {
+        let run = RunOptions { only, progress: &|_| {} };
+        Ok(run_starts(
+            &|v: &[f64]| self.residuals(v),
+            self.coordinates(),
+            self.config(),
+            self.residual_rows().len() - self.coordinates().len(),
+            Some(rms),
+            run,
+        )?
+        .starts)
+    }
+
+    /// [`Problem::fit`], running only the seeded starts `only` (all when None; the
+    /// points are those of the whole multi-start, so the best of several runs over disjoint
+    /// starts is the whole fit's), and reporting its progress to `progress` (from the threads the starts
     /// run on).
     ///
     /// # Errors
     /// As [`Problem::fit`].
-    pub fn fit_observed(
+    pub fn fit_with(
         &self,
+        only: Option<&[usize]>,
         progress: &(dyn Fn(FitProgress) + Sync),
     ) -> Result<FitOutcome, FitError> {
         let clock = Instant::now();
@@ -344,7 +366,7 @@ impl Problem {
             self.residual_rows().len() - coords.len(),
             &|| self.simulations(),
             Some(rms),
-            progress,
+            RunOptions { only, progress },
         )?;
         let best_start = opt.best_start;
         let analysis = &opt.analysis;

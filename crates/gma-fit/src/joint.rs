@@ -17,7 +17,7 @@ use crate::FitError;
 use crate::config::{FitConfig, Loss};
 use crate::data::{BranchKind, DataError, Measurements};
 use crate::fit::{NotIdentifiable, ParameterReport, StartReport, rms};
-use crate::optimum::{FitProgress, optimise};
+use crate::optimum::{FitProgress, RunOptions, optimise, run_starts};
 use crate::problem::{
     Coordinate, Problem, TiedParam, check_values, free_coordinates, interpolate, params_with,
     validate,
@@ -53,6 +53,19 @@ impl TestData {
             path: path.display().to_string(),
             message: e.to_string(),
         })?;
+        let name = path.file_stem().map(|s| s.to_string_lossy().into_owned());
+        Self::from_text(&text, name.as_deref().unwrap_or("data"), initial_void_ratio)
+    }
+
+    /// A test from its CSV text, telling the kind by the header as [`TestData::from_path`].
+    ///
+    /// # Errors
+    /// A [`DataError`] naming the line, column and value.
+    pub fn from_text(
+        text: &str,
+        name: &str,
+        initial_void_ratio: Option<f64>,
+    ) -> Result<Self, DataError> {
         let header: Vec<&str> = text
             .lines()
             .find(|l| !l.trim_start().starts_with('#'))
@@ -61,9 +74,9 @@ impl TestData {
             .map(str::trim)
             .collect();
         if is_triaxial_header(&header) {
-            TriaxialData::from_path(path).map(Self::Triaxial)
+            TriaxialData::from_csv(text, name).map(Self::Triaxial)
         } else {
-            Measurements::from_path(path, initial_void_ratio).map(Self::Oedometer)
+            Measurements::from_csv(text, name, initial_void_ratio).map(Self::Oedometer)
         }
     }
 
@@ -596,15 +609,37 @@ impl JointProblem {
     /// As [`JointProblem::residuals`] at the start values ([`FitError::StartValues`]), and
     /// when the optimum cannot be simulated again.
     pub fn fit(&self) -> Result<JointOutcome, FitError> {
-        self.fit_observed(&|_| {})
+        self.fit_with(None, &|_| {})
     }
 
-    /// [`JointProblem::fit`], reporting its progress to `progress`.
+    /// The seeded starts `only` (all when None) without the analysis of an optimum: the
+    /// task of one start when the starts of a fit are spread over several machines (the
+    /// best of them is then analysed by [`JointProblem::fit_with`] on that start alone).
+    ///
+    /// # Errors
+    /// When the start values cannot be evaluated, or `only` names no start.
+    pub fn run_starts(&self, only: Option<&[usize]>) -> Result<Vec<StartReport>, FitError> {
+        let run = RunOptions { only, progress: &|_| {} };
+        Ok(run_starts(
+            &|v: &[f64]| self.residuals(v),
+            &self.coordinates,
+            &self.config,
+            self.n_residuals - self.coordinates.len(),
+            None,
+            run,
+        )?
+        .starts)
+    }
+
+    /// [`JointProblem::fit`], running only the seeded starts `only` (all when None; the
+    /// points are those of the whole multi-start, so the best of several runs over disjoint
+    /// starts is the whole fit's), and reporting its progress to `progress`.
     ///
     /// # Errors
     /// As [`JointProblem::fit`].
-    pub fn fit_observed(
+    pub fn fit_with(
         &self,
+        only: Option<&[usize]>,
         progress: &(dyn Fn(FitProgress) + Sync),
     ) -> Result<JointOutcome, FitError> {
         let clock = Instant::now();
@@ -617,7 +652,7 @@ impl JointProblem {
             self.n_residuals - self.coordinates.len(),
             &|| self.simulations(),
             None,
-            progress,
+            RunOptions { only, progress },
         )?;
         let params = self.params_of(&opt.values);
         let mut notes = vec![format!(

@@ -45,6 +45,15 @@ pub enum FitProgress {
     },
 }
 
+/// Which starts to run, and whom to tell how they go.
+#[derive(Clone, Copy)]
+pub(crate) struct RunOptions<'a> {
+    /// Only these of the seeded starts (all when None).
+    pub only: Option<&'a [usize]>,
+    /// Called as the starts go.
+    pub progress: &'a (dyn Fn(FitProgress) + Sync),
+}
+
 /// The best optimum of a multi-start and what its Jacobian says.
 pub(crate) struct Optimum {
     /// Every start.
@@ -67,25 +76,47 @@ pub(crate) struct Optimum {
     pub cost_hat: f64,
 }
 
-/// Runs the multi-start of `config` on `residuals` (a function of the free parameters'
-/// values, SI; `None` where a simulation fails) over `coords`, and analyses the best optimum.
-/// `dof` is the number of residuals minus the number of free parameters; `simulations`
-/// counts the simulations run so far; `rms` is the RMS a start reports (`None`: the residuals
-/// are weighted and their RMS means nothing on its own).
+/// The starts of a multi-start and the best of them.
+pub(crate) struct Starts {
+    /// Every start run.
+    pub starts: Vec<StartReport>,
+    /// The start that reached the lowest cost, and its outcome (None when no start could be
+    /// simulated at its first point).
+    pub best: Option<(usize, lm::Outcome)>,
+}
+
+/// The iteration's settings of `config` for `dof` degrees of freedom.
+fn settings(config: &FitConfig, dof: usize) -> Settings {
+    Settings {
+        max_iterations: config.max_iterations,
+        ftol: config.ftol,
+        xtol: config.xtol,
+        gtol: config.gtol,
+        diff_step: config.diff_step,
+        loss: config.loss,
+        f_scale: config.f_scale,
+        stat_tol: config.stat_tol,
+        dof,
+    }
+}
+
+/// Runs the seeded starts of `config` (those of `run.only`) on `residuals` (a function of the
+/// free parameters' values, SI) over `coords`; `dof` is the number of residuals minus the
+/// number of free parameters; `rms` is the RMS a start reports (`None`: the residuals are
+/// weighted and their RMS means nothing on its own).
 ///
 /// # Errors
 /// [`FitError::StartValues`] when the start values cannot be evaluated;
-/// [`FitError::Simulation`] when the Jacobian at the optimum cannot;
-/// [`FitError::NotFinite`] when its SVD fails.
-pub(crate) fn optimise(
+/// [`FitError::Shape`] when `run.only` names no start.
+pub(crate) fn run_starts(
     residuals: &ResidualFn<'_>,
     coords: &[Coordinate],
     config: &FitConfig,
     dof: usize,
-    simulations: &dyn Fn() -> usize,
     rms: Option<fn(&[f64]) -> f64>,
-    progress: &(dyn Fn(FitProgress) + Sync),
-) -> Result<Optimum, FitError> {
+    run: RunOptions<'_>,
+) -> Result<Starts, FitError> {
+    let RunOptions { only, progress } = run;
     let bounds: Vec<(f64, f64)> = coords.iter().map(|c| c.x_bounds()).collect();
     let values =
         |x: &[f64]| -> Vec<f64> { coords.iter().zip(x).map(|(c, &v)| c.from_x(v)).collect() };
@@ -96,27 +127,29 @@ pub(crate) fn optimise(
         return Err(FitError::StartValues { input: e.is_input(), message: e.to_string() });
     }
     let residual_fn = |x: &[f64]| residuals(&values(x)).ok();
-    let settings = Settings {
-        max_iterations: config.max_iterations,
-        ftol: config.ftol,
-        xtol: config.xtol,
-        gtol: config.gtol,
-        diff_step: config.diff_step,
-        loss: config.loss,
-        f_scale: config.f_scale,
-        stat_tol: config.stat_tol,
-        dof,
-    };
+    let settings = settings(config, dof);
     let mut starts = Vec::new();
     let mut best: Option<(usize, lm::Outcome)> = None;
     // The starts run in parallel (each one's Jacobian columns too): their trial steps are
     // sequential, and another start keeps the cores busy meanwhile. Each start is
     // deterministic, so the result does not depend on the scheduling.
-    let points: Vec<Vec<f64>> = start_points(coords, config.starts, config.seed);
+    // `only` picks some of the seeded starts (the same points as in the whole multi-start), so
+    // that the starts can run as separate tasks and their best is the whole fit's best.
+    let points: Vec<(usize, Vec<f64>)> = start_points(coords, config.starts, config.seed)
+        .into_iter()
+        .enumerate()
+        .filter(|(k, _)| only.is_none_or(|o| o.contains(k)))
+        .collect();
+    if points.is_empty() {
+        return Err(FitError::Shape {
+            what: format!("starts {:?}", only.unwrap_or(&[])),
+            expected: format!("start numbers below fit.starts = {}", config.starts),
+        });
+    }
     let outcomes: Vec<lm::Outcome> = points
         .par_iter()
-        .enumerate()
         .map(|(start, x0)| {
+            let start = *start;
             let observe =
                 |iteration, cost| progress(FitProgress::Iteration { start, iteration, cost });
             let out = lm::minimize_observed(&residual_fn, x0, &bounds, &settings, &observe);
@@ -129,7 +162,7 @@ pub(crate) fn optimise(
             out
         })
         .collect();
-    for (k, (x0, out)) in points.into_iter().zip(outcomes).enumerate() {
+    for ((k, x0), out) in points.into_iter().zip(outcomes) {
         let ok = out.status != Status::StartFailed;
         starts.push(StartReport {
             index: k,
@@ -147,7 +180,36 @@ pub(crate) fn optimise(
             best = Some((k, out));
         }
     }
-    let (best_start, best) = best.expect("start 0 runs: checked above");
+    Ok(Starts { starts, best })
+}
+
+/// Runs the multi-start ([`run_starts`]) and analyses the best optimum; `simulations` counts
+/// the simulations run so far.
+///
+/// # Errors
+/// As [`run_starts`]; [`FitError::Simulation`] when the Jacobian at the optimum cannot be
+/// computed; [`FitError::NotFinite`] when its SVD fails.
+pub(crate) fn optimise(
+    residuals: &ResidualFn<'_>,
+    coords: &[Coordinate],
+    config: &FitConfig,
+    dof: usize,
+    simulations: &dyn Fn() -> usize,
+    rms: Option<fn(&[f64]) -> f64>,
+    run: RunOptions<'_>,
+) -> Result<Optimum, FitError> {
+    let Starts { starts, best } = run_starts(residuals, coords, config, dof, rms, run)?;
+    let Some((best_start, best)) = best else {
+        return Err(FitError::Simulation {
+            input: false,
+            message: "no start could be simulated at its first point".into(),
+        });
+    };
+    let bounds: Vec<(f64, f64)> = coords.iter().map(|c| c.x_bounds()).collect();
+    let values =
+        |x: &[f64]| -> Vec<f64> { coords.iter().zip(x).map(|(c, &v)| c.from_x(v)).collect() };
+    let residual_fn = |x: &[f64]| residuals(&values(x)).ok();
+    let settings = settings(config, dof);
     let r = &best.r;
     let names: Vec<&str> = coords.iter().map(|c| c.param.name()).collect();
     let log: Vec<bool> = coords.iter().map(|c| c.space == Space::Log).collect();

@@ -106,22 +106,52 @@ pub fn fit<'py>(
                 .map_err(|e| PyValueError::new_err(format!("{}: {e}", path.display())))?,
         );
     }
-    let plane = matches!(config.base.dimension, gma_scene::Dimension::Plane);
     let single = data.cast::<PyList>().is_err() && data.cast::<PyTuple>().is_err();
+    fit_tests(py, tests, single, &config, None)
+}
+
+/// What a fit is: the one-test fit (one oedometer test given alone, in the plane) or the
+/// joint fit of the tests.
+enum Fit {
+    One(Box<Problem>),
+    Joint(Box<JointProblem>),
+}
+
+fn plan(mut tests: Vec<TestData>, single: bool, config: &FitConfig) -> Result<Fit, FitError> {
+    let plane = matches!(config.base.dimension, gma_scene::Dimension::Plane);
     match (tests.pop(), tests.is_empty()) {
         (Some(TestData::Oedometer(one)), true) if plane && single => {
-            let outcome = py.detach(|| gma_fit::fit(one, &config)).map_err(fit_error)?;
+            Ok(Fit::One(Box::new(Problem::new(one, config)?)))
+        }
+        (last, _) => {
+            tests.extend(last);
+            Ok(Fit::Joint(Box::new(JointProblem::new(tests, config)?)))
+        }
+    }
+}
+
+/// Runs the fit of `tests` (all starts, or only `only`) and returns its report as a dict with
+/// the fitted scene(s).
+fn fit_tests<'py>(
+    py: Python<'py>,
+    tests: Vec<TestData>,
+    single: bool,
+    config: &FitConfig,
+    only: Option<Vec<usize>>,
+) -> PyResult<Bound<'py, PyAny>> {
+    let problem = plan(tests, single, config).map_err(fit_error)?;
+    let only = only.as_deref();
+    match problem {
+        Fit::One(problem) => {
+            let outcome = py.detach(|| problem.fit_with(only, &|_| {})).map_err(fit_error)?;
             let out = to_python(py, &outcome.report)?;
             let comments = vec![format!("Fitted by gma.fit to {}", outcome.report.test)];
             let scene = gma_fit::scene_toml(&outcome.scene, &comments, &|_| None);
             out.set_item("fitted_scene", scene)?;
             Ok(out)
         }
-        (last, _) => {
-            tests.extend(last);
-            let outcome = py
-                .detach(|| JointProblem::new(tests, &config).and_then(|p| p.fit()))
-                .map_err(fit_error)?;
+        Fit::Joint(problem) => {
+            let outcome = py.detach(|| problem.fit_with(only, &|_| {})).map_err(fit_error)?;
             let out = to_python(py, &outcome.report)?;
             let scenes: Vec<String> = outcome
                 .runs
@@ -137,6 +167,64 @@ pub fn fit<'py>(
             Ok(out)
         }
     }
+}
+
+/// Tests from `(name, CSV text)` pairs.
+fn tests_of_texts(tests: &[(String, String)], config: &FitConfig) -> PyResult<Vec<TestData>> {
+    tests
+        .iter()
+        .map(|(name, text)| {
+            TestData::from_text(text, name, config.initial_void_ratio)
+                .map_err(|e| PyValueError::new_err(format!("{name}: {e}")))
+        })
+        .collect()
+}
+
+/// The number of starts of the fit of ``tests`` (``(name, CSV text)`` pairs) under
+/// ``config`` (None or TOML text), after checking that the fit can be set up: what
+/// ``gma.fit(..., client=...)`` validates before it sends one task per start.
+#[pyfunction]
+#[pyo3(signature = (tests, config, single))]
+pub fn _fit_starts(
+    tests: Vec<(String, String)>,
+    config: Option<&Bound<'_, PyAny>>,
+    single: bool,
+) -> PyResult<usize> {
+    let config = config_of(config)?;
+    let data = tests_of_texts(&tests, &config)?;
+    plan(data, single, &config).map_err(fit_error)?;
+    Ok(config.starts)
+}
+
+/// The fit of ``tests`` (``(name, CSV text)`` pairs) under ``config`` from its seeded start
+/// number ``start`` alone: one task of ``gma.fit(..., client=...)``. With ``analyse`` the
+/// whole report of where that start ends (as ``fit`` gives it); without, only
+/// ``{"starts": [its start report], "n_simulations": ...}``.
+#[pyfunction]
+#[pyo3(signature = (tests, config, single, start, analyse))]
+pub fn _fit_start<'py>(
+    py: Python<'py>,
+    tests: Vec<(String, String)>,
+    config: Option<&Bound<'py, PyAny>>,
+    single: bool,
+    start: usize,
+    analyse: bool,
+) -> PyResult<Bound<'py, PyAny>> {
+    let config = config_of(config)?;
+    let data = tests_of_texts(&tests, &config)?;
+    if analyse {
+        return fit_tests(py, data, single, &config, Some(vec![start]));
+    }
+    let only = [start];
+    let (starts, simulations) = match plan(data, single, &config).map_err(fit_error)? {
+        Fit::One(p) => (py.detach(|| p.run_starts(Some(&only))), p.simulations()),
+        Fit::Joint(p) => (py.detach(|| p.run_starts(Some(&only))), p.simulations()),
+    };
+    let starts = starts.map_err(fit_error)?;
+    let out = PyDict::new(py);
+    out.set_item("starts", to_python(py, &starts)?)?;
+    out.set_item("n_simulations", simulations)?;
+    Ok(out.into_any())
 }
 
 /// A test file's path (it must exist).

@@ -166,6 +166,8 @@ fn _gma(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<batch::PyBatch>()?;
     m.add_class::<fit::PyFitProblem>()?;
     m.add_function(wrap_pyfunction!(fit::fit, m)?)?;
+    m.add_function(wrap_pyfunction!(fit::_fit_starts, m)?)?;
+    m.add_function(wrap_pyfunction!(fit::_fit_start, m)?)?;
     m.add("IntegrationError", py.get_type::<convert::IntegrationError>())?;
     m.add("RunError", py.get_type::<convert::RunError>())?;
     m.add_function(wrap_pyfunction!(run_scene, m)?)?;
