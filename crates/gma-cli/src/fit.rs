@@ -83,7 +83,7 @@ pub fn run(args: &Args) -> Result<(), Failure> {
     };
     let problem = gma_fit::Problem::new(data, &config).map_err(map)?;
     let monitor = FitMonitor::new(&config, problem.residual_rows().len(), "rms e");
-    let result = problem.fit_observed(&|p| monitor.observe(p));
+    let result = problem.fit_with(None, &|p| monitor.observe(p));
     monitor.finish();
     let outcome = result.map_err(map)?;
 

@@ -39,7 +39,7 @@ pub fn run(
         );
     }
     let monitor = FitMonitor::new(config, problem.n_residuals(), "weighted rms");
-    let result = problem.fit_observed(&|p| monitor.observe(p));
+    let result = problem.fit_with(None, &|p| monitor.observe(p));
     monitor.finish();
     let outcome = result.map_err(map)?;
     crate::publish(out, &|dir| write_joint(dir, &outcome, &files))
