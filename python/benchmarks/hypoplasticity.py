@@ -13,6 +13,10 @@ file and a figure per test.
 
     target/venv/bin/python python/benchmarks/hypoplasticity.py [--json out.json] [--figures DIR]
 
+``docs/hypoplasticity/results.json`` (the RMS, peaks and the model's curves of every test,
+which ``cargo xtask triaxial`` draws beside the GMA) is written by
+``--json docs/hypoplasticity/results.json``.
+
 Sign convention here: stresses and stretchings tension positive (as in the equations); the
 element tests take and return compression positive, in kPa and percent, as the data files.
 """
@@ -247,7 +251,16 @@ def main() -> None:
             f"{r['rms_epsv_percent']:9.2f} {r['peak_q_kpa']:8.1f} {r['model_peak_q_kpa']:8.1f}"
         )
     if args.json:
-        args.json.write_text(json.dumps(rows, indent=1))
+        # The model's curves every 4th measured row (and the last): enough to draw them.
+        def thin(curve: dict) -> dict:
+            n = len(curve["eps1_percent"])
+            keep = sorted(set(range(0, n, 4)) | {n - 1})
+            return {k: [v[i] for i in keep] for k, v in curve.items()}
+
+        out = [
+            {k: (thin(v) if k == "model" else v) for k, v in r.items() if k != "data"} for r in rows
+        ]
+        args.json.write_text(json.dumps(out, indent=1) + "\n")
     if args.figures:
         import matplotlib
 

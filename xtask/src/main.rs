@@ -8,6 +8,7 @@ mod accuracy3d;
 mod calibration;
 mod paper;
 mod test;
+mod triaxial;
 
 /// Project automation for gma.
 #[derive(Debug, Parser)]
@@ -29,6 +30,9 @@ enum Command {
     Accuracy3d(accuracy3d::Args),
     /// Calibrate the model on the five KFS oedometer tests and write docs/calibration.md.
     Calibration(calibration::Args),
+    /// Calibrate the model in space on the KFS triaxial and oedometer tests, beside
+    /// hypoplasticity, and write docs/triaxial.md.
+    Triaxial(triaxial::Args),
     /// Run the whole test suite: cargo test, then the Python package in target/venv.
     Test(test::Args),
 }
@@ -39,6 +43,7 @@ fn main() -> anyhow::Result<()> {
         Command::Accuracy(args) => accuracy::run_study(&args),
         Command::Accuracy3d(args) => accuracy3d::run_study(&args),
         Command::Calibration(args) => calibration::run(&args),
+        Command::Triaxial(args) => triaxial::run(&args),
         Command::Test(args) => test::run(&args),
     }
 }
