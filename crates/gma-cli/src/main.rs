@@ -20,6 +20,7 @@ use gma_solver::HistoryPoint;
 mod fit;
 mod output;
 mod solid;
+mod umat;
 
 const EXAMPLES: &str = "Examples:
   gma check fixtures/scenes/fig3-toyoura.toml
@@ -93,6 +94,8 @@ enum Command {
     },
     /// Calibrate the model on a measured oedometer test, with uncertainty (docs/calibration.md).
     Fit(fit::Args),
+    /// gma's UMAT for finite-element codes: print its PROPS and NSTATV (docs/umat.md).
+    Umat(umat::Args),
 }
 
 /// An error with its exit code.
@@ -119,6 +122,7 @@ fn main() -> ExitCode {
         Command::Presets { json } => cmd_presets(json).map_err(Failure::from),
         Command::Replay { dir, out } => cmd_replay(&dir, out),
         Command::Fit(args) => fit::run(&args),
+        Command::Umat(args) => umat::run(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
