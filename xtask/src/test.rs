@@ -80,20 +80,23 @@ pub fn run(args: &Args) -> Result<()> {
         "ruff check",
         Command::new(bin.join("ruff")).args(["check", "python"]).current_dir(&root),
     )?;
-    // The `gma` binary the CLI-equivalence test compares with; `cargo test --workspace`
-    // builds it, and so does this when only the Python steps run.
+    // The `gma` binary the CLI-equivalence test compares with and the UMAT library Kratos
+    // loads (python/tests/test_kratos.py), built (or found current) by cargo: `cargo test`
+    // builds the library only into target/release/deps.
     let gma = root.join("target").join("release").join("gma");
-    if !gma.is_file() {
-        step(
-            "build gma",
-            Command::new(&cargo).args(["build", "--release", "-p", "gma-cli"]).current_dir(&root),
-        )?;
-    }
+    let umat = root.join("target").join("release").join("libgma_umat.so");
+    step(
+        "build gma and libgma_umat",
+        Command::new(&cargo)
+            .args(["build", "--release", "-p", "gma-cli", "-p", "gma-umat"])
+            .current_dir(&root),
+    )?;
     step(
         "pytest",
         Command::new(&python)
             .args(["-m", "pytest", "python/tests", "-p", "no:cacheprovider"])
             .env("GMA_BIN", &gma)
+            .env("GMA_UMAT_LIB", &umat)
             .current_dir(&root),
     )?;
     println!("== all tests passed");

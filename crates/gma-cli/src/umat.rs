@@ -133,9 +133,10 @@ pub fn run(args: &Args) -> Result<(), Failure> {
     let text = match a.format.as_str() {
         "json" => serde_json::json!({ "props": props, "nstatv": nstatv }).to_string(),
         "abaqus" => {
+            // UNSYMM: gma's consistent tangent is not symmetric (docs/python.md).
             let mut t = format!(
                 "** gma {} on Lebedev {} (docs/umat.md); shear order {}\n*MATERIAL, NAME=GMA_{}\n\
-                 *USER MATERIAL, CONSTANTS={}\n",
+                 *USER MATERIAL, CONSTANTS={}, UNSYMM\n",
                 a.preset,
                 a.points,
                 order.name(),
