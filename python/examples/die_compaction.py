@@ -13,7 +13,10 @@ person looks at: the punch force–displacement curves, the void ratio, D_η and
 solve) on the 8 × 16 and 32 × 64 meshes; ``--study convergence`` refines the mesh from 2 × 4 to
 32 × 64 and prints the observed order of the peak punch force; ``--study friction`` draws the
 punch force for μ = 0, 0.1, 0.2, 0.4 and the sticking die (``friction-curves.png``, the one
-picture the default run does not make). Each prints a Markdown table.
+picture the default run does not make); ``--study cylinder`` presses the cylindrical die of
+the same height and a 25 mm radius with the 3D material (``geometry="axisymmetric"``,
+frictionless and Coulomb μ = 0.2 with a smooth and a rough punch) and draws its fields beside
+the plane die's (``cylinder-*.png``). Each prints a Markdown table or a summary.
 """
 
 from __future__ import annotations
@@ -192,6 +195,59 @@ def friction(out: Path, n_theta: int, nx: int) -> None:
     )
 
 
+def cylinder(out: Path, nx: int, steps: int) -> None:
+    """The cylindrical die (radius WIDTH/2, the plane die's half-width, height HEIGHT) with the
+    3D material (Lebedev 590, the 3D default), beside the plane die: fields at the peak."""
+    mat3 = gma.Material(preset="toyoura", dimension=3)
+    plane = material(fe.DEFAULT_N_THETA)
+    print("| die | peak pressure (MPa) | wall force / punch force | e min–max | steps | s |")
+    print("| --- | ---: | ---: | --- | ---: | ---: |")
+    for name, kwargs in {
+        "frictionless": {"wall": "frictionless"},
+        "coulomb": {"wall": "coulomb", "mu": 0.2},
+        "coulomb-rough-punch": {"wall": "coulomb", "mu": 0.2, "punch": "rough"},
+    }.items():
+        t0 = time.perf_counter()
+        res = fe.die_compaction(
+            mat3,
+            WIDTH / 2,
+            HEIGHT,
+            nx // 2,
+            2 * nx,
+            punch_strain=0.1,
+            steps=steps,
+            unload=False,
+            geometry="axisymmetric",
+            **kwargs,
+        )
+        fe.plot_fields(res, out / f"cylinder-{name}-peak-fields.png")
+        k = ~res.unloading
+        print(
+            f"| cylinder, {name} | {res.punch_pressure_mpa[k][-1]:.3f} | "
+            f"{res.wall_force[k][-1] / res.punch_force[k][-1]:.3f} | "
+            f"{res.void_ratio.min():.4f}–{res.void_ratio.max():.4f} | {res.n_steps} | "
+            f"{time.perf_counter() - t0:.1f} |"
+        )
+        if name == "coulomb":
+            flat = fe.die_compaction(
+                plane,
+                WIDTH,
+                HEIGHT,
+                nx,
+                2 * nx,
+                punch_strain=0.1,
+                steps=steps,
+                unload=False,
+                **kwargs,
+            )
+            k = ~flat.unloading
+            print(
+                f"| plane, {name} | {flat.punch_pressure_mpa[k][-1]:.3f} | "
+                f"{flat.wall_force[k][-1] / flat.punch_force[k][-1]:.3f} | "
+                f"{flat.void_ratio.min():.4f}–{flat.void_ratio.max():.4f} | {flat.n_steps} | |"
+            )
+
+
 def main() -> None:
     """Parse the command line and run."""
     ap = argparse.ArgumentParser(
@@ -202,7 +258,9 @@ def main() -> None:
     ap.add_argument("--nx", type=int, default=8, help="elements across the width (height: 2 nx)")
     ap.add_argument("--steps", type=int, default=100, help="load steps to the peak")
     ap.add_argument(
-        "--study", choices=("pictures", "timing", "convergence", "friction"), default="pictures"
+        "--study",
+        choices=("pictures", "timing", "convergence", "friction", "cylinder"),
+        default="pictures",
     )
     args = ap.parse_args()
     args.out.mkdir(parents=True, exist_ok=True)
@@ -212,6 +270,8 @@ def main() -> None:
         timing(args.n_theta)
     elif args.study == "convergence":
         convergence(args.n_theta, args.steps)
+    elif args.study == "cylinder":
+        cylinder(args.out, args.nx, args.steps)
     else:
         friction(args.out, args.n_theta, args.nx)
 

@@ -1,6 +1,7 @@
 """The discretised die: the total Lagrangian kinematics, the weak forms of the internal forces
 and of their consistent tangent (material and geometric parts), and the mesh's boundary
-dofs."""
+dofs; in the plane (the paper's model) or axisymmetric (the cylindrical die with the 3D
+material, ``docs/fe.md`` "The cylindrical die": the hoop stretch F_θθ = 1 + u_r/r)."""
 
 from __future__ import annotations
 
@@ -52,6 +53,53 @@ def _tangent_form(u: Any, v: Any, w: Any) -> np.ndarray:
     return material + geometric
 
 
+def _variation_axi(f: np.ndarray, d: np.ndarray, hoop: np.ndarray) -> np.ndarray:
+    """Voigt (δG_rr, δG_zz, δG_θθ, 2δG_rz) of δG = sym(Fᵀ ∇δu) in axisymmetry: the plane's
+    three and δG_θθ = F_θθ δu_r / r (``hoop`` = δu_r / r)."""
+    e = _variation(f, d)
+    return np.array([e[0], e[1], f[2, 2] * hoop, e[2]])
+
+
+@LinearForm
+def _internal_form_axi(v: Any, w: Any) -> np.ndarray:
+    """The internal virtual work S : δG of v over the ring of radius r: times 2πr."""
+    r = w.x[0]
+    f = np.asarray(w["F"])
+    e = _variation_axi(f, v.grad, np.asarray(v)[0] / r)
+    s = np.asarray(w["S"])
+    return (e[0] * s[0] + e[1] * s[1] + e[2] * s[2] + e[3] * s[3]) * (2.0 * np.pi * r)
+
+
+@BilinearForm
+def _tangent_form_axi(u: Any, v: Any, w: Any) -> np.ndarray:
+    """The axisymmetric consistent tangent: δG(v) : ∂S/∂G : δG(u) and the geometric part, the
+    plane's with (v_r/r) S_θθ (u_r/r) added, over the ring (times 2πr)."""
+    r = w.x[0]
+    f = np.asarray(w["F"])
+    c = np.asarray(w["C"])
+    s = np.asarray(w["S"])
+    hu, hv = np.asarray(u)[0] / r, np.asarray(v)[0] / r
+    eu = _variation_axi(f, u.grad, hu)
+    ev = _variation_axi(f, v.grad, hv)
+    material = np.einsum("i...,ij...,j...->...", ev, c, eu)
+    gu = u.grad
+    gv = v.grad
+    # S = [[S_rr, S_rz, 0], [S_rz, S_zz, 0], [0, 0, S_θθ]] in (r, z, θ)
+    geometric = (
+        (gv[0, 0] * gu[0, 0] + gv[1, 0] * gu[1, 0]) * s[0]
+        + (gv[0, 1] * gu[0, 1] + gv[1, 1] * gu[1, 1]) * s[1]
+        + (gv[0, 0] * gu[0, 1] + gv[1, 0] * gu[1, 1] + gv[0, 1] * gu[0, 0] + gv[1, 1] * gu[1, 0])
+        * s[3]
+        + hv * hu * s[2]
+    )
+    return (material + geometric) * (2.0 * np.pi * r)
+
+
+#: The batch's Voigt components the axisymmetric die uses: (ε_rr, ε_zz, ε_θθ, γ_rz) are the
+#: 3D batch's (ε11, ε22, ε33, γ12) with 1 = r, 2 = z, 3 = θ; γ13 = γ23 = 0 (no torsion).
+_AXI = [0, 1, 2, 3]
+
+
 # --------------------------------------------------------------------------------------------
 # The discrete problem
 
@@ -59,8 +107,14 @@ def _tangent_form(u: Any, v: Any, w: Any) -> np.ndarray:
 class _Die:
     """The discretised die: mesh, basis, boundary dofs and the state-independent data."""
 
-    def __init__(self, mesh: skfem.Mesh, width: float, height: float) -> None:
+    def __init__(
+        self, mesh: skfem.Mesh, width: float, height: float, axisymmetric: bool = False
+    ) -> None:
         self.mesh = mesh
+        self.axisymmetric = axisymmetric
+        # Stress components per point in the forms: (S11, S22, S12) in the plane, (S_rr,
+        # S_zz, S_θθ, S_rz) in axisymmetry (of the 3D batch's six).
+        self.n_stress = 4 if axisymmetric else 3
         self.width = width
         self.height = height
         if isinstance(mesh, skfem.MeshQuad):
@@ -87,6 +141,11 @@ class _Die:
         self.top = np.flatnonzero(np.abs(p[1] - height) < tol)
         left = np.abs(p[0]) < tol
         right = np.abs(p[0] - width) < tol
+        # In axisymmetry the left edge is the axis (u_r = 0 there, no wall) and the die's wall
+        # is the right edge, r = width (the radius).
+        self.axis = np.flatnonzero(left) if axisymmetric else np.zeros(0, dtype=int)
+        if axisymmetric:
+            left = np.zeros_like(left)
         # Wall nodes, each with its outward normal component (−1 left, +1 right).
         self.wall = np.flatnonzero(left | right)
         self.wall_side = np.where(left[self.wall], -1.0, 1.0)
@@ -102,6 +161,8 @@ class _Die:
         centre = self.bottom[np.argmin(np.abs(p[0, self.bottom] - 0.5 * width))]
         self.pin = int(self.xdof[centre])
         self.y_over_h = p[1] / height
+        # The radius of every integration point (axisymmetry; > 0 at Gauss points).
+        self.radius = np.asarray(self.basis.global_coordinates())[0]
 
     # -- kinematics -----------------------------------------------------------------------
     def deformation(self, u: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -119,23 +180,40 @@ class _Die:
             axis=-1,
         )
         det = f[0, 0] * f[1, 1] - f[0, 1] * f[1, 0]
-        return f, strain.reshape(-1, 3), det
+        if not self.axisymmetric:
+            return f, strain.reshape(-1, 3), det
+        # The hoop stretch F_θθ = 1 + u_r/r and G_θθ = u_r/r + ½ (u_r/r)²; F is returned 3×3.
+        hoop = np.asarray(self.basis.interpolate(u))[0] / self.radius
+        f3 = np.zeros((3, 3, *f.shape[2:]))
+        f3[:2, :2] = f
+        f3[2, 2] = 1.0 + hoop
+        zero = np.zeros_like(hoop)
+        g6 = np.stack(
+            [strain[..., 0], strain[..., 1], hoop + 0.5 * hoop * hoop, strain[..., 2], zero, zero],
+            axis=-1,
+        )
+        return f3, g6.reshape(-1, 6), det * f3[2, 2]
 
     def _fields(self, f: np.ndarray, s: np.ndarray, c: np.ndarray | None) -> dict[str, Any]:
-        ne, nq = self.n_elements, self.n_qp
+        ne, nq, m = self.n_elements, self.n_qp, self.n_stress
+        if self.axisymmetric:
+            s = s[:, _AXI]
+            c = None if c is None else c[:, _AXI][:, :, _AXI]
         w: dict[str, Any] = {
             "F": skfem.element.DiscreteField(f),
-            "S": skfem.element.DiscreteField(np.moveaxis(s.reshape(ne, nq, 3), -1, 0)),
+            "S": skfem.element.DiscreteField(np.moveaxis(s.reshape(ne, nq, m), -1, 0)),
         }
         if c is not None:
             w["C"] = skfem.element.DiscreteField(
-                np.moveaxis(c.reshape(ne, nq, 3, 3), (-2, -1), (0, 1))
+                np.moveaxis(c.reshape(ne, nq, m, m), (-2, -1), (0, 1))
             )
         return w
 
     def internal_force(self, f: np.ndarray, s: np.ndarray) -> np.ndarray:
-        """The internal force vector ∫ δGᵀ S dA (N), every dof."""
-        return _internal_form.assemble(self.basis, **self._fields(f, s, None))
+        """The internal force vector ∫ δGᵀ S dA (N), every dof (∫ δGᵀ S 2πr dA in axisymmetry:
+        the forces of whole rings)."""
+        form = _internal_form_axi if self.axisymmetric else _internal_form
+        return form.assemble(self.basis, **self._fields(f, s, None))
 
     def stiffness(
         self, f: np.ndarray, s: np.ndarray, c: np.ndarray, geometric: bool = True
@@ -144,9 +222,11 @@ class _Die:
         w = self._fields(f, s, c)
         if not geometric:
             w["S"] = skfem.element.DiscreteField(np.zeros_like(np.asarray(w["S"])))
-        return _tangent_form.assemble(self.basis, **w)
+        form = _tangent_form_axi if self.axisymmetric else _tangent_form
+        return form.assemble(self.basis, **w)
 
     def element_average(self, q: np.ndarray) -> np.ndarray:
-        """The area average over each element (reference area) of a (ne, nq) field."""
-        dx = self.basis.dx
+        """The average over each element (reference area, or reference volume 2πr dA in
+        axisymmetry) of a (ne, nq) field."""
+        dx = self.basis.dx * self.radius if self.axisymmetric else self.basis.dx
         return np.sum(q * dx, axis=1) / np.sum(dx, axis=1)

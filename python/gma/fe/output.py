@@ -151,13 +151,14 @@ def plot_fields(
         ax.set_ylim(-0.02 * res.height * 1e3, 1.02 * res.height * 1e3)
         ax.set_aspect("equal")
         ax.set_title(title, fontsize=9)
-        ax.set_xlabel("x (mm)")
+        ax.set_xlabel("r (mm)" if res.geometry == "axisymmetric" else "x (mm)")
         bar = fig.colorbar(coll, ax=ax, shrink=0.8)
         bar.formatter.set_useOffset(False)
         bar.update_ticks()
     axes[0].set_ylabel("height (mm)")
     where = "at the peak" if state == "peak" else "after unloading"
-    fig.suptitle(f"{_wall_label(res)}, {where} (ū = {_state_ubar(res, state) * 1e3:.2f} mm)")
+    die = "cylindrical die (3D law), " if res.geometry == "axisymmetric" else ""
+    fig.suptitle(f"{die}{_wall_label(res)}, {where} (ū = {_state_ubar(res, state) * 1e3:.2f} mm)")
     fig.tight_layout()
     path = Path(path)
     fig.savefig(path)

@@ -20,12 +20,17 @@ class DieCompactionResult:
 
     Attributes
     ----------
+    geometry
+        ``"plane"`` (the plane model's die; forces per unit thickness) or ``"axisymmetric"``
+        (the cylindrical die of radius ``width`` with the 3D material; forces in N over the
+        whole section, stresses in Pa).
     punch_displacement
         The punch's displacement ū (m, compression positive).
     punch_force
         The punch's reaction P (N).
     punch_pressure_mpa
-        The equivalent 3D pressure P / (width · t) in MPa, t the pseudo-thickness.
+        The equivalent 3D pressure P / (width · t) in MPa, t the pseudo-thickness; in the
+        cylindrical die P / (π width²).
     bottom_force
         The die bottom's reaction (N).
     wall_force
@@ -48,13 +53,15 @@ class DieCompactionResult:
         Per step, its wall-clock time (s), every attempt and cut included.
     peak
         The fields at the end of loading, per element (area averages of the integration
-        points): ``"S"`` (ne, 3) N/m, ``"sigma_mpa"`` (ne, 3) = −S/t in MPa, ``"void_ratio"``,
+        points): ``"S"`` (ne, 3) N/m, ``"sigma_mpa"`` (ne, 3) = −S/t in MPa (in the cylindrical
+        die (ne, 4) S_rr, S_zz, S_θθ, S_rz in Pa, and −S in MPa), ``"void_ratio"``,
         ``"D_eta_max"``/``"D_eta_mean"`` (largest and mean over the directions),
         ``"lambda_c_max"``/``"lambda_c_mean"`` (m), and ``"u"`` (n_nodes, 2) m.
     final
         The same at the end of the run.
     """
 
+    geometry: str
     width: float
     height: float
     wall: str

@@ -99,6 +99,7 @@ def die_compaction(
     steps: int = 100,
     unload: bool = True,
     *,
+    geometry: str = "plane",
     punch: str = "smooth",
     element: str = "quad",
     distortion: float = 0.0,
@@ -115,9 +116,10 @@ def die_compaction(
     Parameters
     ----------
     mat
-        The material of every integration point (a :class:`gma.Material`).
+        The material of every integration point (a :class:`gma.Material`; a 3D one,
+        ``dimension=3``, for the cylindrical die).
     width, height
-        The column's initial size (m).
+        The column's initial size (m): in the cylindrical die ``width`` is the radius.
     nx, ny
         Elements across the width and along the height.
     wall
@@ -131,6 +133,12 @@ def die_compaction(
         Load steps to the peak (equal increments of ū); unloading uses the same increment.
     unload
         Whether to unload to zero punch force after the peak.
+    geometry
+        ``"plane"``: the paper's plane model in a die of parallel walls (the default);
+        ``"axisymmetric"``: a cylindrical die of radius ``width`` with the 3D material
+        (``docs/fe.md``, "The cylindrical die"): the mesh is the half section r ∈ [0, width],
+        the axis r = 0 holds u_r = 0, the wall at r = width takes the wall condition, and the
+        hoop strain comes from the radial displacement.
     punch
         ``"smooth"``: the powder slides freely along the punch face (and along the die's
         bottom, always); ``"rough"``: the powder under the punch does not slide (no horizontal
@@ -199,11 +207,28 @@ def die_compaction(
     max_cuts = _count("max_cuts", max_cuts, 0, 40)
     if punch not in ("smooth", "rough"):
         raise ValueError(f'punch = {punch!r}: expected "smooth" or "rough"')
+    if geometry not in ("plane", "axisymmetric"):
+        raise ValueError(f'geometry = {geometry!r}: expected "plane" or "axisymmetric"')
+    axisymmetric = geometry == "axisymmetric"
+    dimension = getattr(mat, "dimension", 2)
+    if batch_factory is None and dimension != (3 if axisymmetric else 2):
+        raise ValueError(
+            f"mat = a material of dimension {dimension}: expected "
+            + (
+                "a 3D material (gma.Material(..., dimension=3)) for the cylindrical die"
+                if axisymmetric
+                else "the plane model's (dimension 2) for the plane die, or "
+                'geometry="axisymmetric" with a 3D material'
+            )
+        )
     if wall != "coulomb":
         mu = 0.0
     e0_value = _initial_void_ratio(mat, e0)
     die = _Die(
-        die_mesh(width, height, nx, ny, element=element, distortion=distortion), width, height
+        die_mesh(width, height, nx, ny, element=element, distortion=distortion),
+        width,
+        height,
+        axisymmetric=axisymmetric,
     )
     run = _Run(
         die=die,
@@ -278,6 +303,9 @@ class _Run:
         cl, u_ref = walls.closed, walls.u_ref
         dofs = [die.ydof[die.bottom], die.ydof[die.top], die.xdof[die.wall[cl]]]
         vals = [np.zeros(die.bottom.size), np.full(die.top.size, -ubar), np.zeros(int(cl.sum()))]
+        if die.axisymmetric:  # the axis: u_r = 0
+            dofs.append(die.xdof[die.axis])
+            vals.append(np.zeros(die.axis.size))
         if self.wall == "sticking":
             yd = die.ydof[die.wall[die.slide[(cl & walls.stuck)[die.slide]]]]
             dofs.append(yd)
@@ -285,7 +313,8 @@ class _Run:
         if self.punch == "rough":
             dofs.append(die.xdof[die.top])
             vals.append(u_ref[die.xdof[die.top]])
-        elif not cl.any():  # nothing holds the column sideways: pin the bottom's middle
+        elif not cl.any() and not die.axisymmetric:  # nothing holds the column sideways: pin
+            # the bottom's middle
             dofs.append(np.array([die.pin]))
             vals.append(np.array([u_ref[die.pin]]))
         d, first = np.unique(np.concatenate(dofs), return_index=True)
@@ -593,13 +622,15 @@ class _Run:
         uu = sol["u"]
         _, _, det = die.deformation(uu)
         ne, nq = die.n_elements, die.n_qp
-        s = sol["s"].reshape(ne, nq, 3)
+        m = 4 if die.axisymmetric else 3
+        s = (sol["s"][:, :4] if die.axisymmetric else sol["s"]).reshape(ne, nq, m)
         out: dict[str, np.ndarray] = {
             "u": np.column_stack([uu[die.xdof], uu[die.ydof]]),
             "void_ratio": die.element_average((1.0 + self.e0) * det - 1.0),
-            "S": np.column_stack([die.element_average(s[:, :, i]) for i in range(3)]),
+            "S": np.column_stack([die.element_average(s[:, :, i]) for i in range(m)]),
         }
-        out["sigma_mpa"] = -out["S"] / PSEUDO_THICKNESS / 1e6
+        # The plane model's S (N/m) over the pseudo-thickness; the 3D material's is in Pa.
+        out["sigma_mpa"] = -out["S"] / (1.0 if die.axisymmetric else PSEUDO_THICKNESS) / 1e6
         for name in ("D_eta", "lambda_c"):
             try:
                 v = np.asarray(self.batch.field(name), dtype=float).reshape(die.n_points, -1)
@@ -623,6 +654,7 @@ class _Run:
             timings[k] = v
             timings[f"{k}_per_step"] = v / n
         return DieCompactionResult(
+            geometry="axisymmetric" if die.axisymmetric else "plane",
             width=die.width,
             height=die.height,
             wall=self.wall,
@@ -633,7 +665,7 @@ class _Run:
             cell_type=die.cell_type,
             punch_displacement=ub,
             punch_force=pf,
-            punch_pressure_mpa=pf / (die.width * PSEUDO_THICKNESS) / 1e6,
+            punch_pressure_mpa=pf / _punch_area(die) / 1e6,
             bottom_force=np.array(rec["B"], dtype=float),
             wall_force=np.array(rec["W"], dtype=float),
             void_ratio=peak.get("void_ratio", np.full(die.n_elements, self.e0)),
@@ -651,6 +683,12 @@ class _Run:
             n_points=die.n_points,
             timings=timings,
         )
+
+
+def _punch_area(die: _Die) -> float:
+    """The punch's area (m²): π R² in the cylindrical die, width × t in the plane (t the
+    pseudo-thickness, ``docs/model.md`` §6)."""
+    return math.pi * die.width**2 if die.axisymmetric else die.width * PSEUDO_THICKNESS
 
 
 #: What a run records per committed step.
