@@ -142,3 +142,123 @@ def run(material_file: str, dimension: int, strains: list[float], threads: int =
         out["stress"].append(np.array(s))
     out["seconds"] = time.perf_counter() - start
     return out
+
+
+def sticking_die(
+    material_file: str, width: float, height: float, nx: int, ny: int, strains: list[float]
+) -> dict:
+    """A die in plane strain whose walls hold the powder (no slip) and whose smooth punch
+    moves the top down by ``strains`` × height, one step each, as ``gma.fe.die_compaction(...,
+    wall="sticking", geometry="plane-strain")`` poses it: nx × ny × 1 hexahedra
+    (SmallDisplacementElement3D8N with SmallStrainUMAT3DLaw) with every u_z = 0 (plane
+    strain); the bottom on rollers (u_y = 0), the top at u_y = −ū; a wall node in contact
+    holds u_x = 0 and, stuck, its vertical displacement of the step's start. The contact set
+    is iterated as gma.fe does it: a stuck node the wall would pull slides, a sliding one the
+    wall pulls leaves the wall, a node that crosses the wall comes back onto it. Returns per
+    step the punch force per metre of thickness (N/m, −Σ of the top nodes' vertical
+    reactions), the Newton iterations and the wall nodes in contact."""
+    KM.ParallelUtilities.SetNumThreads(1)
+    model = KM.Model()
+    root = model.CreateModelPart("PorousDomain")
+    root.SetBufferSize(2)
+    root.ProcessInfo[KM.DOMAIN_SIZE] = 3
+    for v in [KM.DISPLACEMENT, KM.REACTION, KM.VOLUME_ACCELERATION]:
+        root.AddNodalSolutionStepVariable(v)
+    soil = root.CreateSubModelPart("Soil")
+    ids: dict[tuple[int, int, int], int] = {}
+    for k in range(2):
+        for j in range(ny + 1):
+            for i in range(nx + 1):
+                ids[(i, j, k)] = len(ids) + 1
+                soil.CreateNewNode(ids[(i, j, k)], width * i / nx, height * j / ny, 1.0 * k)
+    with open(material_file) as f:
+        KM.ReadMaterialsUtility(model).ReadMaterials(KM.Parameters(f.read()))
+    prop = root.GetProperties()[1]
+    eid = 0
+    for j in range(ny):
+        for i in range(nx):
+            eid += 1
+            quad = [(i, j), (i + 1, j), (i + 1, j + 1), (i, j + 1)]
+            corners = [ids[(a, b, 0)] for a, b in quad] + [ids[(a, b, 1)] for a, b in quad]
+            soil.CreateNewElement("SmallDisplacementElement3D8N", eid, corners, prop)
+    axes = [KM.DISPLACEMENT_X, KM.DISPLACEMENT_Y, KM.DISPLACEMENT_Z]
+    for v, r in zip(axes, [KM.REACTION_X, KM.REACTION_Y, KM.REACTION_Z], strict=True):
+        KM.VariableUtils().AddDof(v, r, root)
+    node = root.GetNode
+    top = [node(ids[(i, ny, k)]) for i in range(nx + 1) for k in range(2)]
+    for n in root.Nodes:
+        n.Fix(KM.DISPLACEMENT_Z)
+        if n.Y0 == 0.0 or n.Y0 == height:
+            n.Fix(KM.DISPLACEMENT_Y)
+    # The wall's nodes, a column (two layers of nodes) at a time, with the side's sign.
+    walls = [(i, j, side) for j in range(ny + 1) for i, side in ((0, -1.0), (nx, 1.0))]
+    pairs = [[node(ids[(i, j, k)]) for k in range(2)] for i, j, _ in walls]
+    side = np.array([s for _, _, s in walls])
+    interior = np.array([0 < j < ny for _, j, _ in walls])
+    closed = np.ones(len(walls), dtype=bool)
+    strategy = KM.ResidualBasedNewtonRaphsonStrategy(
+        root,
+        KM.ResidualBasedIncrementalUpdateStaticScheme(),
+        KM.ResidualCriteria(1e-12, 1e-30),
+        KM.ResidualBasedBlockBuilderAndSolver(KM.SkylineLUFactorizationSolver()),
+        30,
+        True,
+        False,
+        False,
+    )
+    strategy.SetEchoLevel(0)
+    strategy.Initialize()
+    out: dict = {"force": [], "iterations": [], "contact": []}
+    for step, e in enumerate(strains, start=1):
+        root.CloneTimeStep(float(step))
+        root.ProcessInfo[KM.STEP] = step
+        for n in top:
+            n.SetSolutionStepValue(KM.DISPLACEMENT_Y, -e * height)
+        committed_y = [p[0].GetSolutionStepValue(KM.DISPLACEMENT_Y, 1) for p in pairs]
+        cl, st = closed.copy(), closed.copy()
+        iterations = 0
+        for _round in range(20):
+            for c, pair in enumerate(pairs):
+                for n in pair:
+                    if cl[c]:
+                        n.Fix(KM.DISPLACEMENT_X)
+                    else:
+                        n.Free(KM.DISPLACEMENT_X)
+                    if interior[c]:
+                        if cl[c] and st[c]:
+                            n.Fix(KM.DISPLACEMENT_Y)
+                            n.SetSolutionStepValue(KM.DISPLACEMENT_Y, committed_y[c])
+                        else:
+                            n.Free(KM.DISPLACEMENT_Y)
+            if _round == 0:
+                strategy.InitializeSolutionStep()
+                strategy.Predict()
+            converged = strategy.SolveSolutionStep()
+            assert converged, f"Kratos' Newton iteration did not converge at step {step}"
+            iterations += root.ProcessInfo[KM.NL_ITERATION_NUMBER]
+            rx = np.array([sum(n.GetSolutionStepValue(KM.REACTION_X) for n in p) for p in pairs])
+            ux = np.array([p[0].GetSolutionStepValue(KM.DISPLACEMENT_X) for p in pairs])
+            scale = max(
+                abs(n.GetSolutionStepValue(r))
+                for n in root.Nodes
+                for r in (KM.REACTION_X, KM.REACTION_Y)
+            )
+            pressure = -side * rx
+            pulled = cl & (pressure < -1e-9 * scale)
+            touch = ~cl & (-side * ux < -1e-12 * height)
+            if not pulled.any() and not touch.any():
+                break
+            release = pulled & ~st
+            st = st & ~pulled
+            cl = (cl & ~release) | touch
+            for c in np.flatnonzero(touch):
+                for n in pairs[c]:
+                    n.SetSolutionStepValue(KM.DISPLACEMENT_X, 0.0)
+        else:
+            raise AssertionError(f"the contact set does not settle at step {step}")
+        strategy.FinalizeSolutionStep()
+        closed = cl
+        out["iterations"].append(iterations)
+        out["contact"].append(int(cl.sum()))
+        out["force"].append(-sum(n.GetSolutionStepValue(KM.REACTION_Y) for n in top))
+    return out

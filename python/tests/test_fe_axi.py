@@ -1,9 +1,10 @@
-"""The cylindrical die (``gma.fe.die_compaction(..., geometry="axisymmetric")``, docs/fe.md
-"The cylindrical die") with the 3D material: with frictionless walls it is the homogeneous
-material point to 1e-9 (punch force) on a regular and a distorted mesh, its walls let go
-where the point's lateral stress would pull; the discrete tangent with the hoop terms is the
-central difference of the internal forces; with Coulomb walls the density falls with depth,
-is lowest at the bottom centre, and with a rough punch highest at the top by the wall."""
+"""The dies with the 3D material (``gma.fe.die_compaction(..., geometry="axisymmetric")``, the
+cylindrical die of docs/fe.md "The cylindrical die", and ``geometry="plane-strain"``): with
+frictionless walls each is the homogeneous material point to 1e-9 (punch force) on a regular
+and a distorted mesh, its walls let go where the point's lateral stress would pull; the
+discrete tangent with the hoop terms is the central difference of the internal forces; with
+Coulomb walls the cylinder's density falls with depth, is lowest at the bottom centre, and
+with a rough punch highest at the top by the wall."""
 
 import math
 
@@ -22,13 +23,18 @@ def mat3() -> gma.Material:
     return gma.Material("toyoura", dimension=3, grid={"kind": "lebedev", "points": 26})
 
 
-def material_point(mat: gma.Material, punch: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """The homogeneous cylindrical die at the punch displacements: per step the punch force
-    −F_zz S_zz π R² (the first Piola traction on the reference section) and F_rr. Each step is
-    one integrate from the committed state with G_rr = G_θθ = 0; where that leaves S_rr > 0
-    (the wall would pull), G_rr = G_θθ = g is solved for S_rr = 0 by Newton's method (a
-    homogeneous radial expansion u_r = a r, for which G_rr = G_θθ; the Lebedev rule's
-    symmetry under swapping axes 1 and 3 keeps S_θθ = S_rr)."""
+def material_point(
+    mat: gma.Material, punch: np.ndarray, geometry: str = "axisymmetric"
+) -> tuple[np.ndarray, np.ndarray]:
+    """The homogeneous die at the punch displacements: per step the punch force −F_zz S_zz A
+    (the first Piola traction on the reference section A: π R², or R × 1 m in plane strain)
+    and F_rr. Each step is one integrate from the committed state with the lateral strains
+    zero; where that leaves S_rr > 0 (the wall would pull), the lateral strain g is solved for
+    S_rr = 0 by Newton's method: G_rr = G_θθ = g in the cylinder (a homogeneous radial
+    expansion u_r = a r; the Lebedev rule's symmetry under swapping axes 1 and 3 keeps
+    S_θθ = S_rr), G11 = g in plane strain (G33 = 0)."""
+    axi = geometry == "axisymmetric"
+    area = math.pi * R**2 if axi else R
     point = gma.Batch(mat, 1)
     forces, f_rr = [], []
     scale = 0.0
@@ -40,22 +46,25 @@ def material_point(mat: gma.Material, punch: np.ndarray) -> tuple[np.ndarray, np
         g = 0.0
         if s[0, 0] > 0.0:
             for _ in range(50):
-                e[0, 0] = e[0, 2] = g
+                e[0, 0] = g
+                if axi:
+                    e[0, 2] = g
                 s, k = point.integrate(e)
                 if abs(s[0, 0]) <= 1e-13 * scale:
                     break
-                g -= s[0, 0] / (k[0, 0, 0] + k[0, 0, 2])
+                g -= s[0, 0] / (k[0, 0, 0] + (k[0, 0, 2] if axi else 0.0))
             else:
                 raise AssertionError("the lateral Newton iteration did not converge")
         point.update()
-        forces.append(-f_zz * s[0, 1] * math.pi * R**2)
+        forces.append(-f_zz * s[0, 1] * area)
         f_rr.append(math.sqrt(1.0 + 2.0 * g))
     return np.array(forces), np.array(f_rr)
 
 
+@pytest.mark.parametrize("geometry", ["axisymmetric", "plane-strain"])
 @pytest.mark.parametrize(("nx", "ny", "distortion"), [(1, 1, 0.0), (3, 5, 0.25)])
-def test_the_frictionless_cylinder_is_the_material_point(
-    mat3: gma.Material, nx: int, ny: int, distortion: float
+def test_the_frictionless_3d_dies_are_the_material_point(
+    mat3: gma.Material, nx: int, ny: int, distortion: float, geometry: str
 ) -> None:
     res = fe.die_compaction(
         mat3,
@@ -66,11 +75,11 @@ def test_the_frictionless_cylinder_is_the_material_point(
         wall="frictionless",
         punch_strain=0.08,
         steps=12,
-        geometry="axisymmetric",
+        geometry=geometry,
         distortion=distortion,
     )
-    assert res.geometry == "axisymmetric" and res.unloaded_to_zero
-    expected, f_rr = material_point(mat3, res.punch_displacement)
+    assert res.geometry == geometry and res.unloaded_to_zero
+    expected, f_rr = material_point(mat3, res.punch_displacement, geometry)
     peak = np.max(expected)
     big = np.abs(expected) >= 1e-6 * peak  # every step but the landing on P = 0
     rel = np.abs(res.punch_force - expected)[big] / np.abs(expected[big])
@@ -83,18 +92,19 @@ def test_the_frictionless_cylinder_is_the_material_point(
     k = int(np.flatnonzero(~res.unloading)[-1])
     f_zz = 1.0 - res.punch_displacement[k] / H
     np.testing.assert_allclose(res.void_ratio, (1.0 + res.e0) * f_zz - 1.0, rtol=1e-9)
-    # the punch pressure is the force over π R²
-    np.testing.assert_allclose(res.punch_pressure_mpa, res.punch_force / (math.pi * R**2) / 1e6)
-    # the peak's stress state: S_rr = S_θθ, no shear
+    # the punch pressure is the force over the section
+    area = math.pi * R**2 if geometry == "axisymmetric" else R
+    np.testing.assert_allclose(res.punch_pressure_mpa, res.punch_force / area / 1e6)
     s = res.peak["S"]
-    np.testing.assert_allclose(s[:, 0], s[:, 2], rtol=1e-9)
-    assert np.abs(s[:, 3]).max() <= 1e-9 * np.abs(s[:, 1]).max()
+    if geometry == "axisymmetric":  # the peak's stress state: S_rr = S_θθ, no shear
+        np.testing.assert_allclose(s[:, 0], s[:, 2], rtol=1e-9)
+    assert np.abs(s[:, -1]).max() <= 1e-9 * np.abs(s[:, 1]).max()
 
 
 def test_the_axisymmetric_tangent_is_the_central_difference_of_the_forces(
     mat3: gma.Material,
 ) -> None:
-    die = fe._Die(fe.die_mesh(R, H, 2, 3, distortion=0.2), R, H, axisymmetric=True)
+    die = fe._Die(fe.die_mesh(R, H, 2, 3, distortion=0.2), R, H, geometry="axisymmetric")
     batch = gma.Batch(mat3, die.n_points)
     rng = np.random.default_rng(3)
     # a compressed, sheared, radially moving state (u_r ≠ 0 off the axis: hoop strains)
@@ -167,7 +177,7 @@ def test_the_coulomb_cylinder_has_the_density_pattern_of_single_action_pressing(
 def test_the_cylinder_wants_a_3d_material_and_a_known_geometry(mat3: gma.Material) -> None:
     with pytest.raises(ValueError, match="expected a 3D material"):
         fe.die_compaction(gma.Material("toyoura", n_theta=16), geometry="axisymmetric")
-    with pytest.raises(ValueError, match="geometry = 'cylinder'"):
+    with pytest.raises(ValueError, match="geometry = 'cylinder': expected one of"):
         fe.die_compaction(mat3, geometry="cylinder")
     with pytest.raises(ValueError, match="plane model's"):
         fe.die_compaction(mat3)

@@ -2,8 +2,10 @@
 hexahedra with SmallStrainUMAT3DLaw, and one of 2×2 quadrilaterals in plane strain with
 SmallStrainUMAT2DPlaneStrainLaw, loaded, unloaded and reloaded; at every integration point and
 step the stress Kratos gets from the library is gma.Batch's at the strain Kratos computed, to
-1e-10; Kratos' Newton iteration converges in a few iterations (the consistent tangent); and a
-run on 2 threads (the UMAT called from both at once) gives the results of a run on 1."""
+1e-10; Kratos' Newton iteration converges in a few iterations (the consistent tangent); a
+run on 2 threads (the UMAT called from both at once) gives the results of a run on 1; and a
+non-homogeneous problem, a die in plane strain with sticking walls, solved by Kratos (small
+strain) and by gma.fe (total Lagrangian) agrees to the small-strain difference."""
 
 import json
 import os
@@ -13,10 +15,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 from conftest import REPO
-from kratos_oedometer import run
+from kratos_oedometer import run, sticking_die
 from test_run_scene import gma_binary
 
 import gma
+from gma import fe
 
 POINTS = 110
 #: The top's displacement over the height at each step: load to 2 %, unload to 1 %, reload
@@ -39,10 +42,9 @@ def library() -> Path:
     return path
 
 
-@pytest.fixture(scope="module", params=[3, 2], ids=["3d", "plane-strain"])
-def material_file(request, tmp_path_factory):
+def write_material(folder: Path, dimension: int) -> tuple[str, dict]:
     """The Kratos material file `gma umat props --format kratos` writes, for the dimension."""
-    law = "3d" if request.param == 3 else "plane-strain"
+    law = "3d" if dimension == 3 else "plane-strain"
     text = subprocess.run(
         [
             gma_binary(),
@@ -63,9 +65,16 @@ def material_file(request, tmp_path_factory):
         capture_output=True,
         text=True,
     ).stdout
-    path = tmp_path_factory.mktemp("kratos") / "MaterialParameters.json"
+    path = folder / f"MaterialParameters-{law}.json"
     path.write_text(text)
-    return request.param, str(path), json.loads(text)
+    return str(path), json.loads(text)
+
+
+@pytest.fixture(scope="module", params=[3, 2], ids=["3d", "plane-strain"])
+def material_file(request, tmp_path_factory):
+    """The dimension, the path of its Kratos material file and the file's contents."""
+    path, material = write_material(tmp_path_factory.mktemp("kratos"), request.param)
+    return request.param, path, material
 
 
 def gma_stresses(strains):
@@ -128,3 +137,52 @@ def test_two_threads_give_the_results_of_one(material_file):
     assert worst <= 1e-12, worst
     assert one["iterations"] == two["iterations"]
     print(f"{dimension}D: 1 and 2 threads differ by {worst:.1e} (relative)")
+
+
+def test_a_sticking_die_in_kratos_and_in_gma_fe_differ_by_the_small_strain_difference(
+    tmp_path,
+):
+    """Kratos' small-strain elements give the stress of the linearised strain sym ∇u, gma.fe
+    that of G = ½(FᵀF − I) with the equilibrium of the deformed body: their punch forces
+    differ at first order in the strain ε = ū/H and agree as ε → 0. In the homogeneous
+    (frictionless) die the difference is the material point's (P_small − P)/P = 1.5 ε (from
+    the batch, below); the sticking walls shear the column and rotate it near the walls, whose
+    ½ HᵀH terms the law's narrow tension/compression switch (α/L = 2.5e-3) feels, so the
+    difference per unit strain is larger there and grows with ε."""
+    path, _ = write_material(tmp_path, 3)  # plane strain by hexahedra with u_z = 0
+    width, height, nx, ny = 0.05, 0.1, 4, 8
+    m = gma.Material("toyoura", dimension=3, grid={"kind": "lebedev", "points": POINTS})
+    ratios = []
+    for steps, peak in [(1, 2e-4), (2, 1e-3)]:
+        strains = [peak * (k + 1) / steps for k in range(steps)]
+        k = sticking_die(path, width, height, nx, ny, strains)
+        g = fe.die_compaction(
+            m,
+            width,
+            height,
+            nx,
+            ny,
+            wall="sticking",
+            punch_strain=peak,
+            steps=steps,
+            unload=False,
+            geometry="plane-strain",
+        )
+        # the same problem: the same wall nodes let go (the smooth punch's top corners)
+        assert list(g.wall_contact) == k["contact"]
+        d = (np.array(k["force"]) - g.punch_force) / g.punch_force
+        ratios += list(d / np.array(strains))
+        print(
+            f"ε = {strains}: Kratos {k['force']} N/m, gma.fe {list(g.punch_force)} N/m, "
+            f"(P_Kratos − P_gma)/P_gma = {list(d)}"
+        )
+    # the homogeneous die's first-order difference, from the material point
+    b = gma.Batch(m, 2)
+    e = 1e-4
+    s, _ = b.integrate(np.array([[0, -e, 0, 0, 0, 0], [0, -e + e * e / 2, 0, 0, 0, 0.0]]))
+    homogeneous = (s[0, 1] - (1 - e) * s[1, 1]) / ((1 - e) * s[1, 1]) / e
+    assert 1.0 < homogeneous < 2.0
+    # first order in ε, of the homogeneous die's size as ε → 0, and growing with ε
+    assert 0.0 < ratios[0] < 1.5 * homogeneous, ratios
+    assert all(0.0 < r < 10.0 for r in ratios), ratios
+    assert ratios == sorted(ratios), ratios

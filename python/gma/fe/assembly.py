@@ -1,7 +1,8 @@
 """The discretised die: the total Lagrangian kinematics, the weak forms of the internal forces
 and of their consistent tangent (material and geometric parts), and the mesh's boundary
-dofs; in the plane (the paper's model) or axisymmetric (the cylindrical die with the 3D
-material, ``docs/fe.md`` "The cylindrical die": the hoop stretch F_θθ = 1 + u_r/r)."""
+dofs; in the plane (the paper's model), in plane strain with the 3D material (ε33 = 0), or
+axisymmetric (the cylindrical die with the 3D material, ``docs/fe.md`` "The cylindrical die":
+the hoop stretch F_θθ = 1 + u_r/r)."""
 
 from __future__ import annotations
 
@@ -95,9 +96,13 @@ def _tangent_form_axi(u: Any, v: Any, w: Any) -> np.ndarray:
     return (material + geometric) * (2.0 * np.pi * r)
 
 
-#: The batch's Voigt components the axisymmetric die uses: (ε_rr, ε_zz, ε_θθ, γ_rz) are the
-#: 3D batch's (ε11, ε22, ε33, γ12) with 1 = r, 2 = z, 3 = θ; γ13 = γ23 = 0 (no torsion).
-_AXI = [0, 1, 2, 3]
+#: The 3D batch's Voigt components the forms use: in axisymmetry (ε_rr, ε_zz, ε_θθ, γ_rz) are
+#: its (ε11, ε22, ε33, γ12) with 1 = r, 2 = z, 3 = θ (γ13 = γ23 = 0: no torsion); in plane
+#: strain (ε11, ε22, γ12) (ε33 = γ13 = γ23 = 0; S33 does no work).
+_COMPONENTS = {"axisymmetric": [0, 1, 2, 3], "plane-strain": [0, 1, 3]}
+
+#: The die's geometries: the plane model, plane strain and axisymmetry with the 3D material.
+GEOMETRIES = ("plane", "plane-strain", "axisymmetric")
 
 
 # --------------------------------------------------------------------------------------------
@@ -108,12 +113,15 @@ class _Die:
     """The discretised die: mesh, basis, boundary dofs and the state-independent data."""
 
     def __init__(
-        self, mesh: skfem.Mesh, width: float, height: float, axisymmetric: bool = False
+        self, mesh: skfem.Mesh, width: float, height: float, geometry: str = "plane"
     ) -> None:
         self.mesh = mesh
-        self.axisymmetric = axisymmetric
-        # Stress components per point in the forms: (S11, S22, S12) in the plane, (S_rr,
-        # S_zz, S_θθ, S_rz) in axisymmetry (of the 3D batch's six).
+        self.geometry = geometry
+        self.axisymmetric = axisymmetric = geometry == "axisymmetric"
+        # Whether the points are the 3D material's (six Voigt components, stresses in Pa).
+        self.solid = geometry != "plane"
+        # Stress components per point in the forms: (S11, S22, S12) in the plane and in plane
+        # strain, (S_rr, S_zz, S_θθ, S_rz) in axisymmetry (of the 3D batch's six).
         self.n_stress = 4 if axisymmetric else 3
         self.width = width
         self.height = height
@@ -180,14 +188,19 @@ class _Die:
             axis=-1,
         )
         det = f[0, 0] * f[1, 1] - f[0, 1] * f[1, 0]
-        if not self.axisymmetric:
+        if self.geometry == "plane":
             return f, strain.reshape(-1, 3), det
+        zero = np.zeros(strain.shape[:-1])
+        if self.geometry == "plane-strain":
+            g6 = np.stack(
+                [strain[..., 0], strain[..., 1], zero, strain[..., 2], zero, zero], axis=-1
+            )
+            return f, g6.reshape(-1, 6), det
         # The hoop stretch F_θθ = 1 + u_r/r and G_θθ = u_r/r + ½ (u_r/r)²; F is returned 3×3.
         hoop = np.asarray(self.basis.interpolate(u))[0] / self.radius
         f3 = np.zeros((3, 3, *f.shape[2:]))
         f3[:2, :2] = f
         f3[2, 2] = 1.0 + hoop
-        zero = np.zeros_like(hoop)
         g6 = np.stack(
             [strain[..., 0], strain[..., 1], hoop + 0.5 * hoop * hoop, strain[..., 2], zero, zero],
             axis=-1,
@@ -196,9 +209,10 @@ class _Die:
 
     def _fields(self, f: np.ndarray, s: np.ndarray, c: np.ndarray | None) -> dict[str, Any]:
         ne, nq, m = self.n_elements, self.n_qp, self.n_stress
-        if self.axisymmetric:
-            s = s[:, _AXI]
-            c = None if c is None else c[:, _AXI][:, :, _AXI]
+        if self.solid:
+            k = _COMPONENTS[self.geometry]
+            s = s[:, k]
+            c = None if c is None else c[:, k][:, :, k]
         w: dict[str, Any] = {
             "F": skfem.element.DiscreteField(f),
             "S": skfem.element.DiscreteField(np.moveaxis(s.reshape(ne, nq, m), -1, 0)),

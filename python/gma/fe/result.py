@@ -21,16 +21,17 @@ class DieCompactionResult:
     Attributes
     ----------
     geometry
-        ``"plane"`` (the plane model's die; forces per unit thickness) or ``"axisymmetric"``
-        (the cylindrical die of radius ``width`` with the 3D material; forces in N over the
-        whole section, stresses in Pa).
+        ``"plane"`` (the plane model's die; forces per unit thickness), ``"plane-strain"``
+        (the same with the 3D material; forces per metre of thickness, stresses in Pa) or
+        ``"axisymmetric"`` (the cylindrical die of radius ``width`` with the 3D material;
+        forces in N over the whole section, stresses in Pa).
     punch_displacement
         The punch's displacement ū (m, compression positive).
     punch_force
         The punch's reaction P (N).
     punch_pressure_mpa
         The equivalent 3D pressure P / (width · t) in MPa, t the pseudo-thickness; in the
-        cylindrical die P / (π width²).
+        cylindrical die P / (π width²), in plane strain P / width.
     bottom_force
         The die bottom's reaction (N).
     wall_force

@@ -13,7 +13,7 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from .assembly import _Die
+from .assembly import GEOMETRIES, _Die
 from .common import _VOID_A, PSEUDO_THICKNESS, WALLS, BatchLike, _count, _positive
 from .friction import _wall_terms, _Walls
 from .mesh import die_mesh
@@ -135,10 +135,11 @@ def die_compaction(
         Whether to unload to zero punch force after the peak.
     geometry
         ``"plane"``: the paper's plane model in a die of parallel walls (the default);
-        ``"axisymmetric"``: a cylindrical die of radius ``width`` with the 3D material
-        (``docs/fe.md``, "The cylindrical die"): the mesh is the half section r ∈ [0, width],
-        the axis r = 0 holds u_r = 0, the wall at r = width takes the wall condition, and the
-        hoop strain comes from the radial displacement.
+        ``"plane-strain"``: the same die in plane strain with the 3D material (ε33 = 0; forces
+        per unit thickness, stresses in Pa); ``"axisymmetric"``: a cylindrical die of radius
+        ``width`` with the 3D material (``docs/fe.md``, "The cylindrical die"): the mesh is
+        the half section r ∈ [0, width], the axis r = 0 holds u_r = 0, the wall at r = width
+        takes the wall condition, and the hoop strain comes from the radial displacement.
     punch
         ``"smooth"``: the powder slides freely along the punch face (and along the die's
         bottom, always); ``"rough"``: the powder under the punch does not slide (no horizontal
@@ -207,18 +208,19 @@ def die_compaction(
     max_cuts = _count("max_cuts", max_cuts, 0, 40)
     if punch not in ("smooth", "rough"):
         raise ValueError(f'punch = {punch!r}: expected "smooth" or "rough"')
-    if geometry not in ("plane", "axisymmetric"):
-        raise ValueError(f'geometry = {geometry!r}: expected "plane" or "axisymmetric"')
-    axisymmetric = geometry == "axisymmetric"
+    if geometry not in GEOMETRIES:
+        raise ValueError(
+            f"geometry = {geometry!r}: expected one of {', '.join(map(repr, GEOMETRIES))}"
+        )
     dimension = getattr(mat, "dimension", 2)
-    if batch_factory is None and dimension != (3 if axisymmetric else 2):
+    if batch_factory is None and dimension != (2 if geometry == "plane" else 3):
         raise ValueError(
             f"mat = a material of dimension {dimension}: expected "
             + (
-                "a 3D material (gma.Material(..., dimension=3)) for the cylindrical die"
-                if axisymmetric
+                f"a 3D material (gma.Material(..., dimension=3)) for geometry={geometry!r}"
+                if geometry != "plane"
                 else "the plane model's (dimension 2) for the plane die, or "
-                'geometry="axisymmetric" with a 3D material'
+                'geometry="plane-strain" or "axisymmetric" with a 3D material'
             )
         )
     if wall != "coulomb":
@@ -228,7 +230,7 @@ def die_compaction(
         die_mesh(width, height, nx, ny, element=element, distortion=distortion),
         width,
         height,
-        axisymmetric=axisymmetric,
+        geometry=geometry,
     )
     run = _Run(
         die=die,
@@ -622,15 +624,16 @@ class _Run:
         uu = sol["u"]
         _, _, det = die.deformation(uu)
         ne, nq = die.n_elements, die.n_qp
-        m = 4 if die.axisymmetric else 3
-        s = (sol["s"][:, :4] if die.axisymmetric else sol["s"]).reshape(ne, nq, m)
+        m = die.n_stress
+        picked = {"plane": slice(None), "plane-strain": [0, 1, 3], "axisymmetric": slice(0, 4)}
+        s = sol["s"][:, picked[die.geometry]].reshape(ne, nq, m)
         out: dict[str, np.ndarray] = {
             "u": np.column_stack([uu[die.xdof], uu[die.ydof]]),
             "void_ratio": die.element_average((1.0 + self.e0) * det - 1.0),
             "S": np.column_stack([die.element_average(s[:, :, i]) for i in range(m)]),
         }
         # The plane model's S (N/m) over the pseudo-thickness; the 3D material's is in Pa.
-        out["sigma_mpa"] = -out["S"] / (1.0 if die.axisymmetric else PSEUDO_THICKNESS) / 1e6
+        out["sigma_mpa"] = -out["S"] / (1.0 if die.solid else PSEUDO_THICKNESS) / 1e6
         for name in ("D_eta", "lambda_c"):
             try:
                 v = np.asarray(self.batch.field(name), dtype=float).reshape(die.n_points, -1)
@@ -654,7 +657,7 @@ class _Run:
             timings[k] = v
             timings[f"{k}_per_step"] = v / n
         return DieCompactionResult(
-            geometry="axisymmetric" if die.axisymmetric else "plane",
+            geometry=die.geometry,
             width=die.width,
             height=die.height,
             wall=self.wall,
@@ -687,8 +690,10 @@ class _Run:
 
 def _punch_area(die: _Die) -> float:
     """The punch's area (m²): π R² in the cylindrical die, width × t in the plane (t the
-    pseudo-thickness, ``docs/model.md`` §6)."""
-    return math.pi * die.width**2 if die.axisymmetric else die.width * PSEUDO_THICKNESS
+    pseudo-thickness, ``docs/model.md`` §6), width × 1 m in plane strain (forces per metre)."""
+    if die.axisymmetric:
+        return math.pi * die.width**2
+    return die.width * (1.0 if die.solid else PSEUDO_THICKNESS)
 
 
 #: What a run records per committed step.
