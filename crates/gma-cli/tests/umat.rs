@@ -60,7 +60,9 @@ fn the_abaqus_block_and_the_kratos_file_carry_the_same_props() {
     let a =
         stdout(&["umat", "props", "--points", "302", "--set", "k_c=3.1e8", "--format", "abaqus"]);
     assert!(
-        a.contains("*USER MATERIAL, CONSTANTS=8, UNSYMM\n1., 2., 302., 31., 0., 0., 1., 310000000.\n"),
+        a.contains(
+            "*USER MATERIAL, CONSTANTS=8, UNSYMM\n1., 2., 302., 31., 0., 0., 1., 310000000.\n"
+        ),
         "{a}"
     );
     assert!(a.trim_end().ends_with("*DEPVAR\n909,"), "{a}");
