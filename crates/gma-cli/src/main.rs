@@ -21,6 +21,7 @@ mod fit;
 mod joint;
 mod output;
 mod solid;
+mod umat;
 
 const EXAMPLES: &str = "Examples:
   gma check fixtures/scenes/fig3-toyoura.toml
@@ -94,6 +95,8 @@ enum Command {
     },
     /// Calibrate the model on a measured oedometer test, with uncertainty (docs/calibration.md).
     Fit(fit::Args),
+    /// gma's UMAT for finite-element codes: print its PROPS and NSTATV (docs/umat.md).
+    Umat(umat::Args),
 }
 
 /// An error with its exit code.
@@ -120,6 +123,7 @@ fn main() -> ExitCode {
         Command::Presets { json } => cmd_presets(json).map_err(Failure::from),
         Command::Replay { dir, out } => cmd_replay(&dir, out),
         Command::Fit(args) => fit::run(&args),
+        Command::Umat(args) => umat::run(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
