@@ -243,13 +243,8 @@ impl Measurements {
         path: impl AsRef<Path>,
         initial_void_ratio: Option<f64>,
     ) -> Result<Self, DataError> {
-        let path = path.as_ref();
-        let text = std::fs::read_to_string(path).map_err(|e| DataError::Io {
-            path: path.display().to_string(),
-            message: e.to_string(),
-        })?;
-        let name = path.file_stem().map(|s| s.to_string_lossy().into_owned());
-        Self::from_csv(&text, name.as_deref().unwrap_or("data"), initial_void_ratio)
+        let (text, name) = read_file(path.as_ref())?;
+        Self::from_csv(&text, &name, initial_void_ratio)
     }
 
     /// Reads CSV text with a header: stress as `sigma_kpa` or `sigma_mpa`, axial strain as
@@ -264,42 +259,7 @@ impl Measurements {
         name: &str,
         initial_void_ratio: Option<f64>,
     ) -> Result<Self, DataError> {
-        let mut reader = csv::ReaderBuilder::new()
-            .has_headers(true)
-            .trim(csv::Trim::All)
-            .comment(Some(b'#'))
-            .from_reader(text.as_bytes());
-        let header: Vec<String> = reader
-            .headers()
-            .map_err(|e| csv_error(&e, 1))?
-            .iter()
-            .map(|h| h.trim_start_matches('\u{feff}').to_owned())
-            .collect();
-        if header.iter().all(|h| h.is_empty()) {
-            return Err(DataError::Shape {
-                what: "the file is empty".into(),
-                expected: format!(
-                    "a header line naming the columns ({}) and one row per measurement",
-                    COLUMNS.join(", ")
-                ),
-            });
-        }
-        for (i, h) in header.iter().enumerate() {
-            if !COLUMNS.contains(&h.as_str()) {
-                return Err(DataError::UnknownColumn {
-                    column: h.clone(),
-                    suggestion: nearest(h, &COLUMNS).map(str::to_owned),
-                    valid: COLUMNS.join(", "),
-                });
-            }
-            if let Some(j) = header[..i].iter().position(|g| g == h) {
-                return Err(DataError::DuplicateColumn {
-                    first: header[j].clone(),
-                    second: h.clone(),
-                    what: "same column",
-                });
-            }
-        }
+        let (mut reader, header) = csv_reader(text, &COLUMNS)?;
         let find = |names: &[&str], what: &'static str| -> Result<Option<usize>, DataError> {
             let found: Vec<usize> =
                 (0..header.len()).filter(|&i| names.contains(&header[i].as_str())).collect();
@@ -524,6 +484,60 @@ impl Measurements {
     pub fn peak_kpa(&self) -> f64 {
         self.points.iter().map(|p| p.sigma_kpa).fold(0.0, f64::max)
     }
+}
+
+/// A data file's text and its name (the file stem).
+pub(crate) fn read_file(path: &Path) -> Result<(String, String), DataError> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| DataError::Io { path: path.display().to_string(), message: e.to_string() })?;
+    let name =
+        path.file_stem().map_or_else(|| "data".to_owned(), |s| s.to_string_lossy().into_owned());
+    Ok((text, name))
+}
+
+/// A CSV reader of a data file's text (a header, trimmed cells, `#` comments) and its header
+/// (a byte-order mark dropped), every column one of `valid` and none twice.
+pub(crate) fn csv_reader<'t>(
+    text: &'t str,
+    valid: &[&str],
+) -> Result<(csv::Reader<&'t [u8]>, Vec<String>), DataError> {
+    let mut reader = csv::ReaderBuilder::new()
+        .has_headers(true)
+        .trim(csv::Trim::All)
+        .comment(Some(b'#'))
+        .from_reader(text.as_bytes());
+    let header: Vec<String> = reader
+        .headers()
+        .map_err(|e| csv_error(&e, 1))?
+        .iter()
+        .map(|h| h.trim_start_matches('\u{feff}').to_owned())
+        .collect();
+    if header.iter().all(|h| h.is_empty()) {
+        return Err(DataError::Shape {
+            what: "the file is empty".into(),
+            expected: format!(
+                "a header line naming the columns ({}) and one row per measurement",
+                valid.join(", ")
+            ),
+        });
+    }
+    for (i, h) in header.iter().enumerate() {
+        if !valid.contains(&h.as_str()) {
+            return Err(DataError::UnknownColumn {
+                column: h.clone(),
+                suggestion: nearest(h, valid).map(str::to_owned),
+                valid: valid.join(", "),
+            });
+        }
+        if let Some(j) = header[..i].iter().position(|g| g == h) {
+            return Err(DataError::DuplicateColumn {
+                first: header[j].clone(),
+                second: h.clone(),
+                what: "same column",
+            });
+        }
+    }
+    Ok((reader, header))
 }
 
 pub(crate) fn csv_error(e: &csv::Error, fallback_line: usize) -> DataError {

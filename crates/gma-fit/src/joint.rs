@@ -20,7 +20,7 @@ use crate::fit::{NotIdentifiable, ParameterReport, StartReport, rms};
 use crate::optimum::{FitProgress, RunOptions, optimise, run_starts};
 use crate::problem::{
     Coordinate, Problem, TiedParam, check_values, free_coordinates, interpolate, params_with,
-    validate,
+    residual_rows, validate,
 };
 use crate::triaxial::{TriaxialData, is_triaxial_header};
 
@@ -48,13 +48,8 @@ impl TestData {
         path: impl AsRef<std::path::Path>,
         initial_void_ratio: Option<f64>,
     ) -> Result<Self, DataError> {
-        let path = path.as_ref();
-        let text = std::fs::read_to_string(path).map_err(|e| DataError::Io {
-            path: path.display().to_string(),
-            message: e.to_string(),
-        })?;
-        let name = path.file_stem().map(|s| s.to_string_lossy().into_owned());
-        Self::from_text(&text, name.as_deref().unwrap_or("data"), initial_void_ratio)
+        let (text, name) = crate::data::read_file(path.as_ref())?;
+        Self::from_text(&text, &name, initial_void_ratio)
     }
 
     /// A test from its CSV text, telling the kind by the header as [`TestData::from_path`].
@@ -324,12 +319,7 @@ impl JointProblem {
                         data.points.iter().map(|p| p.void_ratio),
                     )?;
                     if space {
-                        let rows: Vec<usize> = data
-                            .points
-                            .iter()
-                            .filter(|p| !(p.index == 0 && p.sigma_kpa == 0.0))
-                            .map(|p| p.index)
-                            .collect();
+                        let rows = residual_rows(&data);
                         n_residuals += rows.len();
                         Part::SpaceOedometer { data, rows, scale }
                     } else {

@@ -154,14 +154,7 @@ impl Problem {
                 })
             })
             .collect();
-        // The first row defines e₀; at zero stress its residual is zero by construction and
-        // carries no information, so it is not a residual.
-        let rows: Vec<usize> = data
-            .points
-            .iter()
-            .filter(|p| !(p.index == 0 && p.sigma_kpa == 0.0))
-            .map(|p| p.index)
-            .collect();
+        let rows = residual_rows(&data);
         let n = config.free.len();
         if rows.len() <= n {
             return Err(FitError::TooFewPoints { points: rows.len(), free: n });
@@ -328,6 +321,13 @@ impl Problem {
     pub fn cost(&self, residuals: &[f64]) -> f64 {
         cost(self.config.loss, self.config.f_scale, residuals)
     }
+}
+
+/// The rows of an oedometer test that are residuals: every row but a first row at zero
+/// stress, which defines e₀ (its residual is zero by construction and carries no
+/// information).
+pub(crate) fn residual_rows(data: &Measurements) -> Vec<usize> {
+    data.points.iter().filter(|p| !(p.index == 0 && p.sigma_kpa == 0.0)).map(|p| p.index).collect()
 }
 
 /// The coordinates of the free parameters of `config` (start values: the base material's) and

@@ -6,9 +6,9 @@ use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
-use gma_scene::{nearest, readable};
+use gma_scene::readable;
 
-use crate::data::{DataError, csv_error};
+use crate::data::{DataError, csv_error, csv_reader, read_file};
 
 /// The columns of a triaxial data file, all required, in any order.
 pub const TRIAXIAL_COLUMNS: [&str; 5] =
@@ -68,13 +68,8 @@ impl TriaxialData {
     /// # Errors
     /// A [`DataError`] naming the line, column and value.
     pub fn from_path(path: impl AsRef<Path>) -> Result<Self, DataError> {
-        let path = path.as_ref();
-        let text = std::fs::read_to_string(path).map_err(|e| DataError::Io {
-            path: path.display().to_string(),
-            message: e.to_string(),
-        })?;
-        let name = path.file_stem().map(|s| s.to_string_lossy().into_owned());
-        Self::from_csv(&text, name.as_deref().unwrap_or("data"))
+        let (text, name) = read_file(path.as_ref())?;
+        Self::from_csv(&text, &name)
     }
 
     /// Reads CSV text with the header [`TRIAXIAL_COLUMNS`] (any order): the first row is the
@@ -85,33 +80,7 @@ impl TriaxialData {
     /// # Errors
     /// A [`DataError`] naming the line, column and value.
     pub fn from_csv(text: &str, name: &str) -> Result<Self, DataError> {
-        let mut reader = csv::ReaderBuilder::new()
-            .has_headers(true)
-            .trim(csv::Trim::All)
-            .comment(Some(b'#'))
-            .from_reader(text.as_bytes());
-        let header: Vec<String> = reader
-            .headers()
-            .map_err(|e| csv_error(&e, 1))?
-            .iter()
-            .map(|h| h.trim_start_matches('\u{feff}').to_owned())
-            .collect();
-        for (i, h) in header.iter().enumerate() {
-            if !TRIAXIAL_COLUMNS.contains(&h.as_str()) {
-                return Err(DataError::UnknownColumn {
-                    column: h.clone(),
-                    suggestion: nearest(h, &TRIAXIAL_COLUMNS).map(str::to_owned),
-                    valid: TRIAXIAL_COLUMNS.join(", "),
-                });
-            }
-            if let Some(j) = header[..i].iter().position(|g| g == h) {
-                return Err(DataError::DuplicateColumn {
-                    first: header[j].clone(),
-                    second: h.clone(),
-                    what: "same column",
-                });
-            }
-        }
+        let (mut reader, header) = csv_reader(text, &TRIAXIAL_COLUMNS)?;
         let mut at = [0usize; 5];
         for (k, c) in TRIAXIAL_COLUMNS.iter().enumerate() {
             at[k] = header.iter().position(|h| h == c).ok_or_else(|| DataError::MissingColumn {
