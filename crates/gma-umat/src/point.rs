@@ -202,6 +202,15 @@ pub fn integrate(umat: &Umat, inc: &Increment<'_>) -> Result<Response, Failure> 
     let m = umat.description.n_directions();
     let mut committed = vec![PairState::VIRGIN; m];
     statev::decode_all(inc.statev, &mut committed).map_err(Failure::Point)?;
+    // The one trailing output that is read: the dissipation so far, which SPD continues.
+    let before = inc.statev[PER_DIRECTION * m + DISSIPATED];
+    if !(before.is_finite() && before >= 0.0) {
+        return Err(Failure::Point(format!(
+            "STATEV({}) = {before}: expected the energy density dissipated so far, finite and ≥ 0 \
+             (0 to start with)",
+            PER_DIRECTION * m + DISSIPATED + 1
+        )));
+    }
     let mut trial = committed.clone();
     let material = umat.material.material().as_ref();
     let h = material.step(&g, &committed, &mut trial).map_err(|err| {
@@ -217,7 +226,7 @@ pub fn integrate(umat: &Umat, inc: &Increment<'_>) -> Result<Response, Failure> 
         ddsdde: [0.0; 36],
         statev: vec![0.0; inc.statev.len()],
         sse: h.energy,
-        spd: inc.statev[PER_DIRECTION * m + DISSIPATED] + dissipated,
+        spd: before + dissipated,
     };
     for r in 0..n {
         out.stress[r] = s[gma_index(n, order, r)];
@@ -321,6 +330,13 @@ mod tests {
             panic!()
         };
         assert!(m.contains("1 + 2 ε22 = 0e0 ≤ 0"), "{m}");
+        let mut spent = z.clone();
+        spent[80] = f64::NAN;
+        let Failure::Point(m) = integrate(&u, &Increment { statev: &spent, ..inc }).unwrap_err()
+        else {
+            panic!()
+        };
+        assert!(m.starts_with("STATEV(81) = NaN: expected the energy density dissipated"), "{m}");
         assert!(first_report("a message seen once"));
         assert!(!first_report("a message seen once"));
     }
