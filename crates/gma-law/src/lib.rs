@@ -35,6 +35,8 @@ mod params;
 mod plastic;
 mod residuals;
 mod roots;
+mod sliding;
+mod sliding_tangent;
 mod state;
 mod step;
 mod tangent;
@@ -42,9 +44,10 @@ mod tangent;
 pub use effects::{EffectFlags, EffectSet, Effects, Elastic, Full};
 pub use kkt::{KktReport, KktTriple};
 pub use law::{DEFAULT_MAX_ITERATIONS, GmaLaw};
-pub use params::{Param, Params, Specimen, TOYOURA_K_C};
+pub use params::{GLASS_MU, Param, Params, QUARTZ_MU, Specimen, TOYOURA_K_C};
+pub use sliding::{Sliding, SlidingState, SlipKkt};
 pub use state::PairState;
-pub use tangent::{ConsistentTangent, PairTangent};
+pub use tangent::{ConsistentTangent, PairTangent, TangentialTangent};
 
 /// What one direction contributes to the homogenised response (docs/model.md §4).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -126,6 +129,72 @@ pub trait PairLaw: Sync {
     /// energy balance of a step is work = Δ(energy + hardening energy) + dissipation, up to the
     /// formulation's defect (docs/model.md §3).
     fn hardening_energy(&self, state: &Self::State) -> f64;
+
+    /// Whether the law has tangential plasticity ([`Sliding`]; docs/model.md §11): it then
+    /// needs the tangential displacement's components in the direction's tangent basis, and
+    /// the homogenizer calls the `*_tangential` methods below instead of [`Self::update`],
+    /// [`Self::response`] and [`Self::dissipation`]. A law without it (every [`GmaLaw`]) never
+    /// sees those components, and its callers' code for them is compiled out.
+    const SLIDING: bool = false;
+
+    /// One step from `old` to the normal displacement `u_η`, the squared tangential
+    /// displacement `u_τ²` (as for [`Self::update`]) and its components `u_tau` in the
+    /// direction's tangent basis (`u_τ² = |u_tau|²` up to rounding). The default ignores the
+    /// components: [`Self::update`].
+    ///
+    /// # Errors
+    /// When the step cannot be solved to tolerance.
+    #[inline(always)]
+    fn update_tangential(
+        &self,
+        old: &Self::State,
+        u_eta: f64,
+        u_tau_sq: f64,
+        u_tau: [f64; 2],
+    ) -> Result<(Self::State, PairResponse), Self::Error> {
+        let _ = u_tau;
+        self.update(old, u_eta, u_tau_sq)
+    }
+
+    /// The tangential force `T` of `state` (components in the tangent basis) at the
+    /// tangential displacement `u_tau`, `response` being its response there. The default is
+    /// the spring without slip, `(1 − D_τ) k_τ u_tau`.
+    #[inline(always)]
+    fn tangential_force(
+        &self,
+        state: &Self::State,
+        response: &PairResponse,
+        u_tau: [f64; 2],
+    ) -> [f64; 2] {
+        let _ = state;
+        let k = response.tangential_stiffness;
+        [k * u_tau[0], k * u_tau[1]]
+    }
+
+    /// [`Self::response`] given the tangential components too (default: without them).
+    fn response_tangential(
+        &self,
+        state: &Self::State,
+        u_eta: f64,
+        u_tau_sq: f64,
+        u_tau: [f64; 2],
+    ) -> PairResponse {
+        let _ = u_tau;
+        self.response(state, u_eta, u_tau_sq)
+    }
+
+    /// [`Self::dissipation`] given the tangential components too (default: without them).
+    fn dissipation_tangential(
+        &self,
+        old: &Self::State,
+        new: &Self::State,
+        u_eta: f64,
+        u_tau_sq: f64,
+        u_tau: [f64; 2],
+    ) -> f64 {
+        let _ = u_tau;
+        self.dissipation(old, new, u_eta, u_tau_sq)
+    }
 }
 
 /// Errors of the grain-pair law.

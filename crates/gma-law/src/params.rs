@@ -12,7 +12,9 @@ use crate::LawError;
 /// displacements, m), `alpha` (width of the tension/compression switch, m), `alpha1`
 /// (compression factor of `B_τ`), `k_nn` (Duffing factor, dimensionless), `sigma_t`,
 /// `sigma_c` (initial plastic thresholds, N/m²), `sigma_tt`, `sigma_cc`, `sigma_tc` (plastic
-/// hardening moduli, J/m⁴) and `l` (grain-pair distance `L`, m).
+/// hardening moduli, J/m⁴), `l` (grain-pair distance `L`, m) and, for tangential plasticity
+/// only (docs/model.md §11, beyond the paper), `mu` (contact friction coefficient), `c_tau`
+/// (contact cohesion, N/m² like the normal force) and `psi` (tan ψ of the contact dilatancy).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Params {
@@ -46,7 +48,33 @@ pub struct Params {
     pub sigma_tc: f64,
     /// Grain-pair distance `L` (m).
     pub l: f64,
+    /// Contact friction coefficient `μ ≥ 0` of tangential plasticity (dimensionless;
+    /// docs/model.md §11). Unused unless that effect is on.
+    #[serde(default = "default_mu")]
+    pub mu: f64,
+    /// Contact cohesion `c ≥ 0` of tangential plasticity, in the units of the normal force
+    /// `N` (N/m²; docs/model.md §11). Unused unless that effect is on.
+    #[serde(default)]
+    pub c_tau: f64,
+    /// Contact dilatancy `tan ψ`, `0 ≤ tan ψ ≤ μ` (docs/model.md §11). Unused unless
+    /// tangential plasticity is on.
+    #[serde(default)]
+    pub psi: f64,
 }
+
+/// The friction coefficient of a parameter set that does not give one: quartz on quartz
+/// (docs/model.md §11).
+fn default_mu() -> f64 {
+    QUARTZ_MU
+}
+
+/// The interparticle friction of quartz, `tan 26°` (Rowe 1962, Proc. R. Soc. A 269:500,
+/// φ_μ = 26° for quartz): the friction of the two sand presets (docs/model.md §11).
+pub const QUARTZ_MU: f64 = 0.487_732_588_565_861_44;
+
+/// The interparticle friction of glass ballotini, `tan 17°` (Rowe 1962, φ_μ = 17°): the
+/// friction of the glass-bead preset (docs/model.md §11).
+pub const GLASS_MU: f64 = 0.305_730_681_458_660_4;
 
 /// The three specimens of the paper: Table 1 at three values of `k_c` (docs/model.md §5).
 /// The parameters Table 1 gives as multiples of `k_c` ([`Param::scales_with_k_c`]: `k_t`,
@@ -91,9 +119,14 @@ impl Specimen {
         }
     }
 
-    /// The law parameters of this specimen.
+    /// The law parameters of this specimen (Table 1 at its `k_c`, and the contact friction of
+    /// its mineral, docs/model.md §11).
     pub fn params(self) -> Params {
-        Params::table1(TOYOURA_K_C * self.k_c_factor())
+        let mut p = Params::table1(TOYOURA_K_C * self.k_c_factor());
+        if self == Specimen::GlassBeads {
+            p.mu = GLASS_MU;
+        }
+        p
     }
 }
 
@@ -133,11 +166,17 @@ pub enum Param {
     SigmaTc,
     /// [`Params::l`].
     L,
+    /// [`Params::mu`].
+    Mu,
+    /// [`Params::c_tau`].
+    CTau,
+    /// [`Params::psi`].
+    Psi,
 }
 
 impl Param {
     /// How many parameters there are.
-    pub const COUNT: usize = 15;
+    pub const COUNT: usize = 18;
 
     /// Every parameter, in the declaration order of [`Params`].
     pub const ALL: [Param; Param::COUNT] = [
@@ -156,6 +195,9 @@ impl Param {
         Param::SigmaCc,
         Param::SigmaTc,
         Param::L,
+        Param::Mu,
+        Param::CTau,
+        Param::Psi,
     ];
 
     /// The name used in scene files, tables and messages (the field name of [`Params`]).
@@ -176,6 +218,9 @@ impl Param {
             Param::SigmaCc => "sigma_cc",
             Param::SigmaTc => "sigma_tc",
             Param::L => "l",
+            Param::Mu => "mu",
+            Param::CTau => "c_tau",
+            Param::Psi => "psi",
         }
     }
 
@@ -194,8 +239,8 @@ impl Param {
             | Param::SigmaCc
             | Param::SigmaTc => "J/m^4",
             Param::BC | Param::BT | Param::BTau0 | Param::Alpha | Param::L => "m",
-            Param::SigmaT | Param::SigmaC => "N/m^2",
-            Param::Alpha1 | Param::KNn => "1",
+            Param::SigmaT | Param::SigmaC | Param::CTau => "N/m^2",
+            Param::Alpha1 | Param::KNn | Param::Mu | Param::Psi => "1",
         }
     }
 
@@ -213,7 +258,14 @@ impl Param {
             | Param::SigmaTt
             | Param::SigmaCc
             | Param::L => true,
-            Param::KTau | Param::KNn | Param::SigmaT | Param::SigmaC | Param::SigmaTc => false,
+            Param::KTau
+            | Param::KNn
+            | Param::SigmaT
+            | Param::SigmaC
+            | Param::SigmaTc
+            | Param::Mu
+            | Param::CTau
+            | Param::Psi => false,
         }
     }
 
@@ -228,14 +280,17 @@ impl Param {
             | Param::SigmaC
             | Param::SigmaTt
             | Param::SigmaCc
-            | Param::SigmaTc => true,
+            | Param::SigmaTc
+            | Param::CTau => true,
             Param::BC
             | Param::BT
             | Param::BTau0
             | Param::Alpha
             | Param::Alpha1
             | Param::KNn
-            | Param::L => false,
+            | Param::L
+            | Param::Mu
+            | Param::Psi => false,
         }
     }
 
@@ -266,6 +321,9 @@ impl Param {
             Param::SigmaCc => &p.sigma_cc,
             Param::SigmaTc => &p.sigma_tc,
             Param::L => &p.l,
+            Param::Mu => &p.mu,
+            Param::CTau => &p.c_tau,
+            Param::Psi => &p.psi,
         }
     }
 
@@ -286,6 +344,9 @@ impl Param {
             Param::SigmaCc => &mut p.sigma_cc,
             Param::SigmaTc => &mut p.sigma_tc,
             Param::L => &mut p.l,
+            Param::Mu => &mut p.mu,
+            Param::CTau => &mut p.c_tau,
+            Param::Psi => &mut p.psi,
         }
     }
 }
@@ -301,7 +362,9 @@ pub const TOYOURA_K_C: f64 = 2.93e8;
 
 impl Params {
     /// Table 1 with the given compression stiffness `k_c` (J/m⁴): every other stiffness is a
-    /// multiple of `k_c`, every length a multiple of `L = 0.01` m.
+    /// multiple of `k_c`, every length a multiple of `L = 0.01` m; the friction of tangential
+    /// plasticity (beyond the paper) is quartz's, [`QUARTZ_MU`], without cohesion or
+    /// dilatancy.
     pub fn table1(k_c: f64) -> Self {
         let l = 0.01;
         let b_c = 6.08 * l;
@@ -321,6 +384,9 @@ impl Params {
             sigma_cc: 227.27 * k_c,
             sigma_tc: -2.27 * k_c,
             l,
+            mu: QUARTZ_MU,
+            c_tau: 0.0,
+            psi: 0.0,
         }
     }
 
@@ -363,6 +429,14 @@ impl Params {
                 "sigma_tc",
                 self.sigma_tc,
                 "sigma_tc > -2 sqrt(sigma_tt sigma_cc): a strictly convex plastic potential",
+            );
+        }
+        if self.psi > self.mu {
+            return bad(
+                "psi",
+                self.psi,
+                "psi <= mu: a contact dilating faster than its friction would release energy \
+                 on sliding (docs/model.md §11)",
             );
         }
         Ok(())

@@ -49,6 +49,41 @@ pub trait ConsistentTangent: PairLaw {
         u_eta: f64,
         u_tau_sq: f64,
     ) -> PairTangent;
+
+    /// The tangent of the update given the tangential components `u_tau` too
+    /// ([`PairLaw::update_tangential`]): the derivatives of the normal force and of the
+    /// tangential force's components. The default is that of the spring without slip, from
+    /// [`Self::tangent`]: `T = (1 − D_τ)k_τ u_tau` with `u_τ² = |u_tau|²`.
+    fn tangent_tangential(
+        &self,
+        old: &Self::State,
+        new: &Self::State,
+        u_eta: f64,
+        u_tau_sq: f64,
+        u_tau: [f64; 2],
+    ) -> TangentialTangent {
+        let d = self.tangent(old, new, u_eta, u_tau_sq);
+        let k = d.tangential_stiffness;
+        let dq = [2.0 * u_tau[0], 2.0 * u_tau[1]];
+        let mut j = [[0.0; 3]; 3];
+        j[0] = [d.dn_du_eta, d.dn_du_tau_sq * dq[0], d.dn_du_tau_sq * dq[1]];
+        for a in 0..2 {
+            j[a + 1][0] = u_tau[a] * d.dkt_du_eta;
+            for b in 0..2 {
+                j[a + 1][b + 1] = u_tau[a] * d.dkt_du_tau_sq * dq[b] + if a == b { k } else { 0.0 };
+            }
+        }
+        TangentialTangent { j }
+    }
+}
+
+/// The derivatives of one direction's normal force and tangential force components with
+/// respect to its pair displacements: `j[row][column]`, rows `(N, T₁, T₂)`, columns
+/// `(u_η, u_τ,1, u_τ,2)` (components in the direction's tangent basis; docs/model.md §11).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct TangentialTangent {
+    /// The Jacobian `∂(N, T₁, T₂)/∂(u_η, u_τ,1, u_τ,2)`.
+    pub j: [[f64; 3]; 3],
 }
 
 /// The active variables of an update, as indices into `(λ_c, λ_t, y)`, in that order.
