@@ -261,7 +261,7 @@ impl<E: Effects> Sliding<E> {
         let dir = if norm > 0.0 { [t[0] / norm, t[1] / norm] } else { [0.0; 2] };
         let flow = if dgamma == 0.0 && ds == [0.0; 2] {
             0.0
-        } else if norm > 0.0 {
+        } else if norm > TOL * force {
             (ds[0] - dgamma * dir[0]).hypot(ds[1] - dgamma * dir[1]) / l
         } else {
             // T = 0 (no friction bound): any direction of slip is along T; only its length

@@ -168,6 +168,20 @@ pub fn audit<E: Effects>(
     u_eta: f64,
     u_tau_sq: f64,
 ) -> Result<Grew, String> {
+    audit_with::<E>(m, old, new, r, u_eta, u_tau_sq, u_tau_sq)
+}
+
+/// [`audit`] with the energy of the tangential spring `½(1 − D_τ)k_τ · elastic_sq`, the
+/// squared *elastic* tangential displacement (`u_τ²` without slip; docs/model.md §11.5).
+pub fn audit_with<E: Effects>(
+    m: &Model,
+    old: &PairState,
+    new: &PairState,
+    r: &PairResponse,
+    u_eta: f64,
+    u_tau_sq: f64,
+    elastic_sq: f64,
+) -> Result<Grew, String> {
     let p = &m.p;
     let (force, energy) = (p.k_c * p.l, p.k_c * p.l * p.l);
     let at = || format!("u_eta = {u_eta:e}, u_tau^2 = {u_tau_sq:e}, {old:?} -> {new:?}");
@@ -213,7 +227,7 @@ pub fn audit<E: Effects>(
 
     // The response: N = (1 − D_η) f(u_el), (1 − D_τ) k_τ and U of Eqn. 20.
     let kt = (1.0 - d_tau_new) * p.k_tau;
-    let u = a * m.psi(u_el) + 0.5 * kt * u_tau_sq;
+    let u = a * m.psi(u_el) + 0.5 * kt * elastic_sq;
     ensure((r.u_el - u_el).abs() <= 1e-15 * p.l, || format!("u_el at {}", at()))?;
     // Relative to the larger of the scale and the value: two evaluations of a stiff Duffing
     // force (|N| of hundreds of k_c L) differ by round-off of |N|, not of k_c L.
@@ -234,4 +248,71 @@ pub fn audit<E: Effects>(
         d_eta: delta_d > 0.0,
         d_tau: d_tau_new > d_tau_old,
     })
+}
+
+/// What a sliding update did (docs/model.md §11), besides the normal variables.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Slid {
+    /// The normal variables and the damage.
+    pub normal: Grew,
+    /// The slip grew (`Δγ > 0`).
+    pub slipped: bool,
+    /// The slip increment points against the previous slip (`Δu_τᵖ · u_τᵖ_old < 0`).
+    pub reversed: bool,
+}
+
+/// Audits one update of the sliding law (`gma_law::Sliding`) against §11 as written: the
+/// normal table of §3 at the shifted displacement `u_η − tan ψ γ`, the tangential force
+/// `T = (1 − D_τ)k_τ(u_τ − u_τᵖ)`, the Coulomb triple `f = |T| − (μ N_c + c) ≤ 0`,
+/// `Δγ ≥ 0`, `f Δγ = 0`, the flow rule `Δu_τᵖ = Δγ T/|T|`, and the energy with the elastic
+/// tangential displacement. `t_force` is the law's `T` for the step (its public output).
+#[allow(clippy::too_many_arguments)]
+pub fn audit_sliding<E: Effects>(
+    m: &Model,
+    old: &gma_law::SlidingState,
+    new: &gma_law::SlidingState,
+    r: &PairResponse,
+    t_force: [f64; 2],
+    u_eta: f64,
+    u_tau_sq: f64,
+    u_tau: [f64; 2],
+) -> Result<Slid, String> {
+    let p = &m.p;
+    let force = p.k_c * p.l;
+    let at = || format!("u_eta = {u_eta:e}, u_tau = {u_tau:?}, {old:?} -> {new:?}");
+    let shifted = u_eta - p.psi * new.slip_length;
+    let e = [u_tau[0] - new.slip[0], u_tau[1] - new.slip[1]];
+    let elastic_sq = e[0] * e[0] + e[1] * e[1];
+    let normal = audit_with::<E>(m, &old.pair, &new.pair, r, shifted, u_tau_sq, elastic_sq)?;
+    // T = (1 − D_τ) k_τ (u_τ − u_τᵖ), with D_τ from κ.
+    let kt = (-new.pair.kappa_tau).exp() * p.k_tau;
+    let t = [kt * e[0], kt * e[1]];
+    for a in 0..2 {
+        ensure((t_force[a] - t[a]).abs() <= 1e-12 * force.max(t[a].abs()), || {
+            format!("T_{a} = {:e}, transcribed {:e} at {}", t_force[a], t[a], at())
+        })?;
+    }
+    let norm = t[0].hypot(t[1]);
+    let u_el = shifted - new.pair.lambda_t + new.pair.lambda_c;
+    let (d, _) = d_eta(new.pair.tan_d_eta);
+    let n = (1.0 - d) * m.f(u_el);
+    let bound = p.mu * (-n).max(0.0) + p.c_tau;
+    // The bound relative to the larger of k_c L and itself, as the forces above.
+    let scale = force.max(bound);
+    let dgamma = (new.slip_length - old.slip_length) / p.l;
+    complementarity("slip", (norm - bound) / scale, dgamma, &at)?;
+    let ds = [new.slip[0] - old.slip[0], new.slip[1] - old.slip[1]];
+    if dgamma > 0.0 && norm > TOL * force {
+        let g = new.slip_length - old.slip_length;
+        let off = (ds[0] - g * t[0] / norm).hypot(ds[1] - g * t[1] / norm) / p.l;
+        ensure(off <= TOL, || format!("slip not along T by {off:e} at {}", at()))?;
+    } else if dgamma > 0.0 {
+        // T = 0 (a bound of zero): any direction is along T; the length must be Δγ.
+        let off = (ds[0].hypot(ds[1]) - (new.slip_length - old.slip_length)).abs() / p.l;
+        ensure(off <= TOL, || format!("slip length off by {off:e} at {}", at()))?;
+    } else {
+        ensure(ds == [0.0; 2], || format!("slip moved without Δγ at {}", at()))?;
+    }
+    let reversed = dgamma > 0.0 && ds[0] * old.slip[0] + ds[1] * old.slip[1] < 0.0;
+    Ok(Slid { normal, slipped: dgamma > 0.0, reversed })
 }
