@@ -7,6 +7,7 @@ use gma_law::{PairLaw, PairResponse};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
+use crate::slip;
 use crate::space::{Direction, Grid, Tensor, TensorOf};
 use crate::{Node, OrientationGrid, StepError};
 
@@ -165,6 +166,22 @@ impl<'a, L: PairLaw, G: Grid> Homogenizer<'a, L, G> {
             let fail = |i: usize, node: &Node<G::Direction>, source: Box<L::Error>| {
                 node.direction.failure(first + i, source)
             };
+            if L::SLIDING {
+                // A law with tangential plasticity: one by one, with the tangential
+                // components in each direction's basis (docs/model.md §11).
+                for (i, node) in nodes.iter().enumerate() {
+                    let (u_eta, u_tau_sq) = node.direction.pair_displacements(g, l);
+                    let u_tau = node.direction.tangential_components(g, l);
+                    let (state, r) = self
+                        .law
+                        .update_tangential(&old[i], u_eta, u_tau_sq, u_tau)
+                        .map_err(|e| fail(i, node, Box::new(e)))?;
+                    let t = self.law.tangential_force(&state, &r, u_tau);
+                    new[i] = state;
+                    sum = sum.add(&slip::contribution(node, l, &r, t));
+                }
+                return Ok(sum);
+            }
             // The directions in pairs, which the law may interleave (the same bits as one by
             // one); the contributions are added in grid order either way.
             let pairs = nodes.len() / 2;
@@ -222,6 +239,19 @@ impl<'a, L: PairLaw, G: Grid> Homogenizer<'a, L, G> {
     /// If `states` does not have one entry per computed node.
     #[track_caller]
     pub fn evaluate(&self, g: &TensorOf<G>, states: &[L::State]) -> Homogenized<TensorOf<G>> {
+        if L::SLIDING {
+            assert_eq!(states.len(), self.grid.len(), "one state per node");
+            let l = self.law.pair_length();
+            let mut sum = Homogenized::default();
+            for (node, state) in self.grid.nodes().iter().zip(states) {
+                let (u_eta, u_tau_sq) = node.direction.pair_displacements(g, l);
+                let u_tau = node.direction.tangential_components(g, l);
+                let r = self.law.response_tangential(state, u_eta, u_tau_sq, u_tau);
+                let t = self.law.tangential_force(state, &r, u_tau);
+                sum = sum.add(&slip::contribution(node, l, &r, t));
+            }
+            return self.grid.symmetrize(sum);
+        }
         let sum = self
             .fields(g, states)
             .iter()
@@ -245,7 +275,13 @@ impl<'a, L: PairLaw, G: Grid> Homogenizer<'a, L, G> {
         let (mut dissipated, mut hardening) = (0.0, 0.0);
         for ((node, o), n) in nodes.iter().zip(old).zip(new) {
             let (u_eta, u_tau_sq) = node.direction.pair_displacements(g, l);
-            dissipated += node.weight * self.law.dissipation(o, n, u_eta, u_tau_sq);
+            dissipated += node.weight
+                * if L::SLIDING {
+                    let u_tau = node.direction.tangential_components(g, l);
+                    self.law.dissipation_tangential(o, n, u_eta, u_tau_sq, u_tau)
+                } else {
+                    self.law.dissipation(o, n, u_eta, u_tau_sq)
+                };
             hardening += node.weight * self.law.hardening_energy(n);
         }
         (dissipated, hardening)
@@ -274,7 +310,12 @@ impl<'a, L: PairLaw, G: Grid> Homogenizer<'a, L, G> {
                     u_eta,
                     u_tau: u_tau_sq.sqrt(),
                     state: *state,
-                    response: self.law.response(state, u_eta, u_tau_sq),
+                    response: if L::SLIDING {
+                        let u_tau = node.direction.tangential_components(g, l);
+                        self.law.response_tangential(state, u_eta, u_tau_sq, u_tau)
+                    } else {
+                        self.law.response(state, u_eta, u_tau_sq)
+                    },
                 }
             })
             .collect()

@@ -19,6 +19,7 @@ mod grid;
 mod homogenize;
 mod material;
 mod plane;
+mod slip;
 mod solid;
 mod space;
 mod sphere;

@@ -67,6 +67,11 @@ impl Direction for UnitDirection {
     fn vector(&self) -> [f64; 3] {
         [self.c1, self.c2, 0.0]
     }
+
+    #[inline(always)]
+    fn tangent_basis(&self) -> [[f64; 3]; 2] {
+        [[-self.c2, self.c1, 0.0], [0.0; 3]]
+    }
 }
 
 impl Grid for OrientationGrid {

@@ -260,4 +260,30 @@ impl Direction for UnitVector {
     fn vector(&self) -> [f64; 3] {
         self.components()
     }
+
+    /// `docs/model.md` §11.1: `m = ±n` in the upper half-space, `e` the axis of the smallest
+    /// `|n_i|`, `t₁ = e × m / |e × m|`, `t₂ = m × t₁`, and the basis of `n` is `±(t₁, t₂)`
+    /// with the sign of `m = ±n`, so that it is odd in `n`.
+    fn tangent_basis(&self) -> [[f64; 3]; 2] {
+        let n = self.components();
+        let upper = n[2] > 0.0 || (n[2] == 0.0 && (n[1] > 0.0 || (n[1] == 0.0 && n[0] > 0.0)));
+        let sign = if upper { 1.0 } else { -1.0 };
+        let m = n.map(|x| sign * x);
+        let mut axis = 0;
+        for i in 1..3 {
+            if m[i].abs() < m[axis].abs() {
+                axis = i;
+            }
+        }
+        let mut e = [0.0; 3];
+        e[axis] = 1.0;
+        let cross = |a: [f64; 3], b: [f64; 3]| {
+            [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+        };
+        let c = cross(e, m);
+        let norm = (c[0] * c[0] + c[1] * c[1] + c[2] * c[2]).sqrt();
+        let t1 = c.map(|x| x / norm);
+        let t2 = cross(m, t1);
+        [t1.map(|x| sign * x), t2.map(|x| sign * x)]
+    }
 }

@@ -34,6 +34,12 @@ pub trait Tensor: Copy + Default + Debug + PartialEq + Send + Sync + 'static {
     fn finite(&self) -> bool;
     /// The error of a non-finite strain.
     fn non_finite<E>(&self) -> StepError<E>;
+    /// The index pairs `(a, b)` of the independent components, in their order.
+    const PAIRS: &'static [(usize, usize)];
+    /// `G v` for a vector `v` of space (in the plane the third component is ignored and zero).
+    fn apply3(&self, v: &[f64; 3]) -> [f64; 3];
+    /// Adds `v` to the tangent's entry (stress component `i`, strain component `k`).
+    fn tangent_add(t: &mut Self::Tangent, i: usize, k: usize, v: f64);
 }
 
 impl Tensor for Sym2 {
@@ -61,6 +67,18 @@ impl Tensor for Sym2 {
     fn non_finite<E>(&self) -> StepError<E> {
         StepError::NonFiniteStrain { strain: *self }
     }
+
+    const PAIRS: &'static [(usize, usize)] = &[(0, 0), (1, 1), (0, 1)];
+
+    #[inline(always)]
+    fn apply3(&self, v: &[f64; 3]) -> [f64; 3] {
+        [self.xx * v[0] + self.xy * v[1], self.xy * v[0] + self.yy * v[1], 0.0]
+    }
+
+    #[inline(always)]
+    fn tangent_add(t: &mut [[f64; 3]; 3], i: usize, k: usize, v: f64) {
+        t[i][k] += v;
+    }
 }
 
 impl Tensor for Sym3 {
@@ -87,6 +105,22 @@ impl Tensor for Sym3 {
 
     fn non_finite<E>(&self) -> StepError<E> {
         StepError::NonFiniteStrain3 { strain: *self }
+    }
+
+    const PAIRS: &'static [(usize, usize)] = &crate::solid::PAIRS;
+
+    #[inline(always)]
+    fn apply3(&self, v: &[f64; 3]) -> [f64; 3] {
+        [
+            self.xx * v[0] + self.xy * v[1] + self.xz * v[2],
+            self.xy * v[0] + self.yy * v[1] + self.yz * v[2],
+            self.xz * v[0] + self.yz * v[1] + self.zz * v[2],
+        ]
+    }
+
+    #[inline(always)]
+    fn tangent_add(t: &mut [[f64; 6]; 6], i: usize, k: usize, v: f64) {
+        t[i][k] += v;
     }
 }
 
@@ -128,6 +162,21 @@ pub trait Direction: Copy + Debug + PartialEq + Send + Sync + 'static {
 
     /// The direction as a vector of space (`(cos θ, sin θ, 0)` in the plane), for output.
     fn vector(&self) -> [f64; 3];
+
+    /// The fixed orthonormal basis `(t₁, t₂)` of the direction's tangent plane in which a law
+    /// with tangential plasticity keeps its slip (`docs/model.md` §11.1): odd in the
+    /// direction, `t_a(−n) = −t_a(n)`. In the plane `t₁ = c⊥ = (−sin θ, cos θ, 0)`, `t₂ = 0`.
+    fn tangent_basis(&self) -> [[f64; 3]; 2];
+
+    /// The tangential displacement's components in [`Direction::tangent_basis`],
+    /// `u_τ,a = 2L t_aᵀ G n` (`docs/model.md` §11.1), of a pair at distance `l`.
+    #[inline(always)]
+    fn tangential_components(&self, g: &Self::Tensor, l: f64) -> [f64; 2] {
+        let gn = g.apply3(&self.vector());
+        let t = self.tangent_basis();
+        let dot = |a: &[f64; 3]| a[0] * gn[0] + a[1] * gn[1] + a[2] * gn[2];
+        [2.0 * l * dot(&t[0]), 2.0 * l * dot(&t[1])]
+    }
 }
 
 /// A quadrature over the directions of one dimension, with the exact symmetry reduction it

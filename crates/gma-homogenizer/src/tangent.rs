@@ -4,6 +4,7 @@
 
 use gma_law::ConsistentTangent;
 
+use crate::slip;
 use crate::space::{Direction, Grid, TangentOf, Tensor, TensorOf};
 use crate::{Homogenizer, Node};
 
@@ -64,6 +65,16 @@ impl<L: ConsistentTangent, G: Grid> Homogenizer<'_, L, G> {
         assert!(old.len() == grid.len() && new.len() == grid.len(), "one state per node");
         let l = law.pair_length();
         let mut t = <TensorOf<G> as Tensor>::ZERO_TANGENT;
+        if L::SLIDING {
+            for ((node, o), n) in grid.nodes().iter().zip(old).zip(new) {
+                let (u_eta, u_tau_sq) = node.direction.pair_displacements(g, l);
+                let u_tau = node.direction.tangential_components(g, l);
+                let j = law.tangent_tangential(o, n, u_eta, u_tau_sq, u_tau);
+                slip::add_tangent(&mut t, node, l, &j);
+            }
+            grid.symmetrize_tangent(&mut t);
+            return t;
+        }
         for (j, ((node, o), n)) in grid.nodes().iter().zip(old).zip(new).enumerate() {
             let (u_eta, u_tau_sq) = node.direction.pair_displacements(g, l);
             let d = law.tangent(o, n, u_eta, u_tau_sq);

@@ -191,7 +191,7 @@ mod random_histories {
     use gma_law::{Full, GmaLaw, PairLaw, Specimen};
     use proptest::prelude::*;
 
-    use super::transcription::{Model, audit};
+    use super::transcription::{Model, audit, audit_sliding};
 
     /// Random strain histories: sequences of increments of all three components with
     /// loading, unloading, shear and tension, kept inside |G_ij| < 0.3.
@@ -244,6 +244,46 @@ mod random_histories {
                     prop_assert!(n.is_finite());
                     prop_assert!(n.tan_d_eta >= o.tan_d_eta && n.kappa_tau >= o.kappa_tau);
                     prop_assert!(n.lambda_t >= o.lambda_t && n.lambda_c >= o.lambda_c);
+                }
+                std::mem::swap(&mut old, &mut new);
+            }
+        }
+
+        /// The same with tangential plasticity (docs/model.md §11): every direction's update
+        /// audited by the transcription of §11, its slip length never decreasing and its
+        /// dissipation never negative.
+        #[test]
+        fn sliding_kkt_holds_at_every_step_and_direction(
+            path in strain_history(),
+            mu in 0.0..0.8f64,
+            psi_share in 0.0..1.0f64,
+        ) {
+            let mut p = Specimen::Toyoura.params();
+            p.mu = mu;
+            p.psi = psi_share * mu;
+            let law = gma_law::Sliding::<Full>::new(p).unwrap();
+            let model = Model::new::<Full>(p);
+            let grid = OrientationGrid::new(36, Reduction::Antipodal).unwrap();
+            let h = Homogenizer::new(&law, &grid);
+            let mut old = h.virgin_states();
+            let mut new = old.clone();
+            for (step, g) in path.iter().enumerate() {
+                let out = h.step(g, &old, &mut new).unwrap();
+                prop_assert!(out.stress.is_finite() && out.energy.is_finite());
+                for (j, (node, (o, n))) in grid.nodes().iter().zip(old.iter().zip(&new)).enumerate() {
+                    use gma_homogenizer::Direction;
+                    let (u_eta, u_tau_sq) = node.direction.pair_displacements(g, 0.01);
+                    let u_tau = node.direction.tangential_components(g, 0.01);
+                    let kkt = law.kkt_sliding(o, n, u_eta, u_tau_sq, u_tau);
+                    prop_assert!(kkt.worst() <= 1e-10, "step {step}, direction {j}: {kkt:?}");
+                    let r = law.response_sliding(n, u_eta, u_tau_sq, u_tau);
+                    let t = law.tangential_force(n, &r, u_tau);
+                    let audited =
+                        audit_sliding::<Full>(&model, o, n, &r, t, u_eta, u_tau_sq, u_tau);
+                    prop_assert!(audited.is_ok(), "step {step}, direction {j}: {audited:?}");
+                    prop_assert!(n.is_finite() && n.slip_length >= o.slip_length);
+                    let d = law.dissipation_sliding(o, n, u_eta, u_tau);
+                    prop_assert!(d >= -1e-14 * p.k_c * p.l * p.l, "dissipation {d:e}");
                 }
                 std::mem::swap(&mut old, &mut new);
             }
