@@ -159,7 +159,7 @@ pub fn named_material(
         given[Param::ALL.iter().position(|q| *q == p).unwrap_or(0)] = true;
     }
     if preset.is_none() {
-        if let Some(k) = given.iter().position(|g| !g) {
+        if let Some(k) = given.iter().zip(Param::ALL).position(|(g, p)| !g && !p.has_default()) {
             let p = Param::ALL[k];
             return Err(BatchError::invalid(
                 p.name(),

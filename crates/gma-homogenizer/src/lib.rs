@@ -12,7 +12,7 @@
 //! the plane and the sphere implement those traits with their own formulas.
 //!
 //! Architecture invariant: this crate names no item of `gma-law` but the `PairLaw` trait and
-//! its `PairResponse`; it knows nothing of damage, plasticity, loading programs or files.
+//! its `PairResponse` (and, for laws with tangential plasticity, `TangentialTangent`); it knows nothing of damage, plasticity, loading programs or files.
 #![deny(missing_docs)]
 
 mod grid;

@@ -269,6 +269,14 @@ impl Param {
         }
     }
 
+    /// Whether the parameter has a default when no preset gives it: the three of tangential
+    /// plasticity (beyond the paper, off unless asked for; docs/model.md §11.8), whose
+    /// defaults [`Params::table1`] holds. A parameter set without a preset must give every
+    /// other parameter.
+    pub const fn has_default(self) -> bool {
+        matches!(self, Param::Mu | Param::CTau | Param::Psi)
+    }
+
     /// Whether Table 1 makes the parameter proportional to `k_c` (what
     /// [`Params::scaled_to_k_c`] scales).
     pub const fn scales_with_k_c(self) -> bool {

@@ -29,7 +29,8 @@ fn history(rng: &mut SplitMix64, l: f64, steps: usize, planar: bool) -> Vec<(f64
                 0.01 * (rng.uniform() - 0.3) * l
             };
             let scale = 0.4 * l * rng.uniform();
-            let mut t_target = [scale * (2.0 * rng.uniform() - 1.0), scale * (2.0 * rng.uniform() - 1.0)];
+            let mut t_target =
+                [scale * (2.0 * rng.uniform() - 1.0), scale * (2.0 * rng.uniform() - 1.0)];
             if planar {
                 t_target[1] = 0.0;
             }

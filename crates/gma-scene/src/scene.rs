@@ -543,7 +543,7 @@ fn read_material(
         let (name, unit) = (param.name(), param.unit());
         match m.f64(name, &format!("{name} in {unit}"))? {
             Some(v) => param.set(&mut values, v),
-            None if preset.is_none() => {
+            None if preset.is_none() && !param.has_default() => {
                 return Err(SceneError::Missing {
                     key: join(m.path, name),
                     expected: if present {

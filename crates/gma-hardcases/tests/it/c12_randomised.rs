@@ -77,6 +77,9 @@ pub(crate) fn params() -> impl Strategy<Value = Params> {
                     sigma_cc,
                     sigma_tc: tc * 2.0 * (sigma_tt * sigma_cc).sqrt(),
                     l,
+                    mu: gma_law::QUARTZ_MU,
+                    c_tau: 0.0,
+                    psi: 0.0,
                 }
             },
         )
@@ -179,6 +182,9 @@ fn regression_strong_coupling_with_stiff_duffing_from_the_virgin_state() {
         sigma_cc: 1000000.0,
         sigma_tc: -42967539.26188423,
         l: 0.01,
+        mu: gma_law::QUARTZ_MU,
+        c_tau: 0.0,
+        psi: 0.0,
     };
     p.validate().unwrap();
     let law = GmaLaw::<Full>::new(p).unwrap();
@@ -209,6 +215,9 @@ fn regression_a_stiff_duffing_force_is_checked_relative_to_its_size() {
         sigma_cc: 1951668810.55837,
         sigma_tc: -1635552307.841387,
         l: 0.0014275344398802974,
+        mu: gma_law::QUARTZ_MU,
+        c_tau: 0.0,
+        psi: 0.0,
     };
     p.validate().unwrap();
     let law = GmaLaw::<Full>::new(p).unwrap();
