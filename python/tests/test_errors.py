@@ -72,6 +72,11 @@ def test_a_strain_that_is_not_a_deformation_is_a_value_error(batch, value, messa
         ({"k_c": float("nan")}, r"k_c = NaN: expected a finite number"),
         ({"k_c": "stiff"}, r"k_c = 'stiff' \(str\): expected a number in J/m\^4"),
         ({"sigma_tc": -1e12}, r"sigma_tc = .*strictly convex"),
+        # The parameters of tangential plasticity (docs/model.md §11).
+        ({"mu": -0.1}, r"^mu = -0.1: expected a value ≥ 0$"),
+        ({"mu": float("nan")}, r"mu = NaN: expected a finite number"),
+        ({"c_tau": -1.0}, r"^c_tau = -1: expected a value ≥ 0$"),
+        ({"mu": 0.2, "psi": 0.3}, r"^psi = 0.3: expected psi <= mu"),
         ({"n_theta": 63}, r"n_theta = 63: expected an even number of directions ≥ 4"),
         ({"n_theta": -4}, r"n_theta = -4: expected an even number"),
         ({"n_theta": 64.0}, r"n_theta = 64.0 \(float\): expected an even number"),

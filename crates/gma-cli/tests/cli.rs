@@ -154,7 +154,8 @@ fn help_shows_examples_and_presets_list_every_parameter() {
     let v: serde_json::Value = serde_json::from_str(&text(&o.stdout)).unwrap();
     assert_eq!(v["glass_beads"]["k_c"].as_f64().unwrap(), 1.6 * 2.93e8);
     assert_eq!(v["masado"]["k_c"].as_f64().unwrap(), 0.6 * 2.93e8);
-    assert_eq!(v["toyoura"].as_object().unwrap().len(), 15);
+    // Table 1 and the three parameters of tangential plasticity (docs/model.md §11.8).
+    assert_eq!(v["toyoura"].as_object().unwrap().len(), 18);
     let o = gma(&["presets"]);
     assert!(text(&o.stdout).contains("sigma_tc"));
 }

@@ -75,7 +75,8 @@ fn a_fit_writes_a_complete_result_that_gma_run_reproduces() {
     let rms = report["rms_void_ratio"].as_f64().unwrap();
     // A fit of OE12 with the default free set lands at a few 1e-3 (docs/calibration.md).
     assert!(rms > 5e-4 && rms < 1e-2, "rms {rms}");
-    assert_eq!(report["parameters"].as_array().unwrap().len(), 15);
+    // Every parameter, fitted or not: Table 1 and the three of tangential plasticity.
+    assert_eq!(report["parameters"].as_array().unwrap().len(), 18);
     assert_eq!(report["n_points"], 83);
     for key in [
         "correlation",
