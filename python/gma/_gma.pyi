@@ -46,7 +46,8 @@ class Material:
     that effect cannot be switched on from Python yet). ``initial_void_ratio`` is the
     specimen's e₀ (≥ 0; by default Eqn. 61 of the parameters). ``scale_with_k_c=True`` scales
     the preset's k_c-tied parameters (k_t, k_tau, sigma_t, sigma_c, sigma_tt, sigma_cc,
-    sigma_tc, c_tau) with a given ``k_c``, as the fit's k_c scaling does; explicit values still override.
+    sigma_tc) with a given ``k_c``, as the fit's k_c scaling does; explicit values still
+    override.
     Raises ValueError for unknown names (with the nearest valid one) and out-of-range values.
     """
 

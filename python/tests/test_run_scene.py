@@ -97,7 +97,7 @@ def test_presets_and_parameters_are_table_1():
 
 
 #: The parameters Table 1 makes proportional to k_c (docs/model.md §5), besides k_c.
-K_C_TIED = ["k_t", "k_tau", "sigma_t", "sigma_c", "sigma_tt", "sigma_cc", "sigma_tc", "c_tau"]
+K_C_TIED = ["k_t", "k_tau", "sigma_t", "sigma_c", "sigma_tt", "sigma_cc", "sigma_tc"]
 
 
 def test_scaling_with_k_c_scales_the_tied_parameters_in_scenes_and_materials(short_scene):

@@ -288,8 +288,7 @@ impl Param {
             | Param::SigmaC
             | Param::SigmaTt
             | Param::SigmaCc
-            | Param::SigmaTc
-            | Param::CTau => true,
+            | Param::SigmaTc => true,
             Param::BC
             | Param::BT
             | Param::BTau0
@@ -298,6 +297,7 @@ impl Param {
             | Param::KNn
             | Param::L
             | Param::Mu
+            | Param::CTau
             | Param::Psi => false,
         }
     }
