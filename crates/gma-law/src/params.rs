@@ -79,8 +79,11 @@ pub const GLASS_MU: f64 = 0.305_730_681_458_660_4;
 /// The three specimens of the paper: Table 1 at three values of `k_c` (docs/model.md §5).
 /// The parameters Table 1 gives as multiples of `k_c` ([`Param::scales_with_k_c`]: `k_t`,
 /// `k_tau`, `sigma_t`, `sigma_c`, `sigma_tt`, `sigma_cc`, `sigma_tc`) differ with it, in the
-/// same ratio ([`Params::scaled_to_k_c`] maps one preset onto another); the lengths `l`,
-/// `b_c`, `b_t`, `b_tau0`, `alpha` and the numbers `alpha1`, `k_nn` are shared.
+/// same ratio ([`Params::scaled_to_k_c`] maps one preset's Table 1 onto another's); the
+/// lengths `l`, `b_c`, `b_t`, `b_tau0`, `alpha` and the numbers `alpha1`, `k_nn` are shared.
+/// Beyond the paper, the contact friction `mu` of tangential plasticity is the mineral's:
+/// quartz ([`QUARTZ_MU`]) for the two sands, glass ([`GLASS_MU`]) for the beads
+/// (docs/model.md §11.8); it matters only with that effect on.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Specimen {
