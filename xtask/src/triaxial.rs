@@ -342,6 +342,36 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
             opt(alone.report.tests[0].rms_q_kpa, 1)
         )?;
     }
+    writeln!(s, "\n## What the study shows\n")?;
+    let better_g = scaled
+        .iter()
+        .zip(&own)
+        .filter(|(g, d)| g.report.tests[0].rms_q_kpa < d.report.tests[0].rms_q_kpa)
+        .count();
+    let better_f = joint
+        .iter()
+        .zip(&own)
+        .filter(|(f, d)| f.report.rms_q_kpa < d.report.rms_q_kpa)
+        .count();
+    let converged = own.iter().filter(|o| o.report.converged).count();
+    let beaten = own
+        .iter()
+        .zip(&ordered)
+        .filter(|(o, r)| o.report.rms_q_kpa.is_some_and(|q| q < r.rms_q_kpa))
+        .count();
+    writeln!(
+        s,
+        "- The GMA's RMS q is below hypoplasticity's on {beaten} of {n} triaxial tests.\n\
+         - {converged} of the {n} own fits (d) converged (projected gradient small); in \
+         {better_g} of {n} tests the one-factor refit (g) from {ANCHOR}'s parameters reaches a \
+         lower RMS q than the test's own fit, and in {better_f} of {n} the joint fit with an \
+         oedometer test (f) does: the triaxial objective of this law is flat and multimodal, and \
+         the multi-start stops short of its minimum.\n\
+         - Effects: {effects}. Without sliding at the contacts the law has no shear strength of its \
+         own (`docs/model.md` §11.9), which is what the deviator's misfit shows.",
+        n = own.len(),
+        effects = serde_json::to_string(&e)?,
+    )?;
     let page = args.out.join("triaxial.md");
     std::fs::write(&page, s)?;
     eprintln!(
