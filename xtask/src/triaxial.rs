@@ -348,11 +348,8 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         .zip(&own)
         .filter(|(g, d)| g.report.tests[0].rms_q_kpa < d.report.tests[0].rms_q_kpa)
         .count();
-    let better_f = joint
-        .iter()
-        .zip(&own)
-        .filter(|(f, d)| f.report.rms_q_kpa < d.report.rms_q_kpa)
-        .count();
+    let better_f =
+        joint.iter().zip(&own).filter(|(f, d)| f.report.rms_q_kpa < d.report.rms_q_kpa).count();
     let converged = own.iter().filter(|o| o.report.converged).count();
     let beaten = own
         .iter()
