@@ -370,8 +370,11 @@ mod tests {
         p.push(-1.0);
         let m = parse(&p).unwrap_err();
         assert!(m.contains("k_c = -1: expected a value > 0"), "{m}");
-        p.extend([16.0, 1.0]);
-        assert!(parse(&p).unwrap_err().starts_with("PROPS(9) = 16: expected the 1-based row"));
+        // One past the last row of `gma presets`.
+        let past = Param::ALL.len() + 1;
+        p.extend([past as f64, 1.0]);
+        let m = parse(&p).unwrap_err();
+        assert!(m.starts_with(&format!("PROPS(9) = {past}: expected the 1-based row")), "{m}");
         let mut p = toyoura();
         p.extend([1.0, 3e8, 1.0, 3.1e8]);
         let m = parse(&p).unwrap_err();
