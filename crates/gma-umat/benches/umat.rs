@@ -9,16 +9,16 @@
 //! - `batch/302/1`: `Batch::integrate` of one point (the step and the tangent), then revert.
 //! - `batch/302/100`: 100 such points sequentially, per point (throughput in points).
 
-use std::ffi::c_int;
 use std::hint::black_box;
-use std::ptr::{null, null_mut};
 use std::time::Duration;
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use gma_batch::{Batch, Parallelism, SolidGrid};
-use gma_umat::umat::umat_;
+use gma_umat::umat::umat_3d;
 
 const PROPS: [f64; 6] = [1.0, 2.0, 302.0, 31.0, 0.0, 0.0];
+/// The increment of every call.
+const DSTRAN: [f64; 6] = [-1e-3, 0.0, 0.0, 0.0, 0.0, 0.0];
 
 /// STATEV after ten increments of −1e-3 in ε11.
 fn loaded_statev() -> Vec<f64> {
@@ -31,51 +31,8 @@ fn loaded_statev() -> Vec<f64> {
 }
 
 fn call(stran: &[f64; 6], statev: &mut [f64]) -> [f64; 6] {
-    let dstran = [-1e-3, 0.0, 0.0, 0.0, 0.0, 0.0];
-    let (ntens, nstatv, nprops): (c_int, c_int, c_int) = (6, statev.len() as c_int, 6);
-    let (mut stress, mut ddsdde, mut pnewdt) = ([0.0; 6], [0.0; 36], 1.0);
-    // SAFETY: every pointer is valid for its declared size; the others are NULL.
-    unsafe {
-        umat_(
-            stress.as_mut_ptr(),
-            statev.as_mut_ptr(),
-            ddsdde.as_mut_ptr(),
-            null_mut(),
-            null_mut(),
-            null_mut(),
-            null_mut(),
-            null_mut(),
-            null_mut(),
-            null_mut(),
-            stran.as_ptr(),
-            dstran.as_ptr(),
-            null(),
-            null(),
-            null(),
-            null(),
-            null(),
-            null(),
-            null(),
-            null(),
-            null(),
-            &ntens,
-            &nstatv,
-            PROPS.as_ptr(),
-            &nprops,
-            null(),
-            null(),
-            &mut pnewdt,
-            null(),
-            null(),
-            null(),
-            null(),
-            null(),
-            null(),
-            null(),
-            null(),
-            null(),
-        );
-    }
+    let mut pnewdt = 1.0;
+    let (stress, _) = umat_3d(&PROPS, stran, &DSTRAN, statev, Some(&mut pnewdt));
     assert_eq!(pnewdt, 1.0);
     stress
 }

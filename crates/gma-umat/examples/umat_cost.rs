@@ -4,58 +4,12 @@
 //! the bench's (`benches/umat.rs`): Lebedev 302, Toyoura, every effect on, one increment of
 //! −1e-3 in ε11 from ε11 = −1 %, with the tangent.
 use gma_batch::{Batch, Parallelism, SolidGrid};
-use gma_umat::umat::umat_;
-use std::ffi::c_int;
-use std::ptr::{null, null_mut};
+use gma_umat::umat::umat_3d;
 use std::time::Instant;
 const PROPS: [f64; 6] = [1.0, 2.0, 302.0, 31.0, 0.0, 0.0];
 fn call(stran: &[f64; 6], statev: &mut [f64]) -> f64 {
-    let dstran = [-1e-3, 0.0, 0.0, 0.0, 0.0, 0.0];
-    let (ntens, nstatv, nprops): (c_int, c_int, c_int) = (6, statev.len() as c_int, 6);
-    let (mut stress, mut ddsdde, mut pnewdt) = ([0.0; 6], [0.0; 36], 1.0);
-    // SAFETY: valid pointers of the declared sizes.
-    unsafe {
-        umat_(
-            stress.as_mut_ptr(),
-            statev.as_mut_ptr(),
-            ddsdde.as_mut_ptr(),
-            null_mut(),
-            null_mut(),
-            null_mut(),
-            null_mut(),
-            null_mut(),
-            null_mut(),
-            null_mut(),
-            stran.as_ptr(),
-            dstran.as_ptr(),
-            null(),
-            null(),
-            null(),
-            null(),
-            null(),
-            null(),
-            null(),
-            null(),
-            null(),
-            &ntens,
-            &nstatv,
-            PROPS.as_ptr(),
-            &nprops,
-            null(),
-            null(),
-            &mut pnewdt,
-            null(),
-            null(),
-            null(),
-            null(),
-            null(),
-            null(),
-            null(),
-            null(),
-            null(),
-        );
-    }
-    stress[0]
+    let mut pnewdt = 1.0;
+    umat_3d(&PROPS, stran, &[-1e-3, 0.0, 0.0, 0.0, 0.0, 0.0], statev, Some(&mut pnewdt)).0[0]
 }
 fn main() {
     let n = gma_umat::material(&PROPS).unwrap().description.nstatv();

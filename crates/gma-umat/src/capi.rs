@@ -273,6 +273,7 @@ pub unsafe extern "C" fn gma_batch_revert(batch: *mut GmaBatch) -> c_int {
 ///
 /// # Safety
 /// `out` is NULL or holds `len` writable values.
+// SAFETY: callers pass NULL or a buffer of `len` writable values (the contract above).
 unsafe fn write_out(
     out: *mut f64,
     len: usize,

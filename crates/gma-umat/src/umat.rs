@@ -14,6 +14,7 @@ use crate::point::{self, Failure, Increment, Response, first_report};
 ///
 /// # Safety
 /// `p` is NULL or points to a readable `T`.
+// SAFETY: callers pass NULL or a pointer to a readable `T` (the contract above).
 unsafe fn read<T: Copy>(p: *const T) -> Option<T> {
     // SAFETY: not NULL (checked), and readable by the caller's contract; unaligned reads
     // accept any address the caller's compiler laid out.
@@ -24,6 +25,7 @@ unsafe fn read<T: Copy>(p: *const T) -> Option<T> {
 ///
 /// # Safety
 /// `p` is NULL or points to `n` readable `f64`s.
+// SAFETY: callers pass NULL or a pointer to `n` readable values (the contract above).
 unsafe fn read_array(p: *const f64, n: usize) -> Option<Vec<f64>> {
     if p.is_null() {
         return None;
@@ -36,6 +38,7 @@ unsafe fn read_array(p: *const f64, n: usize) -> Option<Vec<f64>> {
 ///
 /// # Safety
 /// `p` is NULL or points to `values.len()` writable `f64`s.
+// SAFETY: callers pass NULL or a pointer to `values.len()` writable values (above).
 unsafe fn write_array(p: *mut f64, values: &[f64]) {
     if p.is_null() {
         return;
@@ -79,6 +82,7 @@ fn count(value: Option<c_int>, name: &str) -> Result<usize, Failure> {
 ///
 /// # Safety
 /// Every pointer of `a` is NULL or valid for the reads and writes the UMAT interface allows.
+// SAFETY: `umat_` passes the caller's pointers, each NULL or valid as the interface says.
 unsafe fn call(a: &Args) -> Result<(), Failure> {
     // SAFETY: NULL or one readable value (`call`'s contract).
     let ntens = count(unsafe { read(a.ntens) }, "NTENS")?;
@@ -121,6 +125,7 @@ unsafe fn call(a: &Args) -> Result<(), Failure> {
 ///
 /// # Safety
 /// As [`call`].
+// SAFETY: as `call`: the pointers are `umat_`'s, each NULL or valid.
 unsafe fn point_data(a: &Args) -> String {
     let int = |p: *const c_int| {
         // SAFETY: NULL or readable by the contract of `point_data`.
@@ -258,4 +263,70 @@ pub unsafe extern "C" fn umat_(
             unsafe { write_array(a.pnewdt, &[0.5]) };
         }
     }));
+}
+
+/// `umat_` with NTENS = 6 called from Rust on slices: the stress and the column-major DDSDDE
+/// of the increment `dstran` from `stran`, with `statev` updated in place; `pnewdt` is the
+/// caller's PNEWDT, or None to pass NULL as Kratos does. Every argument the UMAT does not read
+/// is NULL. The entry the bench, the cost example and the threads test share.
+///
+/// # Panics
+/// If `statev` or `props` has more entries than a C `int` counts.
+pub fn umat_3d(
+    props: &[f64],
+    stran: &[f64; 6],
+    dstran: &[f64; 6],
+    statev: &mut [f64],
+    pnewdt: Option<&mut f64>,
+) -> ([f64; 6], [f64; 36]) {
+    use std::ptr::{null, null_mut};
+    let count = |n: usize| c_int::try_from(n).expect("a count a C int holds");
+    let (ntens, nstatv, nprops) = (6, count(statev.len()), count(props.len()));
+    let (mut stress, mut ddsdde) = ([0.0; 6], [0.0; 36]);
+    let pnewdt = pnewdt.map_or(null_mut(), |p| p as *mut f64);
+    // SAFETY: STRESS, STRAN and DSTRAN hold NTENS = 6 values, DDSDDE 36, STATEV NSTATV and
+    // PROPS NPROPS, the counts and PNEWDT one each (or NULL); every other argument is NULL,
+    // which the UMAT accepts; nothing else touches these buffers during the call.
+    unsafe {
+        umat_(
+            stress.as_mut_ptr(),
+            statev.as_mut_ptr(),
+            ddsdde.as_mut_ptr(),
+            null_mut(),
+            null_mut(),
+            null_mut(),
+            null_mut(),
+            null_mut(),
+            null_mut(),
+            null_mut(),
+            stran.as_ptr(),
+            dstran.as_ptr(),
+            null(),
+            null(),
+            null(),
+            null(),
+            null(),
+            null(),
+            null(),
+            null(),
+            null(),
+            &ntens,
+            &nstatv,
+            props.as_ptr(),
+            &nprops,
+            null(),
+            null(),
+            pnewdt,
+            null(),
+            null(),
+            null(),
+            null(),
+            null(),
+            null(),
+            null(),
+            null(),
+            null(),
+        );
+    }
+    (stress, ddsdde)
 }

@@ -2,59 +2,12 @@
 //! the materials built on first use under the race and every thread's results are those of
 //! the same calls made one after the other, bit for bit.
 
-use std::ffi::c_int;
-use std::ptr::{null, null_mut};
-
-use gma_umat::umat::umat_;
+use gma_umat::umat::umat_3d;
 
 /// One increment through `umat_`: stress, column-major DDSDDE, the STATEV written back.
 fn call(props: &[f64], stran: &[f64; 6], dstran: &[f64; 6], statev: &mut [f64]) -> [f64; 42] {
-    let (ntens, nstatv, nprops): (c_int, c_int, c_int) =
-        (6, statev.len() as c_int, props.len() as c_int);
-    let (mut stress, mut ddsdde) = ([0.0; 6], [0.0; 36]);
-    // SAFETY: every pointer is valid for the sizes it is declared with (NTENS = 6, NSTATV,
-    // NPROPS); the others are NULL, which the UMAT accepts.
-    unsafe {
-        umat_(
-            stress.as_mut_ptr(),
-            statev.as_mut_ptr(),
-            ddsdde.as_mut_ptr(),
-            null_mut(),
-            null_mut(),
-            null_mut(),
-            null_mut(),
-            null_mut(),
-            null_mut(),
-            null_mut(),
-            stran.as_ptr(),
-            dstran.as_ptr(),
-            null(),
-            null(),
-            null(),
-            null(),
-            null(),
-            null(),
-            null(),
-            null(),
-            null(),
-            &ntens,
-            &nstatv,
-            props.as_ptr(),
-            &nprops,
-            null(),
-            null(),
-            null_mut(),
-            null(),
-            null(),
-            null(),
-            null(),
-            null(),
-            null(),
-            null(),
-            null(),
-            null(),
-        );
-    }
+    // PNEWDT NULL, as Kratos passes it.
+    let (stress, ddsdde) = umat_3d(props, stran, dstran, statev, None);
     let mut out = [0.0; 42];
     out[..6].copy_from_slice(&stress);
     out[6..].copy_from_slice(&ddsdde);
