@@ -4,10 +4,11 @@
 //! ([`BatchGrid`]: the plane by default, or space).
 
 use gma_homogenizer::{
-    Material, MaterialError, OrientationGrid, Parallelism, StepError, Tensor, TensorOf,
+    DirectionState, Material, MaterialError, OrientationGrid, Parallelism, States, StatesMut,
+    StatesRef, StepError, Tensor, TensorOf,
 };
 use gma_kinematics::Sym2;
-use gma_law::{LawError, PairState};
+use gma_law::LawError;
 use gma_scene::Field;
 use rayon::prelude::*;
 
@@ -136,8 +137,8 @@ pub struct Batch<G: BatchGrid = OrientationGrid> {
     n: usize,
     m: usize,
     parallelism: Parallelism,
-    committed: Vec<PairState>,
-    trial: Vec<PairState>,
+    committed: States,
+    trial: States,
     committed_strain: Vec<TensorOf<G>>,
     committed_stress: Vec<TensorOf<G>>,
     committed_energy: Vec<f64>,
@@ -188,7 +189,8 @@ impl<G: BatchGrid> Batch<G> {
             return Err(BatchError::invalid("n_points", 0, "at least one point"));
         }
         let m = material.n_directions();
-        let total = n_points.checked_mul(m).filter(|t| *t <= isize::MAX as usize / 64);
+        let kind = material.material().state_kind();
+        let total = n_points.checked_mul(m).filter(|t| *t <= isize::MAX as usize / 128);
         let Some(total) = total else {
             return Err(BatchError::invalid(
                 "n_points",
@@ -201,8 +203,8 @@ impl<G: BatchGrid> Batch<G> {
             n: n_points,
             m,
             parallelism: Parallelism::Rayon,
-            committed: vec![PairState::VIRGIN; total],
-            trial: vec![PairState::VIRGIN; total],
+            committed: States::virgin(kind, total),
+            trial: States::virgin(kind, total),
             committed_strain: vec![TensorOf::<G>::default(); n_points],
             committed_stress: vec![TensorOf::<G>::default(); n_points],
             committed_energy: vec![0.0; n_points],
@@ -299,31 +301,31 @@ impl<G: BatchGrid> Batch<G> {
             _ => self.material.material().as_ref(),
         };
         let point =
-            |committed: &[PairState], trial: &mut [PairState], slot: &mut Slot<G>| match material
-                .step(&slot.strain, committed, trial)
+            |committed: StatesRef<'_>, mut trial: StatesMut<'_>, slot: &mut Slot<G>| match material
+                .step(&slot.strain, committed, trial.reborrow())
             {
                 Ok(h) => {
                     slot.stress = h.stress;
                     slot.energy = h.energy;
                     if with_tangent {
+                        let trial = match &trial {
+                            StatesMut::Pair(t) => StatesRef::Pair(t),
+                            StatesMut::Sliding(t) => StatesRef::Sliding(t),
+                        };
                         slot.tangent = material.tangent(&slot.strain, committed, trial);
                     }
                     slot.failure = None;
                 }
                 Err(e) => slot.failure = Some(e),
             };
-        let (committed, trial, slots) = (&self.committed, &mut self.trial, &mut self.slots);
-        if parallel_points {
-            committed
-                .par_chunks(m)
-                .zip(trial.par_chunks_mut(m))
-                .zip(slots.par_iter_mut())
-                .for_each(|((c, t), s)| point(c, t, s));
-        } else {
-            for ((c, t), s) in committed.chunks(m).zip(trial.chunks_mut(m)).zip(slots.iter_mut()) {
-                point(c, t, s);
-            }
-        }
+        each_point_mut(
+            self.committed.as_ref(),
+            self.trial.as_mut(),
+            m,
+            parallel_points,
+            &mut self.slots,
+            &point,
+        );
         if self.slots.iter().any(|s| s.failure.is_some()) {
             let failures = self
                 .slots
@@ -359,27 +361,18 @@ impl<G: BatchGrid> Batch<G> {
         // once per committed step (the same sequential code per point either way).
         let material = self.material.material().as_ref();
         let m = self.m;
-        let add = |c: &[PairState], t: &[PairState], s: &Slot<G>, d: &mut f64| {
-            *d += material.dissipation(&s.strain, c, t).0;
+        let slots = &self.slots;
+        let add = |i: usize, c: StatesRef<'_>, t: StatesRef<'_>, d: &mut f64| {
+            *d += material.dissipation(&slots[i].strain, c, t).0;
         };
-        let (committed, trial, slots) = (&self.committed, &self.trial, &self.slots);
-        if self.parallelism == Parallelism::Rayon && self.n > 1 {
-            committed
-                .par_chunks(m)
-                .zip(trial.par_chunks(m))
-                .zip(slots.par_iter())
-                .zip(self.committed_dissipated.par_iter_mut())
-                .for_each(|(((c, t), s), d)| add(c, t, s, d));
-        } else {
-            for (((c, t), s), d) in committed
-                .chunks(m)
-                .zip(trial.chunks(m))
-                .zip(slots.iter())
-                .zip(self.committed_dissipated.iter_mut())
-            {
-                add(c, t, s, d);
-            }
-        }
+        each_point(
+            self.committed.as_ref(),
+            self.trial.as_ref(),
+            m,
+            self.parallelism == Parallelism::Rayon && self.n > 1,
+            &mut self.committed_dissipated,
+            &add,
+        );
         std::mem::swap(&mut self.committed, &mut self.trial);
         for (i, s) in self.slots.iter().enumerate() {
             self.committed_strain[i] = s.strain;
@@ -396,8 +389,8 @@ impl<G: BatchGrid> Batch<G> {
     }
 
     /// The committed states of every point, point after point (`n × n_directions`).
-    pub fn committed_states(&self) -> &[PairState] {
-        &self.committed
+    pub fn committed_states(&self) -> StatesRef<'_> {
+        self.committed.as_ref()
     }
 
     /// The committed states of point `i`.
@@ -405,9 +398,9 @@ impl<G: BatchGrid> Batch<G> {
     /// # Panics
     /// If `i` is not a point of the batch.
     #[track_caller]
-    pub fn point_states(&self, i: usize) -> &[PairState] {
+    pub fn point_states(&self, i: usize) -> StatesRef<'_> {
         assert!(i < self.n, "point {i} of a batch of {}", self.n);
-        &self.committed[i * self.m..(i + 1) * self.m]
+        self.committed.as_ref().range(i * self.m..(i + 1) * self.m)
     }
 
     /// The committed strains (Voigt) of every point.
@@ -445,7 +438,7 @@ impl<G: BatchGrid> Batch<G> {
         assert_eq!(out.len(), self.n * self.m, "one value per point and direction");
         let material = self.material.material().as_ref();
         let m = self.m;
-        let one = |i: usize, states: &[PairState], out: &mut [f64]| match field {
+        let one = |i: usize, states: StatesRef<'_>, out: &mut [f64]| match field {
             Field::U => {
                 for (o, f) in out.iter_mut().zip(material.fields(&self.committed_strain[i], states))
                 {
@@ -453,7 +446,7 @@ impl<G: BatchGrid> Batch<G> {
                 }
             }
             _ => {
-                for (o, s) in out.iter_mut().zip(states) {
+                for (o, s) in out.iter_mut().zip(states.pairs()) {
                     *o = match field {
                         Field::DEta => s.d_eta(),
                         Field::DTau => s.d_tau(),
@@ -463,16 +456,10 @@ impl<G: BatchGrid> Batch<G> {
                 }
             }
         };
-        if self.parallelism == Parallelism::Rayon {
-            self.committed
-                .par_chunks(m)
-                .zip(out.par_chunks_mut(m))
-                .enumerate()
-                .for_each(|(i, (s, o))| one(i, s, o));
-        } else {
-            for (i, (s, o)) in self.committed.chunks(m).zip(out.chunks_mut(m)).enumerate() {
-                one(i, s, o);
-            }
+        let parallel = self.parallelism == Parallelism::Rayon;
+        match self.committed.as_ref() {
+            StatesRef::Pair(c) => each_chunk(c, m, parallel, out, &one),
+            StatesRef::Sliding(c) => each_chunk(c, m, parallel, out, &one),
         }
     }
 
@@ -490,7 +477,7 @@ impl<G: BatchGrid> Batch<G> {
             stress: &self.committed_stress,
             energy: &self.committed_energy,
             dissipated: &self.committed_dissipated,
-            states: &self.committed,
+            states: self.committed.as_ref(),
         }
     }
 
@@ -513,7 +500,7 @@ pub(crate) struct Committed<'a, G: BatchGrid> {
     pub stress: &'a [TensorOf<G>],
     pub energy: &'a [f64],
     pub dissipated: &'a [f64],
-    pub states: &'a [PairState],
+    pub states: StatesRef<'a>,
 }
 
 /// The committed side of a batch, owned (from the checkpoint reader).
@@ -522,5 +509,100 @@ pub(crate) struct CommittedOwned<G: BatchGrid> {
     pub stress: Vec<TensorOf<G>>,
     pub energy: Vec<f64>,
     pub dissipated: Vec<f64>,
-    pub states: Vec<PairState>,
+    pub states: States,
+}
+
+/// `f(point's committed states, its trial states, its item)` for every point (`m` states
+/// each), on rayon's pool if `parallel`: one match on the buffers' kind, then the law's own
+/// slices, chunked without allocating.
+fn each_point_mut<A: Send>(
+    committed: StatesRef<'_>,
+    trial: StatesMut<'_>,
+    m: usize,
+    parallel: bool,
+    items: &mut [A],
+    f: &(dyn Fn(StatesRef<'_>, StatesMut<'_>, &mut A) + Sync),
+) {
+    fn typed<S: DirectionState, A: Send>(
+        c: &[S],
+        t: &mut [S],
+        m: usize,
+        parallel: bool,
+        items: &mut [A],
+        f: &(dyn Fn(StatesRef<'_>, StatesMut<'_>, &mut A) + Sync),
+    ) {
+        if parallel {
+            c.par_chunks(m)
+                .zip(t.par_chunks_mut(m))
+                .zip(items.par_iter_mut())
+                .for_each(|((c, t), a)| f(S::wrap(c), S::wrap_mut(t), a));
+        } else {
+            for ((c, t), a) in c.chunks(m).zip(t.chunks_mut(m)).zip(items.iter_mut()) {
+                f(S::wrap(c), S::wrap_mut(t), a);
+            }
+        }
+    }
+    match (committed, trial) {
+        (StatesRef::Pair(c), StatesMut::Pair(t)) => typed(c, t, m, parallel, items, f),
+        (StatesRef::Sliding(c), StatesMut::Sliding(t)) => typed(c, t, m, parallel, items, f),
+        _ => unreachable!("a batch's committed and trial states are of its material's kind"),
+    }
+}
+
+/// `f(point, its committed states, its trial states, its item)` for every point, read-only
+/// states (as [`each_point_mut`]).
+fn each_point<A: Send>(
+    committed: StatesRef<'_>,
+    trial: StatesRef<'_>,
+    m: usize,
+    parallel: bool,
+    items: &mut [A],
+    f: &(dyn Fn(usize, StatesRef<'_>, StatesRef<'_>, &mut A) + Sync),
+) {
+    fn typed<S: DirectionState, A: Send>(
+        c: &[S],
+        t: &[S],
+        m: usize,
+        parallel: bool,
+        items: &mut [A],
+        f: &(dyn Fn(usize, StatesRef<'_>, StatesRef<'_>, &mut A) + Sync),
+    ) {
+        if parallel {
+            c.par_chunks(m)
+                .zip(t.par_chunks(m))
+                .zip(items.par_iter_mut())
+                .enumerate()
+                .for_each(|(i, ((c, t), a))| f(i, S::wrap(c), S::wrap(t), a));
+        } else {
+            for (i, ((c, t), a)) in c.chunks(m).zip(t.chunks(m)).zip(items.iter_mut()).enumerate() {
+                f(i, S::wrap(c), S::wrap(t), a);
+            }
+        }
+    }
+    match (committed, trial) {
+        (StatesRef::Pair(c), StatesRef::Pair(t)) => typed(c, t, m, parallel, items, f),
+        (StatesRef::Sliding(c), StatesRef::Sliding(t)) => typed(c, t, m, parallel, items, f),
+        _ => unreachable!("a batch's committed and trial states are of its material's kind"),
+    }
+}
+
+/// `f(point, its states, its `m` outputs)` for every point.
+fn each_chunk<S: DirectionState>(
+    states: &[S],
+    m: usize,
+    parallel: bool,
+    out: &mut [f64],
+    f: &(dyn Fn(usize, StatesRef<'_>, &mut [f64]) + Sync),
+) {
+    if parallel {
+        states
+            .par_chunks(m)
+            .zip(out.par_chunks_mut(m))
+            .enumerate()
+            .for_each(|(i, (s, o))| f(i, S::wrap(s), o));
+    } else {
+        for (i, (s, o)) in states.chunks(m).zip(out.chunks_mut(m)).enumerate() {
+            f(i, S::wrap(s), o);
+        }
+    }
 }

@@ -7,9 +7,11 @@
 //! header (JSON: `dimension`, `spec`, `n_points`, `n_directions`), then `c n` strain and
 //! `c n` stress components (`c` = 3 in the plane, 6 in space, the crate's tensor order), `n`
 //! energy and `n` dissipated-energy values, and `6 n m` state values (`tan_d_eta,
-//! one_minus_d_eta, kappa_tau, one_minus_d_tau, lambda_t, lambda_c` per direction). A
-//! pending trial is not saved. Version 1 (2D, before the dissipated energy) is refused.
+//! one_minus_d_eta, kappa_tau, one_minus_d_tau, lambda_t, lambda_c` per direction), or
+//! `9 n m` with tangential plasticity (then `slip_1, slip_2, slip_length` too; the spec's
+//! effects say which). A pending trial is not saved. Version 1 (2D, before the dissipated energy) is refused.
 
+use gma_homogenizer::{StateKind, States};
 use gma_homogenizer::{Tensor, TensorOf};
 use gma_law::PairState;
 use serde::{Deserialize, Serialize};
@@ -121,9 +123,9 @@ impl<G: BatchGrid> Batch<G> {
         let json = serde_json::to_vec(&header).expect("plain numbers and flags serialise");
         let c = self.committed_parts();
         let k = TensorOf::<G>::default().components().as_ref().len();
-        let mut out = Vec::with_capacity(
-            20 + json.len() + 8 * ((2 * k + 2) * self.len() + 6 * c.states.len()),
-        );
+        let values = c.states.to_states().to_values();
+        let mut out =
+            Vec::with_capacity(20 + json.len() + 8 * ((2 * k + 2) * self.len()) + 8 * values.len());
         out.extend_from_slice(MAGIC);
         out.extend_from_slice(&VERSION.to_le_bytes());
         out.extend_from_slice(&(json.len() as u64).to_le_bytes());
@@ -134,17 +136,8 @@ impl<G: BatchGrid> Batch<G> {
         for e in c.energy.iter().chain(c.dissipated) {
             out.extend_from_slice(&e.to_le_bytes());
         }
-        for s in c.states {
-            for v in [
-                s.tan_d_eta,
-                s.one_minus_d_eta,
-                s.kappa_tau,
-                s.one_minus_d_tau,
-                s.lambda_t,
-                s.lambda_c,
-            ] {
-                out.extend_from_slice(&v.to_le_bytes());
-            }
+        for v in values {
+            out.extend_from_slice(&v.to_le_bytes());
         }
         out
     }
@@ -198,7 +191,9 @@ impl<G: BatchGrid> Batch<G> {
             )));
         }
         let k = TensorOf::<G>::default().components().as_ref().len();
-        let expected = 8 * ((2 * k + 2) * n + 6 * n * m);
+        let kind = self.material().material().state_kind();
+        let per = kind.values();
+        let expected = 8 * ((2 * k + 2) * n + per * n * m);
         if body.len() != expected {
             return Err(bad(format!(
                 "{expected} bytes of values after the header for {n} points of {m} directions \
@@ -240,18 +235,23 @@ impl<G: BatchGrid> Batch<G> {
             }
         }
         let [energy, dissipated] = energies;
-        let mut states = Vec::with_capacity(n * m);
+        let mut values = Vec::with_capacity(per * n * m);
+        for _ in 0..per * n * m {
+            values.push(r.f64()?);
+        }
+        let states = States::from_values(kind, &values);
         for j in 0..n * m {
-            let s = PairState {
-                tan_d_eta: r.f64()?,
-                one_minus_d_eta: r.f64()?,
-                kappa_tau: r.f64()?,
-                one_minus_d_tau: r.f64()?,
-                lambda_t: r.f64()?,
-                lambda_c: r.f64()?,
-            };
-            check_state(j / m, j % m, &s)?;
-            states.push(s);
+            check_state(j / m, j % m, states.pair(j))?;
+            if kind == StateKind::Sliding {
+                let slip = &values[j * per + 6..(j + 1) * per];
+                if !(slip.iter().all(|v| v.is_finite()) && slip[2] >= 0.0) {
+                    return Err(BatchError::invalid(
+                        format!("state of point {}, direction {}", j / m, j % m),
+                        format!("slip {slip:?}"),
+                        "a finite slip (m) and a slip length ≥ 0",
+                    ));
+                }
+            }
         }
         self.set_committed(CommittedOwned { strain, stress, energy, dissipated, states });
         Ok(())

@@ -16,27 +16,11 @@ use crate::names::hint;
 use crate::{BatchError, BatchGrid};
 
 /// The names of the effects, as in scene files' `[effects]` table.
-pub const EFFECT_NAMES: [&str; 5] =
-    ["duffing", "tension_compression", "normal_damage", "tangential_damage", "plasticity"];
-
-fn effect_slot(flags: &mut EffectFlags, index: usize) -> &mut bool {
-    match index {
-        0 => &mut flags.duffing,
-        1 => &mut flags.tension_compression,
-        2 => &mut flags.normal_damage,
-        3 => &mut flags.tangential_damage,
-        _ => &mut flags.plasticity,
-    }
-}
+pub const EFFECT_NAMES: [&str; 6] = EffectFlags::NAMES;
 
 /// The effects as `(name, on)` pairs in the order of [`EFFECT_NAMES`].
-pub fn effect_flags(flags: &EffectFlags) -> [(&'static str, bool); 5] {
-    let mut f = *flags;
-    let mut out = [("", false); 5];
-    for (i, name) in EFFECT_NAMES.into_iter().enumerate() {
-        out[i] = (name, *effect_slot(&mut f, i));
-    }
-    out
+pub fn effect_flags(flags: &EffectFlags) -> [(&'static str, bool); 6] {
+    std::array::from_fn(|i| (EFFECT_NAMES[i], flags.get(i)))
 }
 
 /// What a batch's material is made of. Serialisable: it travels with checkpoints and pickles.
@@ -182,7 +166,7 @@ pub fn named_material(
                 format!("one of {}{}", EFFECT_NAMES.join(", "), hint(name, &EFFECT_NAMES)),
             ));
         };
-        *effect_slot(&mut flags, i) = on;
+        flags.set(i, on);
     }
     Ok((values, flags))
 }

@@ -6,6 +6,7 @@ use gma_batch::{
     Batch, BatchError, BatchMaterial, BatchSpec, Field, Parallelism, SceneSource, Voigt,
     VoigtTangent, load_scene, strain_to_voigt,
 };
+use gma_homogenizer::States;
 use gma_law::{EffectFlags, Specimen};
 
 mod common;
@@ -113,14 +114,14 @@ fn direction_parallel_points_are_the_same_bits_as_sequential_ones() {
 fn revert_keeps_the_committed_state_and_integrate_always_starts_from_it() {
     let mut b = Batch::new(toyoura(64), 5).unwrap();
     drive(&mut b, &mixed_end(5), 4);
-    let before = b.committed_states().to_vec();
+    let before = b.committed_states().to_states();
     let energy = b.energy().to_vec();
     let further: Vec<Voigt> = mixed_end(5).iter().map(|e| e.map(|x| 1.5 * x)).collect();
     let (s1, k1) = integrate(&mut b, &further).unwrap();
     assert!(b.pending());
     b.revert();
     assert!(!b.pending());
-    assert_eq!(b.committed_states(), &before[..], "revert leaves the states as they were");
+    assert_eq!(b.committed_states(), before.as_ref(), "revert leaves the states as they were");
     assert_eq!(b.energy(), &energy[..]);
     // Another strain, then the first again without update: the same result as the first time.
     integrate(&mut b, &mixed_end(5)).unwrap();
@@ -129,10 +130,10 @@ fn revert_keeps_the_committed_state_and_integrate_always_starts_from_it() {
     assert_eq!(k1, k2);
     b.revert();
     assert!(matches!(b.update(), Err(BatchError::NothingPending)));
-    assert_eq!(b.committed_states(), &before[..]);
+    assert_eq!(b.committed_states(), before.as_ref());
     integrate(&mut b, &further).unwrap();
     b.update().unwrap();
-    assert_ne!(b.committed_states(), &before[..], "update commits");
+    assert_ne!(b.committed_states(), before.as_ref(), "update commits");
     assert_eq!(b.stresses().collect::<Vec<_>>(), s1);
 }
 
@@ -141,7 +142,7 @@ fn a_failing_point_changes_no_committed_state_and_the_batch_stays_usable() {
     // One iteration per KKT solve: elastic-enough steps pass, damaging ones cannot converge.
     let spec = BatchSpec { n_theta: 64, max_iterations: 1, ..BatchSpec::preset(Specimen::Toyoura) };
     let mut b = Batch::new(BatchMaterial::new(spec).unwrap(), 6).unwrap();
-    let before = b.committed_states().to_vec();
+    let before = b.committed_states().to_states();
     let strain: Vec<Voigt> =
         (0..6).map(|i| if i % 3 == 1 { oedo(0.05) } else { oedo(0.0) }).collect();
     let err = integrate(&mut b, &strain).unwrap_err();
@@ -155,7 +156,7 @@ fn a_failing_point_changes_no_committed_state_and_the_batch_stays_usable() {
     let msg = err.to_string();
     assert!(msg.contains("2 of 6 points (1, 4)") && msg.contains("did not converge"), "{msg}");
     assert!(!b.pending());
-    assert_eq!(b.committed_states(), &before[..]);
+    assert_eq!(b.committed_states(), before.as_ref());
     assert!(matches!(b.update(), Err(BatchError::NothingPending)));
     // Usable: a strain every point can take.
     let (s, _) = integrate(&mut b, &[oedo(0.0); 6]).unwrap();
@@ -165,7 +166,7 @@ fn a_failing_point_changes_no_committed_state_and_the_batch_stays_usable() {
     // A strain that is not a deformation is refused before anything runs.
     let mut ok = Batch::new(toyoura(64), 4).unwrap();
     drive(&mut ok, &[oedo(0.02); 4], 2);
-    let before = ok.committed_states().to_vec();
+    let before = ok.committed_states().to_states();
     let mut bad = vec![oedo(0.03); 4];
     bad[2] = [0.0, -0.6, 0.0];
     let e = integrate(&mut ok, &bad).unwrap_err().to_string();
@@ -176,7 +177,7 @@ fn a_failing_point_changes_no_committed_state_and_the_batch_stays_usable() {
     bad[2] = [f64::NAN, 0.0, 0.0];
     let e = integrate(&mut ok, &bad).unwrap_err().to_string();
     assert!(e.contains("strain[2]") && e.contains("NaN"), "{e}");
-    assert_eq!(ok.committed_states(), &before[..]);
+    assert_eq!(ok.committed_states(), before.as_ref());
     assert!(!ok.pending());
 }
 
@@ -233,9 +234,9 @@ fn the_voigt_shear_column_is_half_the_tensor_tangent() {
     b.revert();
     let g = gma_batch::voigt_to_strain(&e);
     assert_eq!(g.xy, 0.002);
-    let mut trial = b.point_states(0).to_vec();
-    m.material().step(&g, b.point_states(0), &mut trial).unwrap();
-    let t = m.material().tangent(&g, b.point_states(0), &trial);
+    let mut trial = b.point_states(0).to_states();
+    m.material().step(&g, b.point_states(0), trial.as_mut()).unwrap();
+    let t = m.material().tangent(&g, b.point_states(0), trial.as_ref());
     for i in 0..3 {
         assert_eq!(k[0][i][0], t[i][0]);
         assert_eq!(k[0][i][1], t[i][1]);
@@ -256,7 +257,7 @@ fn fields_and_energy_are_those_of_the_committed_states() {
         assert!((sum - b.energy()[i]).abs() <= 1e-12 * b.energy()[i], "point {i}: Σ w U = energy");
     }
     let d = b.field(Field::DEta);
-    for (k, s) in b.committed_states().iter().enumerate() {
+    for (k, s) in b.committed_states().pairs().enumerate() {
         assert_eq!(d[k], s.d_eta());
     }
     // The field is of the committed state: a pending trial does not show.
@@ -293,4 +294,49 @@ fn checkpoints_restore_the_same_bits_and_refuse_what_is_not_one() {
     assert!(other.load(&bytes).unwrap_err().to_string().contains("2 points"));
     let mut other = Batch::new(toyoura(32), 3).unwrap();
     assert!(other.load(&bytes).unwrap_err().to_string().contains("this material"));
+}
+
+/// Toyoura with tangential plasticity (`docs/model.md` §11).
+fn sliding(n_theta: usize) -> BatchMaterial {
+    let mut spec = BatchSpec { n_theta, ..BatchSpec::preset(Specimen::Toyoura) };
+    spec.effects.tangential_plasticity = true;
+    BatchMaterial::new(spec).unwrap()
+}
+
+#[test]
+fn a_sliding_batch_slides_and_keeps_its_bits_tangent_and_checkpoint() {
+    let n = 5;
+    let mut seq = Batch::new(sliding(64), n).unwrap().with_parallelism(Parallelism::Sequential);
+    let mut par = Batch::new(sliding(64), n).unwrap();
+    // Lateral extension with shear: the directions near the tensile axis carry no
+    // compressive force and slide.
+    let end: Vec<Voigt> = (0..n).map(|i| [0.002, -0.01 - 0.001 * i as f64, 0.006]).collect();
+    drive(&mut seq, &end, 6);
+    drive(&mut par, &end, 6);
+    assert_eq!(seq.committed_states(), par.committed_states());
+    let States::Sliding(s) = seq.committed_states().to_states() else { panic!("sliding states") };
+    assert!(s.iter().any(|s| s.slip_length > 0.0), "some direction slides");
+    // Friction dissipates: more than the same batch without sliding on this path.
+    let mut plain = Batch::new(toyoura(64), n).unwrap();
+    drive(&mut plain, &end, 6);
+    for i in 0..n {
+        assert!(seq.dissipated()[i] > plain.dissipated()[i], "point {i}");
+    }
+    let mut one = state_at(&sliding(64), &[(end[0], 6)]);
+    check_tangent("sliding", &mut one, [0.0021, -0.0105, 0.0064]);
+
+    let bytes = seq.save();
+    let mut c = Batch::from_bytes(&bytes).unwrap();
+    assert_eq!(c.committed_states(), seq.committed_states());
+    let next: Vec<Voigt> = end.iter().map(|e| e.map(|x| 1.1 * x)).collect();
+    assert_eq!(integrate(&mut seq, &next).unwrap(), integrate(&mut c, &next).unwrap());
+    let mut corrupt = bytes.clone();
+    let at = corrupt.len() - 8; // the slip length of the last direction of the last point
+    corrupt[at..].copy_from_slice(&(-1.0f64).to_le_bytes());
+    let e = Batch::from_bytes(&corrupt).unwrap_err().to_string();
+    assert!(e.contains("point 4, direction 31") && e.contains("slip length"), "{e}");
+    // A state without sliding does not load into a sliding batch.
+    let mut other = Batch::new(sliding(64), 3).unwrap();
+    let plain3 = Batch::new(toyoura(64), 3).unwrap().save();
+    assert!(other.load(&plain3).unwrap_err().to_string().contains("this material"));
 }

@@ -37,6 +37,7 @@ const OFF: EffectFlags = EffectFlags {
     normal_damage: false,
     tangential_damage: false,
     plasticity: false,
+    tangential_plasticity: false,
 };
 
 /// A compression with every component non-zero, scaled by `f`.
@@ -123,17 +124,17 @@ fn the_3d_batch_is_the_materials_own_step_and_its_modes_agree() {
     assert_eq!(seq.dissipated()[4], dissipated, "the same sum, step by step");
     assert!(dissipated > 0.0);
     // Revert and a failed integration change nothing.
-    let before = seq.committed_states().to_vec();
+    let before = seq.committed_states().to_states();
     integrate(&mut seq, &ends.iter().map(|e| e.map(|x| 1.5 * x)).collect::<Vec<_>>()).unwrap();
     seq.revert();
-    assert_eq!(seq.committed_states(), &before[..]);
+    assert_eq!(seq.committed_states(), before.as_ref());
     assert!(matches!(seq.update(), Err(BatchError::NothingPending)));
 }
 
 #[test]
 fn a_failing_3d_point_is_named_with_its_direction_and_bad_strains_are_refused() {
     let mut b = Batch::new(solid(EffectFlags::default(), 50, 1), 3).unwrap();
-    let before = b.committed_states().to_vec();
+    let before = b.committed_states().to_states();
     let err = integrate(&mut b, &[[0.0; 6], general(5.0), [0.0; 6]]).unwrap_err();
     let BatchError::Integration { failures, .. } = &err else { panic!("{err}") };
     assert_eq!(failures.iter().map(|f| f.point).collect::<Vec<_>>(), vec![1]);
@@ -142,7 +143,7 @@ fn a_failing_3d_point_is_named_with_its_direction_and_bad_strains_are_refused() 
     assert!(((n[0] * n[0] + n[1] * n[1] + n[2] * n[2]) - 1.0).abs() < 1e-12, "{f}");
     assert!(f.direction().is_some() && f.theta_deg().is_none() && f.residual().is_some(), "{f}");
     assert!(err.to_string().contains("point 1: direction") && err.to_string().contains("n = ("));
-    assert_eq!(b.committed_states(), &before[..]);
+    assert_eq!(b.committed_states(), before.as_ref());
     assert!(!b.pending());
 
     let mut b = Batch::new(toyoura3(50), 2).unwrap();

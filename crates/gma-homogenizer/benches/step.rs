@@ -232,7 +232,7 @@ fn effect_materials() -> Vec<Variant> {
             spec.parallelism = Parallelism::Sequential;
             let material = build(&spec).expect("Table 1 is valid");
             let old = loaded3(grid.len(), |g, old, new| {
-                material.step(g, old, new).map(|_| ()).map_err(|e| e.to_string())
+                material.step(g, old.into(), new.into()).map(|_| ()).map_err(|e| e.to_string())
             });
             Variant { name, material, old }
         })
@@ -247,7 +247,7 @@ fn run_material_step(
     old: &[PairState],
     new: &mut [PairState],
 ) -> Homogenized<Sym3> {
-    m.step(black_box(g), old, new).unwrap()
+    m.step(black_box(g), old.into(), new.into()).unwrap()
 }
 
 fn step3d_effects(c: &mut Criterion) {

@@ -23,13 +23,16 @@ mod slip;
 mod solid;
 mod space;
 mod sphere;
+mod states;
 mod tangent;
 
 pub use grid::{Node, OrientationGrid, Reduction};
 pub use homogenize::{
     DEFAULT_PARALLEL_THRESHOLD, DirectionField, Homogenized, Homogenizer, Parallelism,
 };
-pub use material::{DirectionStates, LawMaterial, Material, MaterialError, MaterialSpec, build};
+pub use material::{
+    DirectionStates, HomogenizerSource, LawMaterial, Material, MaterialError, MaterialSpec, build,
+};
 pub use plane::PlaneNodeTangent;
 pub use solid::{DEFAULT_PAIR_DENSITY, PAPER_THICKNESS, SolidGrid, SolidNodeTangent};
 pub use space::{Direction, Grid, TangentOf, Tensor, TensorOf};
@@ -37,6 +40,7 @@ pub use sphere::{
     MAX_PRODUCT_NODES, MAX_PRODUCT_POLAR, NodeAt, SPHERE_TOLERANCE, SphereGrid, SphereGridError,
     SphereNode, SphereReduction, SphereRule, gauss_legendre,
 };
+pub use states::{DirectionState, StateKind, States, StatesMut, StatesRef};
 pub use tangent::{Tangent3, Tangent6};
 
 use gma_kinematics::{Sym2, Sym3};

@@ -13,11 +13,13 @@ use std::fmt::Debug;
 
 use gma_law::{
     ConsistentTangent, EffectFlags, EffectSet, GmaLaw, LawError, PairLaw, PairState, Params,
+    Sliding,
 };
 
 #[cfg(doc)]
 use crate::DEFAULT_PARALLEL_THRESHOLD;
 use crate::space::{Grid, TangentOf, TensorOf};
+use crate::states::{DirectionState, StateKind, States, StatesMut, StatesRef};
 use crate::tangent::TangentGeometry;
 use crate::{DirectionField, Homogenized, Homogenizer, OrientationGrid, Parallelism, StepError};
 
@@ -38,6 +40,15 @@ pub trait Material<G: Grid = OrientationGrid>: Send + Sync + Debug {
     /// Whether a step runs its directions on rayon's pool.
     fn runs_parallel(&self) -> bool;
 
+    /// The kind of per-direction state the law carries ([`StateKind::Sliding`] with
+    /// tangential plasticity, [`StateKind::Pair`] without).
+    fn state_kind(&self) -> StateKind;
+
+    /// The virgin state of every computed direction.
+    fn virgin_states(&self) -> States {
+        States::virgin(self.state_kind(), self.grid().len())
+    }
+
     /// One step of every direction from the `committed` states to the strain `g`, writing
     /// the trial states into `trial`; returns the stress and the energy density.
     ///
@@ -46,60 +57,82 @@ pub trait Material<G: Grid = OrientationGrid>: Send + Sync + Debug {
     /// shear strain on a quadrant-reduced grid.
     ///
     /// # Panics
-    /// If a slice does not have one entry per computed node.
+    /// If the states are not of [`Material::state_kind`] or do not have one entry per
+    /// computed node.
     fn step(
         &self,
         g: &TensorOf<G>,
-        committed: &[PairState],
-        trial: &mut [PairState],
+        committed: StatesRef<'_>,
+        trial: StatesMut<'_>,
     ) -> Result<Homogenized<TensorOf<G>>, MaterialError>;
 
     /// The consistent tangent `dS/dG` of the update `committed → trial` at strain `g`.
     ///
     /// # Panics
-    /// If a slice does not have one entry per computed node.
+    /// As [`Material::step`].
     fn tangent(
         &self,
         g: &TensorOf<G>,
-        committed: &[PairState],
-        trial: &[PairState],
+        committed: StatesRef<'_>,
+        trial: StatesRef<'_>,
     ) -> TangentOf<G>;
 
     /// The stress and energy of converged `states` at strain `g`, without any update.
     ///
     /// # Panics
-    /// If `states` does not have one entry per computed node.
-    fn evaluate(&self, g: &TensorOf<G>, states: &[PairState]) -> Homogenized<TensorOf<G>>;
+    /// As [`Material::step`].
+    fn evaluate(&self, g: &TensorOf<G>, states: StatesRef<'_>) -> Homogenized<TensorOf<G>>;
 
-    /// Per-direction displacements, states and responses of converged `states` at `g`.
+    /// Per-direction displacements, states (the normal law's part) and responses of
+    /// converged `states` at `g`.
     ///
     /// # Panics
-    /// If `states` does not have one entry per computed node.
+    /// As [`Material::step`].
     fn fields(
         &self,
         g: &TensorOf<G>,
-        states: &[PairState],
+        states: StatesRef<'_>,
     ) -> Vec<DirectionField<PairState, G::Direction>>;
 
     /// The energy the step `committed → trial` at `g` dissipated (≥ 0) and the hardening
     /// energy stored in `trial` ([`Homogenizer::dissipation`]).
     ///
     /// # Panics
-    /// If a slice does not have one entry per computed node.
+    /// As [`Material::step`].
     fn dissipation(
         &self,
         g: &TensorOf<G>,
-        committed: &[PairState],
-        trial: &[PairState],
+        committed: StatesRef<'_>,
+        trial: StatesRef<'_>,
     ) -> (f64, f64);
 }
 
-/// Anything that lends a [`Homogenizer`] over a law of [`PairState`]s: a borrowed
-/// `Homogenizer` itself, or a [`LawMaterial`] that owns its law and grid. Every such type is a
-/// [`Material`], by one blanket implementation.
+/// The law's own states in `s`, or the panic of a caller that mixed up materials.
+#[track_caller]
+fn view<S: DirectionState>(s: StatesRef<'_>) -> &[S] {
+    match S::slice(s) {
+        Some(s) => s,
+        None => panic!("states of kind {:?} given to a material of kind {:?}", s.kind(), S::KIND),
+    }
+}
+
+#[track_caller]
+fn view_mut<S: DirectionState>(s: StatesMut<'_>) -> &mut [S] {
+    let kind = s.kind();
+    match S::slice_mut(s) {
+        Some(s) => s,
+        None => panic!("states of kind {kind:?} given to a material of kind {:?}", S::KIND),
+    }
+}
+
+/// Anything that lends a [`Homogenizer`] over a law whose state is a [`DirectionState`]: a
+/// borrowed `Homogenizer` itself, or a [`LawMaterial`] that owns its law and grid. Every such
+/// type is a [`Material`], by one blanket implementation.
 pub trait HomogenizerSource: Send + Sync + Debug {
+    /// The law's per-direction state.
+    type State: DirectionState;
     /// The grain-pair law.
-    type Law: ConsistentTangent<State = PairState, Error = LawError> + Debug;
+    type Law: ConsistentTangent<State = Self::State, Error = LawError> + Debug;
     /// The grid.
     type Grid: Grid;
 
@@ -112,8 +145,8 @@ pub trait HomogenizerSource: Send + Sync + Debug {
     fn step_tangent(
         &self,
         g: &TensorOf<Self::Grid>,
-        committed: &[PairState],
-        trial: &[PairState],
+        committed: &[Self::State],
+        trial: &[Self::State],
     ) -> TangentOf<Self::Grid> {
         self.homogenizer().tangent(g, committed, trial)
     }
@@ -121,9 +154,10 @@ pub trait HomogenizerSource: Send + Sync + Debug {
 
 impl<L, G> HomogenizerSource for Homogenizer<'_, L, G>
 where
-    L: ConsistentTangent<State = PairState, Error = LawError> + Debug,
+    L: ConsistentTangent<State: DirectionState, Error = LawError> + Debug,
     G: Grid,
 {
+    type State = L::State;
     type Law = L;
     type Grid = G;
 
@@ -145,47 +179,61 @@ impl<S: HomogenizerSource> Material<S::Grid> for S {
         self.homogenizer().runs_parallel()
     }
 
+    fn state_kind(&self) -> StateKind {
+        S::State::KIND
+    }
+
     fn step(
         &self,
         g: &TensorOf<S::Grid>,
-        committed: &[PairState],
-        trial: &mut [PairState],
+        committed: StatesRef<'_>,
+        trial: StatesMut<'_>,
     ) -> Result<Homogenized<TensorOf<S::Grid>>, MaterialError> {
-        self.homogenizer().step(g, committed, trial)
+        self.homogenizer().step(g, view(committed), view_mut(trial))
     }
 
     fn tangent(
         &self,
         g: &TensorOf<S::Grid>,
-        committed: &[PairState],
-        trial: &[PairState],
+        committed: StatesRef<'_>,
+        trial: StatesRef<'_>,
     ) -> TangentOf<S::Grid> {
-        self.step_tangent(g, committed, trial)
+        self.step_tangent(g, view(committed), view(trial))
     }
 
     fn evaluate(
         &self,
         g: &TensorOf<S::Grid>,
-        states: &[PairState],
+        states: StatesRef<'_>,
     ) -> Homogenized<TensorOf<S::Grid>> {
-        self.homogenizer().evaluate(g, states)
+        self.homogenizer().evaluate(g, view::<S::State>(states))
     }
 
     fn fields(
         &self,
         g: &TensorOf<S::Grid>,
-        states: &[PairState],
+        states: StatesRef<'_>,
     ) -> Vec<DirectionField<PairState, <S::Grid as Grid>::Direction>> {
-        self.homogenizer().fields(g, states)
+        let fields = self.homogenizer().fields(g, view::<S::State>(states));
+        fields
+            .into_iter()
+            .map(|f| DirectionField {
+                node: f.node,
+                u_eta: f.u_eta,
+                u_tau: f.u_tau,
+                state: *f.state.pair(),
+                response: f.response,
+            })
+            .collect()
     }
 
     fn dissipation(
         &self,
         g: &TensorOf<S::Grid>,
-        committed: &[PairState],
-        trial: &[PairState],
+        committed: StatesRef<'_>,
+        trial: StatesRef<'_>,
     ) -> (f64, f64) {
-        self.homogenizer().dissipation(g, committed, trial)
+        self.homogenizer().dissipation(g, view(committed), view(trial))
     }
 }
 
@@ -221,9 +269,10 @@ impl<L: PairLaw, G: Grid> LawMaterial<L, G> {
 
 impl<L, G> HomogenizerSource for LawMaterial<L, G>
 where
-    L: ConsistentTangent<State = PairState, Error = LawError> + Send + Debug,
+    L: ConsistentTangent<State: DirectionState, Error = LawError> + Send + Debug,
     G: Grid,
 {
+    type State = L::State;
     type Law = L;
     type Grid = G;
 
@@ -234,8 +283,8 @@ where
     fn step_tangent(
         &self,
         g: &TensorOf<G>,
-        committed: &[PairState],
-        trial: &[PairState],
+        committed: &[L::State],
+        trial: &[L::State],
     ) -> TangentOf<G> {
         self.homogenizer().tangent_on(&self.geometry, g, committed, trial)
     }
@@ -271,9 +320,10 @@ impl<G> MaterialSpec<G> {
 }
 
 /// Builds the material of `spec`: the one place where runtime effect flags become a
-/// compiled kernel. Each of the 32 flag combinations is its own instantiation of
-/// [`LawMaterial`] over `GmaLaw<EffectSet<..>>`, in which the effects that are off do not
-/// exist.
+/// compiled kernel. Each of the 32 combinations of the paper's five effects is its own
+/// instantiation of [`LawMaterial`] over `GmaLaw<EffectSet<..>>`, in which the effects that
+/// are off do not exist; with tangential plasticity on, the law is `Sliding<EffectSet<..>>`
+/// over the same `GmaLaw` (32 more), whose states are [`StateKind::Sliding`].
 ///
 /// # Errors
 /// [`LawError::InvalidParameter`] for invalid parameters.
@@ -284,56 +334,76 @@ pub fn build<G: Grid>(spec: &MaterialSpec<G>) -> Result<Box<dyn Material<G>>, La
         | usize::from(f.normal_damage) << 2
         | usize::from(f.tangential_damage) << 3
         | usize::from(f.plasticity) << 4;
-    builders::<G>()[index](spec)
+    if f.tangential_plasticity {
+        builders::<G, true>()[index](spec)
+    } else {
+        builders::<G, false>()[index](spec)
+    }
 }
 
 type Builder<G> = fn(&MaterialSpec<G>) -> Result<Box<dyn Material<G>>, LawError>;
 
 /// `builders()[bits]`, with bit 0 Duffing, 1 the tension/compression switch, 2 normal damage,
-/// 3 tangential damage, 4 plasticity (the order of [`EffectSet`]'s parameters).
-fn builders<G: Grid>() -> [Builder<G>; 32] {
+/// 3 tangential damage, 4 plasticity (the order of [`EffectSet`]'s parameters); `S` chooses
+/// the law with tangential plasticity.
+fn builders<G: Grid, const S: bool>() -> [Builder<G>; 32] {
     [
-        build_one::<G, false, false, false, false, false>, // 00000
-        build_one::<G, true, false, false, false, false>,  // 00001
-        build_one::<G, false, true, false, false, false>,  // 00010
-        build_one::<G, true, true, false, false, false>,   // 00011
-        build_one::<G, false, false, true, false, false>,  // 00100
-        build_one::<G, true, false, true, false, false>,   // 00101
-        build_one::<G, false, true, true, false, false>,   // 00110
-        build_one::<G, true, true, true, false, false>,    // 00111
-        build_one::<G, false, false, false, true, false>,  // 01000
-        build_one::<G, true, false, false, true, false>,   // 01001
-        build_one::<G, false, true, false, true, false>,   // 01010
-        build_one::<G, true, true, false, true, false>,    // 01011
-        build_one::<G, false, false, true, true, false>,   // 01100
-        build_one::<G, true, false, true, true, false>,    // 01101
-        build_one::<G, false, true, true, true, false>,    // 01110
-        build_one::<G, true, true, true, true, false>,     // 01111
-        build_one::<G, false, false, false, false, true>,  // 10000
-        build_one::<G, true, false, false, false, true>,   // 10001
-        build_one::<G, false, true, false, false, true>,   // 10010
-        build_one::<G, true, true, false, false, true>,    // 10011
-        build_one::<G, false, false, true, false, true>,   // 10100
-        build_one::<G, true, false, true, false, true>,    // 10101
-        build_one::<G, false, true, true, false, true>,    // 10110
-        build_one::<G, true, true, true, false, true>,     // 10111
-        build_one::<G, false, false, false, true, true>,   // 11000
-        build_one::<G, true, false, false, true, true>,    // 11001
-        build_one::<G, false, true, false, true, true>,    // 11010
-        build_one::<G, true, true, false, true, true>,     // 11011
-        build_one::<G, false, false, true, true, true>,    // 11100
-        build_one::<G, true, false, true, true, true>,     // 11101
-        build_one::<G, false, true, true, true, true>,     // 11110
-        build_one::<G, true, true, true, true, true>,      // 11111
+        build_one::<G, S, false, false, false, false, false>, // 00000
+        build_one::<G, S, true, false, false, false, false>,  // 00001
+        build_one::<G, S, false, true, false, false, false>,  // 00010
+        build_one::<G, S, true, true, false, false, false>,   // 00011
+        build_one::<G, S, false, false, true, false, false>,  // 00100
+        build_one::<G, S, true, false, true, false, false>,   // 00101
+        build_one::<G, S, false, true, true, false, false>,   // 00110
+        build_one::<G, S, true, true, true, false, false>,    // 00111
+        build_one::<G, S, false, false, false, true, false>,  // 01000
+        build_one::<G, S, true, false, false, true, false>,   // 01001
+        build_one::<G, S, false, true, false, true, false>,   // 01010
+        build_one::<G, S, true, true, false, true, false>,    // 01011
+        build_one::<G, S, false, false, true, true, false>,   // 01100
+        build_one::<G, S, true, false, true, true, false>,    // 01101
+        build_one::<G, S, false, true, true, true, false>,    // 01110
+        build_one::<G, S, true, true, true, true, false>,     // 01111
+        build_one::<G, S, false, false, false, false, true>,  // 10000
+        build_one::<G, S, true, false, false, false, true>,   // 10001
+        build_one::<G, S, false, true, false, false, true>,   // 10010
+        build_one::<G, S, true, true, false, false, true>,    // 10011
+        build_one::<G, S, false, false, true, false, true>,   // 10100
+        build_one::<G, S, true, false, true, false, true>,    // 10101
+        build_one::<G, S, false, true, true, false, true>,    // 10110
+        build_one::<G, S, true, true, true, false, true>,     // 10111
+        build_one::<G, S, false, false, false, true, true>,   // 11000
+        build_one::<G, S, true, false, false, true, true>,    // 11001
+        build_one::<G, S, false, true, false, true, true>,    // 11010
+        build_one::<G, S, true, true, false, true, true>,     // 11011
+        build_one::<G, S, false, false, true, true, true>,    // 11100
+        build_one::<G, S, true, false, true, true, true>,     // 11101
+        build_one::<G, S, false, true, true, true, true>,     // 11110
+        build_one::<G, S, true, true, true, true, true>,      // 11111
     ]
 }
 
-fn build_one<G: Grid, const A: bool, const B: bool, const C: bool, const D: bool, const E: bool>(
+fn build_one<
+    G: Grid,
+    const S: bool,
+    const A: bool,
+    const B: bool,
+    const C: bool,
+    const D: bool,
+    const E: bool,
+>(
     spec: &MaterialSpec<G>,
 ) -> Result<Box<dyn Material<G>>, LawError> {
-    let law = GmaLaw::<EffectSet<A, B, C, D, E>>::new(spec.params)?
-        .with_max_iterations(spec.max_iterations);
-    Ok(Box::new(LawMaterial::new(law, spec.grid.clone()).with_parallelism(spec.parallelism)))
+    let grid = spec.grid.clone();
+    Ok(if S {
+        let law = Sliding::<EffectSet<A, B, C, D, E>>::new(spec.params)?
+            .with_max_iterations(spec.max_iterations);
+        Box::new(LawMaterial::new(law, grid).with_parallelism(spec.parallelism))
+    } else {
+        let law = GmaLaw::<EffectSet<A, B, C, D, E>>::new(spec.params)?
+            .with_max_iterations(spec.max_iterations);
+        Box::new(LawMaterial::new(law, grid).with_parallelism(spec.parallelism))
+    })
 }
 
 /// The committed and trial states of every direction of one material point: a step writes
@@ -342,8 +412,8 @@ fn build_one<G: Grid, const A: bool, const B: bool, const C: bool, const D: bool
 /// flag). A failed step never changes the committed states.
 #[derive(Debug, Clone, PartialEq)]
 pub struct DirectionStates {
-    committed: Vec<PairState>,
-    trial: Vec<PairState>,
+    committed: States,
+    trial: States,
     /// Whether `trial` holds the result of a successful step not yet committed or reverted.
     pending: bool,
 }
@@ -351,23 +421,29 @@ pub struct DirectionStates {
 impl DirectionStates {
     /// The virgin state of every computed direction of `material`.
     pub fn virgin<G: Grid>(material: &dyn Material<G>) -> Self {
-        Self::from_committed(vec![PairState::VIRGIN; material.grid().len()])
+        Self::from_committed(material.virgin_states())
     }
 
     /// Resumes from converged states.
-    pub fn from_committed(committed: Vec<PairState>) -> Self {
+    pub fn from_committed(committed: impl Into<States>) -> Self {
+        let committed = committed.into();
         Self { trial: committed.clone(), committed, pending: false }
     }
 
     /// The committed states.
-    pub fn committed(&self) -> &[PairState] {
+    pub fn committed(&self) -> StatesRef<'_> {
+        self.committed.as_ref()
+    }
+
+    /// The committed states, owned.
+    pub fn committed_states(&self) -> &States {
         &self.committed
     }
 
     /// The trial states of the last successful step, or the committed states when there is
     /// none pending (after a commit, a revert or a failed step).
-    pub fn trial(&self) -> &[PairState] {
-        if self.pending { &self.trial } else { &self.committed }
+    pub fn trial(&self) -> StatesRef<'_> {
+        if self.pending { self.trial.as_ref() } else { self.committed.as_ref() }
     }
 
     /// Whether a successful step waits to be committed or reverted.
@@ -382,7 +458,7 @@ impl DirectionStates {
     /// failure no trial is pending.
     ///
     /// # Panics
-    /// If the states do not belong to `material`'s grid.
+    /// If the states do not belong to `material`'s grid and law.
     #[track_caller]
     pub fn step<G: Grid>(
         &mut self,
@@ -390,7 +466,7 @@ impl DirectionStates {
         g: &TensorOf<G>,
     ) -> Result<Homogenized<TensorOf<G>>, MaterialError> {
         self.pending = false;
-        let h = material.step(g, &self.committed, &mut self.trial)?;
+        let h = material.step(g, self.committed.as_ref(), self.trial.as_mut())?;
         self.pending = true;
         Ok(h)
     }
@@ -398,23 +474,23 @@ impl DirectionStates {
     /// The consistent tangent at `g` of the pending step (committed → trial).
     ///
     /// # Panics
-    /// If the states do not belong to `material`'s grid.
+    /// If the states do not belong to `material`'s grid and law.
     #[track_caller]
     pub fn tangent<G: Grid>(&self, material: &dyn Material<G>, g: &TensorOf<G>) -> TangentOf<G> {
-        material.tangent(g, &self.committed, self.trial())
+        material.tangent(g, self.committed(), self.trial())
     }
 
     /// The dissipation of the pending step (committed → trial) at `g` and the hardening
     /// energy of its trial states ([`Material::dissipation`]); zeros when none is pending.
     ///
     /// # Panics
-    /// If the states do not belong to `material`'s grid.
+    /// If the states do not belong to `material`'s grid and law.
     #[track_caller]
     pub fn dissipation<G: Grid>(&self, material: &dyn Material<G>, g: &TensorOf<G>) -> (f64, f64) {
         if self.pending {
-            material.dissipation(g, &self.committed, &self.trial)
+            material.dissipation(g, self.committed(), self.trial.as_ref())
         } else {
-            (0.0, material.dissipation(g, &self.committed, &self.committed).1)
+            (0.0, material.dissipation(g, self.committed(), self.committed()).1)
         }
     }
 

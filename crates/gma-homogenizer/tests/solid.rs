@@ -402,6 +402,6 @@ fn parallel_and_sequential_3d_steps_are_bit_identical_and_build_makes_the_same_m
     let material = build(&spec).unwrap();
     let states = vec![gma_law::PairState::VIRGIN; grid.len()];
     let mut trial = states.clone();
-    let h = material.step(&path[0], &states, &mut trial).unwrap();
+    let h = material.step(&path[0], (&states).into(), (&mut trial).into()).unwrap();
     assert_eq!(h.stress.components().map(f64::to_bits), a[0].0.components().map(f64::to_bits));
 }

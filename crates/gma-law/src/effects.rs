@@ -30,6 +30,7 @@ pub trait Effects: Copy + Default + Debug + Send + Sync + 'static {
             normal_damage: Self::NORMAL_DAMAGE,
             tangential_damage: Self::TANGENTIAL_DAMAGE,
             plasticity: Self::PLASTICITY,
+            tangential_plasticity: false,
         }
     }
 }
@@ -60,7 +61,10 @@ pub type Full = EffectSet<true, true, true, true, true>;
 /// No dissipation: the nonlinear elastic law (Duffing and the switch kept).
 pub type Elastic = EffectSet<true, true, false, false, false>;
 
-/// The effects as runtime flags (what a scene file says), all on by default.
+/// The effects as runtime flags (what a scene file says): the paper's five, all on by default,
+/// and tangential plasticity (`docs/model.md` §11, beyond the paper), off by default. The
+/// first five choose the [`Effects`] of a [`crate::GmaLaw`]; the sixth chooses the law's type,
+/// [`crate::Sliding`] over that `GmaLaw`, whose state is a [`crate::SlidingState`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct EffectFlags {
@@ -74,6 +78,73 @@ pub struct EffectFlags {
     pub tangential_damage: bool,
     /// See [`Effects::PLASTICITY`].
     pub plasticity: bool,
+    /// Coulomb friction with dilatancy at the contact ([`crate::Sliding`]).
+    pub tangential_plasticity: bool,
+}
+
+impl EffectFlags {
+    /// The names of the effects, as in scene files' `[effects]` table, in the order of
+    /// [`EffectFlags::get`] and of the bits of a bitmask (bit `i` is `NAMES[i]`).
+    pub const NAMES: [&'static str; 6] = [
+        "duffing",
+        "tension_compression",
+        "normal_damage",
+        "tangential_damage",
+        "plasticity",
+        "tangential_plasticity",
+    ];
+
+    /// The flag of effect `i` (in the order of [`EffectFlags::NAMES`]).
+    ///
+    /// # Panics
+    /// If `i ≥ 6`.
+    pub fn get(&self, i: usize) -> bool {
+        *self.slots()[i]
+    }
+
+    /// Sets the flag of effect `i` (in the order of [`EffectFlags::NAMES`]).
+    ///
+    /// # Panics
+    /// If `i ≥ 6`.
+    pub fn set(&mut self, i: usize, on: bool) {
+        *self.slots_mut()[i] = on;
+    }
+
+    /// The flags as a bitmask, bit `i` for [`EffectFlags::NAMES`]`[i]`.
+    pub fn bits(&self) -> u32 {
+        (0..6).map(|i| u32::from(self.get(i)) << i).sum()
+    }
+
+    /// The flags of a bitmask (bits above the sixth are ignored; check them first).
+    pub fn from_bits(bits: u32) -> Self {
+        let mut f = Self::default();
+        for i in 0..6 {
+            f.set(i, bits >> i & 1 == 1);
+        }
+        f
+    }
+
+    fn slots(&self) -> [&bool; 6] {
+        [
+            &self.duffing,
+            &self.tension_compression,
+            &self.normal_damage,
+            &self.tangential_damage,
+            &self.plasticity,
+            &self.tangential_plasticity,
+        ]
+    }
+
+    fn slots_mut(&mut self) -> [&mut bool; 6] {
+        [
+            &mut self.duffing,
+            &mut self.tension_compression,
+            &mut self.normal_damage,
+            &mut self.tangential_damage,
+            &mut self.plasticity,
+            &mut self.tangential_plasticity,
+        ]
+    }
 }
 
 impl Default for EffectFlags {

@@ -1,7 +1,7 @@
 //! Running a scene, or replaying a failed run from its saved state, and the plain data a run
 //! returns.
 
-use gma_homogenizer::{DirectionField, OrientationGrid, Reduction};
+use gma_homogenizer::{DirectionField, OrientationGrid, Reduction, States};
 use gma_law::PairState;
 use gma_solver::{
     History, HistoryPoint, MixedError, MixedPoint, MixedStage, SolverError, StageQuantity, Stop,
@@ -51,7 +51,7 @@ pub struct RunOutput {
     pub snapshots: Vec<PolarSnapshot>,
     /// For each stage run, the converged state of every computed direction at its end.
     #[serde(skip)]
-    pub stage_states: Vec<Vec<PairState>>,
+    pub stage_states: Vec<States>,
     /// `N_θ`.
     pub n_theta: usize,
     /// The symmetry reduction used.
@@ -77,8 +77,9 @@ pub struct SavedState {
     pub stage_start: HistoryPoint,
     /// The largest `|σ22|` (MPa) before the failure.
     pub peak_sigma22_mpa: f64,
-    /// The converged state of every computed direction.
-    pub states: Vec<PairState>,
+    /// The converged state of every computed direction (with the slip, for a law with
+    /// tangential plasticity).
+    pub states: States,
     /// The error that stopped the run.
     pub error: String,
 }
@@ -178,7 +179,7 @@ pub fn replay(
 }
 
 /// A run that stopped: the error, and the converged states and point before the failing step.
-type Interrupted = (MixedError, Vec<PairState>, HistoryPoint);
+type Interrupted = (MixedError, States, HistoryPoint);
 
 /// The one run path: the scene's material from the factory, then its stages from the virgin
 /// state or from a saved one.
@@ -241,7 +242,7 @@ fn run_from(
         &mut watch,
     ) {
         Ok(h) => Ok((h, point.steps())),
-        Err(e) => Err((e, point.states().to_vec(), *point.point())),
+        Err(e) => Err((e, point.states().to_states(), *point.point())),
     };
     match result {
         Ok((history, steps)) => Ok(RunOutput {

@@ -585,21 +585,14 @@ fn read_material(
 }
 
 fn read_effects(e: &Section) -> Result<EffectFlags, SceneError> {
-    e.only(&[
-        "duffing",
-        "tension_compression",
-        "normal_damage",
-        "tangential_damage",
-        "plasticity",
-    ])?;
-    let d = EffectFlags::default();
-    Ok(EffectFlags {
-        duffing: e.bool("duffing")?.unwrap_or(d.duffing),
-        tension_compression: e.bool("tension_compression")?.unwrap_or(d.tension_compression),
-        normal_damage: e.bool("normal_damage")?.unwrap_or(d.normal_damage),
-        tangential_damage: e.bool("tangential_damage")?.unwrap_or(d.tangential_damage),
-        plasticity: e.bool("plasticity")?.unwrap_or(d.plasticity),
-    })
+    e.only(&EffectFlags::NAMES)?;
+    let mut flags = EffectFlags::default();
+    for (i, name) in EffectFlags::NAMES.into_iter().enumerate() {
+        if let Some(on) = e.bool(name)? {
+            flags.set(i, on);
+        }
+    }
+    Ok(flags)
 }
 
 fn read_output(o: &Section) -> Result<Output, SceneError> {

@@ -50,7 +50,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         h.stage_end(1).stress.yy / norm
     );
     let s = point.states();
-    let max = |f: &dyn Fn(&gma_law::PairState) -> f64| s.iter().map(f).fold(0.0, f64::max);
+    let max = |f: &dyn Fn(&gma_law::PairState) -> f64| s.pairs().map(f).fold(0.0, f64::max);
     println!(
         "max over theta at G=0.1: D_eta {:.6}, D_tau {:.6}, lambda_c {:.6e} m, lambda_t {:.3e} m",
         max(&|p| p.d_eta()),

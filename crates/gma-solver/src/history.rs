@@ -1,6 +1,7 @@
 //! What a run records: one point per converged step, and per-direction snapshots on request.
 
 use gma_homogenizer::DirectionField;
+use gma_homogenizer::States;
 use gma_kinematics::{Sym2, UnitDirection};
 use gma_law::PairState;
 use serde::{Deserialize, Serialize};
@@ -101,7 +102,7 @@ pub struct History<P = HistoryPoint, D = UnitDirection> {
     /// Snapshots in the order they were taken.
     pub snapshots: Vec<Snapshot<D>>,
     /// For each stage, the converged state of every computed direction at its end.
-    pub stage_states: Vec<Vec<PairState>>,
+    pub stage_states: Vec<States>,
 }
 
 impl<P, D> History<P, D> {

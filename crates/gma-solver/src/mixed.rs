@@ -44,9 +44,10 @@
 //! The linear systems are at most 3×3 and solved on the stack; a test checks the solver
 //! against faer.
 
-use gma_homogenizer::{Homogenized, Material, MaterialError, Reduction, Tangent3};
+use gma_homogenizer::{
+    Homogenized, Material, MaterialError, Reduction, States, StatesRef, Tangent3,
+};
 use gma_kinematics::Sym2;
-use gma_law::PairState;
 
 use crate::control::{self, Condition, Driven, Failed, MAX_STRAIN_COMPONENT, Path, PathError};
 use crate::point::MIN_MAX_STEP;
@@ -121,7 +122,7 @@ impl<'a> MixedPoint<'a> {
     pub fn from_states(
         material: &'a dyn Material,
         geometry: Geometry,
-        states: Vec<PairState>,
+        states: impl Into<States>,
         point: HistoryPoint,
         peak_sigma22_mpa: f64,
     ) -> Result<Self, SolverError> {
@@ -141,7 +142,7 @@ impl<'a> MixedPoint<'a> {
     }
 
     /// The converged state of every computed direction.
-    pub fn states(&self) -> &[PairState] {
+    pub fn states(&self) -> StatesRef<'_> {
         self.core.states()
     }
 
@@ -371,7 +372,7 @@ mod tests {
     use crate::{Program, Stop};
     use gma_homogenizer::{Homogenizer, LawMaterial, OrientationGrid};
     use gma_kinematics::solve_small;
-    use gma_law::{EffectSet, Elastic, Full, GmaLaw, PairState, Specimen};
+    use gma_law::{EffectSet, Elastic, Full, GmaLaw, Specimen};
 
     type Linear = EffectSet<false, false, false, false, false>;
 
@@ -548,7 +549,7 @@ mod tests {
         s.snapshots.clear();
         partial.stages.push(s);
         first.run(&partial).unwrap();
-        let saved: Vec<PairState> = first.states().to_vec();
+        let saved = first.states().to_states();
         let peak = expected.points[..=cut].iter().map(|q| q.sigma22_mpa.abs()).fold(0.0, f64::max);
         let mut resumed =
             MixedPoint::from_states(&hom, Geometry::paper(&p), saved, *first.point(), peak)

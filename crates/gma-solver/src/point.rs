@@ -1,9 +1,10 @@
 //! The history-driven material point: runs a loading program through the homogenizer,
 //! keeping the converged state of every direction between steps.
 
-use gma_homogenizer::{DirectionStates, Homogenized, Material, MaterialError};
+use gma_homogenizer::{
+    DirectionStates, Homogenized, Material, MaterialError, StateKind, States, StatesRef,
+};
 use gma_kinematics::{Oedometer, OedometricState, Sym2};
-use gma_law::PairState;
 
 use crate::brent::brent;
 use crate::{
@@ -48,13 +49,21 @@ pub struct MaterialPoint<'a> {
     pub(crate) max_cuts: usize,
 }
 
+/// What a resumed point's states must be, for a material whose law carries `kind`.
+pub(crate) fn kind_expected(kind: StateKind) -> &'static str {
+    match kind {
+        StateKind::Pair => "states of a law without tangential plasticity (6 values each)",
+        StateKind::Sliding => "states of a law with tangential plasticity (9 values each)",
+    }
+}
+
 impl<'a> MaterialPoint<'a> {
     /// A virgin material point.
     ///
     /// # Errors
     /// [`SolverError::InvalidGeometry`] for a bad geometry.
     pub fn new(material: &'a dyn Material, geometry: Geometry) -> Result<Self, SolverError> {
-        let states = vec![PairState::VIRGIN; material.grid().len()];
+        let states = material.virgin_states();
         let point = HistoryPoint::initial(geometry.initial_void_ratio);
         Self::from_states(material, geometry, states, point, 0.0)
     }
@@ -69,19 +78,28 @@ impl<'a> MaterialPoint<'a> {
     pub fn from_states(
         material: &'a dyn Material,
         geometry: Geometry,
-        states: Vec<PairState>,
+        states: impl Into<States>,
         point: HistoryPoint,
         peak_sigma22_mpa: f64,
     ) -> Result<Self, SolverError> {
         geometry.validate()?;
         let oedometer = Oedometer::new(geometry.side)
             .map_err(|source| SolverError::Kinematics { stage: 0, source })?;
+        let states = states.into();
         if states.len() != material.grid().len() {
             return Err(SolverError::InvalidStage {
                 stage: point.stage,
                 quantity: StageQuantity::States,
                 value: states.len() as f64,
                 expected: "one state per computed node of the grid",
+            });
+        }
+        if states.kind() != material.state_kind() {
+            return Err(SolverError::InvalidStage {
+                stage: point.stage,
+                quantity: StageQuantity::States,
+                value: states.kind().values() as f64,
+                expected: kind_expected(material.state_kind()),
             });
         }
         Ok(Self {
@@ -108,7 +126,7 @@ impl<'a> MaterialPoint<'a> {
     }
 
     /// The converged state of every computed direction.
-    pub fn states(&self) -> &[PairState] {
+    pub fn states(&self) -> StatesRef<'_> {
         self.states.committed()
     }
 
@@ -165,7 +183,7 @@ impl<'a> MaterialPoint<'a> {
     /// Closes a stage in `history`: its last point and the states at its end.
     pub(crate) fn end_stage(&self, history: &mut History) {
         history.stage_ends.push(history.points.len() - 1);
-        history.stage_states.push(self.states.committed().to_vec());
+        history.stage_states.push(self.states.committed_states().clone());
     }
 
     /// The history point of a trial at `strain` with piston displacement `ubar` and

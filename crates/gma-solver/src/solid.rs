@@ -13,10 +13,9 @@
 
 use gma_homogenizer::{
     DirectionStates, Grid, Homogenized, Material, MaterialError, SolidGrid, SphereReduction,
-    Tangent6,
+    States, StatesRef, Tangent6,
 };
 use gma_kinematics::{KinematicsError, Sym3, UnitVector};
-use gma_law::PairState;
 use serde::{Deserialize, Serialize};
 
 use crate::control::{
@@ -422,7 +421,7 @@ impl<'a> SolidPoint<'a> {
         material: &'a dyn Material<SolidGrid>,
         initial_void_ratio: f64,
     ) -> Result<Self, SolidError> {
-        let states = vec![PairState::VIRGIN; material.grid().len()];
+        let states = material.virgin_states();
         Self::from_states(
             material,
             initial_void_ratio,
@@ -439,7 +438,7 @@ impl<'a> SolidPoint<'a> {
     pub fn from_states(
         material: &'a dyn Material<SolidGrid>,
         initial_void_ratio: f64,
-        states: Vec<PairState>,
+        states: impl Into<States>,
         point: SolidHistoryPoint,
     ) -> Result<Self, SolidError> {
         let invalid = |field, value, expected| SolidError::InvalidStage {
@@ -455,11 +454,19 @@ impl<'a> SolidPoint<'a> {
                 "a positive, finite void ratio",
             ));
         }
+        let states = states.into();
         if states.len() != material.grid().len() {
             return Err(invalid(
                 SolidField::States,
                 states.len() as f64,
                 "one state per computed node of the grid",
+            ));
+        }
+        if states.kind() != material.state_kind() {
+            return Err(invalid(
+                SolidField::States,
+                states.kind().values() as f64,
+                crate::point::kind_expected(material.state_kind()),
             ));
         }
         let peaks = (point.sigma_kpa.xx.abs(), point.p_kpa.abs());
@@ -486,7 +493,7 @@ impl<'a> SolidPoint<'a> {
     }
 
     /// The converged state of every computed direction.
-    pub fn states(&self) -> &[PairState] {
+    pub fn states(&self) -> StatesRef<'_> {
         self.states.committed()
     }
 
@@ -522,7 +529,7 @@ impl<'a> SolidPoint<'a> {
             let k = first_stage + i;
             self.run_stage(k, stage, &mut history, observer)?;
             history.stage_ends.push(history.points.len() - 1);
-            history.stage_states.push(self.states.committed().to_vec());
+            history.stage_states.push(self.states.committed_states().clone());
         }
         Ok(history)
     }

@@ -19,7 +19,7 @@ fn run(specimen: Specimen, n_theta: usize, program: &Program) -> (History, Vec<P
     let material = Homogenizer::new(&law, &grid);
     let mut point = MaterialPoint::new(&material, Geometry::paper(&params)).unwrap();
     let history = point.run(program).unwrap();
-    (history, point.states().to_vec())
+    (history, point.states().pairs().copied().collect())
 }
 
 #[test]

@@ -94,5 +94,5 @@ fn an_unreachable_stress_is_reported_after_a_bounded_number_of_steps() {
     assert_eq!(p.g, MAX_VERTICAL_STRAIN);
     assert!(point.steps() <= (MAX_VERTICAL_STRAIN / max_step).ceil() as usize + 1);
     assert!(p.sigma22_mpa.is_finite() && p.sigma22_mpa < 1e6);
-    assert!(point.states().iter().all(|s| s.is_finite()));
+    assert!(point.states().pairs().all(|s| s.is_finite()));
 }

@@ -43,8 +43,8 @@ pub fn run_checked<E: Effects>(
     let material = Homogenizer::new(law, grid);
     let mut point = MaterialPoint::new(&material, Geometry::paper(&params)).unwrap();
     let history = point.run(program).unwrap_or_else(|e| panic!("the run failed: {e}"));
-    let stats = replay_checked(law, grid, &history, point.states());
-    (history, point.states().to_vec(), stats)
+    let stats = replay_checked(law, grid, &history, point.states().of::<PairState>().unwrap());
+    (history, point.states().pairs().copied().collect(), stats)
 }
 
 /// Replays `history` (recorded on `law` and `grid`) through the invariant checker and
@@ -79,8 +79,8 @@ pub fn solid_checked<E: Effects>(
     let material = Homogenizer::new(law, grid);
     let mut point = SolidPoint::new(&material, E0).unwrap();
     let history = point.run(stages).unwrap_or_else(|e| panic!("the run in space failed: {e}"));
-    let stats = replay_checked(law, grid, &history, point.states());
-    (history, point.states().to_vec(), stats)
+    let stats = replay_checked(law, grid, &history, point.states().of::<PairState>().unwrap());
+    (history, point.states().pairs().copied().collect(), stats)
 }
 
 /// The largest value of `f` over the states.

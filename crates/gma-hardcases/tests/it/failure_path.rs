@@ -50,7 +50,7 @@ fn a_forced_failure_carries_everything_needed_to_replay_it() {
     assert!(residual.is_finite() && residual > 0.0);
     // The reported state is the converged one of that direction, and the displacements are
     // those of the failing strain.
-    assert_eq!(state, point.states()[index]);
+    assert_eq!(state, *point.states().pair(index));
     let strain = gma_kinematics::Sym2::new(0.0, -g_to, 0.0);
     let (u, uts) = node.direction.pair_displacements(&strain, params.l);
     assert_eq!((u_eta, u_tau), (u, uts.sqrt()));

@@ -303,7 +303,7 @@ fn a_forced_failure_in_space_names_the_direction_and_replays() {
     };
     assert!(iterations == 1 && residual.is_finite() && residual > 0.0);
     // Nothing half-applied: the reported state is the point's converged one.
-    assert_eq!(state, point.states()[index]);
+    assert_eq!(state, *point.states().pair(index));
     assert!(message.contains("halvings") && message.contains("iterations"), "{message}");
     // Replayed with the default cap from that state, the update passes every invariant.
     let (new, r) = law.update(&state, u_eta, u_tau * u_tau).unwrap();
