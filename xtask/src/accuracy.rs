@@ -152,7 +152,7 @@ fn run_once(base: &Scene, setting: Setting) -> anyhow::Result<Outcome> {
         end(2).g,
         end(3).stress.yy,
         end(4).g,
-        max_d(&mut last.iter().map(|s| s.d_eta())),
+        max_d(&mut last.as_ref().pairs().map(|s| s.d_eta())),
     ];
     Ok(Outcome { setting, values, seconds, steps: out.steps })
 }

@@ -7,10 +7,9 @@ use std::collections::{HashMap, HashSet};
 use std::sync::{Arc, Mutex, OnceLock, PoisonError};
 
 use gma_batch::{BatchGrid, BatchMaterial, SolidGrid, voigt_to_tensor};
-use gma_law::PairState;
 
 use crate::props::{self, ShearOrder, UmatMaterial};
-use crate::statev::{self, DISSIPATED, ENERGY, PER_DIRECTION, TRAILING, VOID_RATIO};
+use crate::statev::{self, DISSIPATED, ENERGY, TRAILING, VOID_RATIO};
 
 /// A material built from one PROPS array: its description and the sequential 3D material
 /// (a finite-element code calls the UMAT from its own threads, one point per call).
@@ -155,9 +154,10 @@ fn check_shape(umat: &Umat, inc: &Increment<'_>) -> Result<(), Failure> {
         let m = umat.description.n_directions();
         return config(format!(
             "NSTATV = {}: expected {want} for the Lebedev rule of {} points ({m} computed \
-             directions × {PER_DIRECTION} + {TRAILING}; `gma umat props` prints it)",
+             directions × {} + {TRAILING}; `gma umat props` prints it)",
             inc.statev.len(),
-            umat.description.points
+            umat.description.points,
+            umat.description.per_direction()
         ));
     }
     Ok(())
@@ -200,24 +200,26 @@ pub fn integrate(umat: &Umat, inc: &Increment<'_>) -> Result<Response, Failure> 
         )));
     }
     let m = umat.description.n_directions();
-    let mut committed = vec![PairState::VIRGIN; m];
-    statev::decode_all(inc.statev, &mut committed).map_err(Failure::Point)?;
+    let material = umat.material.material().as_ref();
+    let per = umat.description.per_direction();
+    let committed =
+        statev::decode_all(inc.statev, material.state_kind(), m).map_err(Failure::Point)?;
     // The one trailing output that is read: the dissipation so far, which SPD continues.
-    let before = inc.statev[PER_DIRECTION * m + DISSIPATED];
+    let before = inc.statev[per * m + DISSIPATED];
     if !(before.is_finite() && before >= 0.0) {
         return Err(Failure::Point(format!(
             "STATEV({}) = {before}: expected the energy density dissipated so far, finite and ≥ 0 \
              (0 to start with)",
-            PER_DIRECTION * m + DISSIPATED + 1
+            per * m + DISSIPATED + 1
         )));
     }
     let mut trial = committed.clone();
-    let material = umat.material.material().as_ref();
-    let h = material.step(&g, &committed, &mut trial).map_err(|err| {
+    let h = material.step(&g, committed.as_ref(), trial.as_mut()).map_err(|err| {
         Failure::Point(format!("the update failed at the strain (gma's order) {e:?}: {err}"))
     })?;
-    let tangent = SolidGrid::tangent_to_voigt(&material.tangent(&g, &committed, &trial));
-    let (dissipated, _) = material.dissipation(&g, &committed, &trial);
+    let (committed, trial) = (committed.as_ref(), trial.as_ref());
+    let tangent = SolidGrid::tangent_to_voigt(&material.tangent(&g, committed, trial));
+    let (dissipated, _) = material.dissipation(&g, committed, trial);
 
     let (n, order) = (inc.ntens, umat.description.order);
     let s = h.stress.components();
@@ -234,8 +236,8 @@ pub fn integrate(umat: &Umat, inc: &Increment<'_>) -> Result<Response, Failure> 
             out.ddsdde[r + c * n] = tangent[gma_index(n, order, r)][gma_index(n, order, c)];
         }
     }
-    statev::encode_all(&trial, &mut out.statev);
-    let tail = &mut out.statev[PER_DIRECTION * m..];
+    statev::encode_all(trial, &mut out.statev);
+    let tail = &mut out.statev[per * m..];
     tail[VOID_RATIO] =
         (1.0 + umat.description.initial_void_ratio) * g.stretch_determinant().sqrt() - 1.0;
     tail[ENERGY] = out.sse;

@@ -6,8 +6,6 @@ use gma_batch::{SolidSpec, named_material};
 use gma_homogenizer::{SolidGrid, SphereGrid, SphereReduction};
 use gma_law::{EffectFlags, Param, Params, Specimen};
 
-use crate::statev::TRAILING;
-
 /// The layout's version, PROPS(1).
 pub const LAYOUT_VERSION: f64 = 1.0;
 
@@ -15,14 +13,7 @@ pub const LAYOUT_VERSION: f64 = 1.0;
 pub const FIXED: usize = 6;
 
 /// The effects in the order of their bits in PROPS(4): bit `2^i` is effect `i`.
-pub const EFFECT_BITS: [&str; 6] = [
-    "duffing",
-    "tension_compression",
-    "normal_damage",
-    "tangential_damage",
-    "plasticity",
-    "tangential_plasticity",
-];
+pub const EFFECT_BITS: [&str; 6] = EffectFlags::NAMES;
 
 /// The bit of tangential plasticity (sliding) in PROPS(4).
 pub const TANGENTIAL_PLASTICITY_BIT: u32 = 32;
@@ -83,16 +74,22 @@ impl UmatMaterial {
         self.spec.grid.sphere().len()
     }
 
-    /// The NSTATV this material needs: six per direction and the trailing outputs.
+    /// The values per direction in STATEV: 6, or 9 with tangential plasticity.
+    pub fn per_direction(&self) -> usize {
+        crate::statev::per_direction(self.spec.effects.tangential_plasticity)
+    }
+
+    /// The NSTATV this material needs: the values of every direction and the trailing
+    /// outputs.
     pub fn nstatv(&self) -> usize {
-        crate::statev::nstatv(self.n_directions())
+        crate::statev::nstatv(self.n_directions(), self.spec.effects.tangential_plasticity)
     }
 }
 
 /// The NSTATV of a material on the Lebedev rule of `points` points (antipodal: `points / 2`
-/// directions, six values each, and the trailing outputs).
-pub fn nstatv_for_points(points: usize) -> usize {
-    6 * (points / 2) + TRAILING
+/// directions, six values each or nine with tangential plasticity, and the trailing outputs).
+pub fn nstatv_for_points(points: usize, sliding: bool) -> usize {
+    crate::statev::nstatv(points / 2, sliding)
 }
 
 fn entry(i: usize) -> String {
@@ -127,33 +124,13 @@ pub fn effects_from_mask(mask: i64) -> Result<EffectFlags, String> {
              tangential_plasticity)"
         ));
     }
-    if mask & i64::from(TANGENTIAL_PLASTICITY_BIT) != 0 {
-        return Err(format!(
-            "PROPS(4) = {mask}: tangential_plasticity (bit 32) is not in this build: expected a \
-             mask without bit 32 (at most 31)"
-        ));
-    }
-    let on = |bit: i64| mask & bit != 0;
-    // Written out field by field (no `..`), so that a new effect of the law does not compile
-    // until it is given its bit here.
-    Ok(EffectFlags {
-        duffing: on(1),
-        tension_compression: on(2),
-        normal_damage: on(4),
-        tangential_damage: on(8),
-        plasticity: on(16),
-    })
+    // In range: a u32 of six bits, each the effect of the same index in EffectFlags::NAMES.
+    Ok(EffectFlags::from_bits(mask as u32))
 }
 
 /// The PROPS(4) bitmask of `effects`.
 pub fn mask_of(effects: &EffectFlags) -> u32 {
-    let EffectFlags { duffing, tension_compression, normal_damage, tangential_damage, plasticity } =
-        *effects;
-    [duffing, tension_compression, normal_damage, tangential_damage, plasticity]
-        .iter()
-        .enumerate()
-        .map(|(i, on)| u32::from(*on) << i)
-        .sum()
+    effects.bits()
 }
 
 /// Reads a caller's PROPS (`props[0]` is PROPS(1)).
@@ -314,6 +291,7 @@ pub fn props_of(m: &NamedMaterial<'_>) -> Result<(Vec<f64>, usize), String> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::statev::TRAILING;
 
     fn toyoura() -> Vec<f64> {
         vec![1.0, 2.0, 302.0, 31.0, 0.0, 0.0]
@@ -326,7 +304,7 @@ mod tests {
         assert_eq!(m.spec.effects, EffectFlags::default());
         assert_eq!(m.n_directions(), 151);
         assert_eq!(m.nstatv(), 6 * 151 + TRAILING);
-        assert_eq!(m.nstatv(), nstatv_for_points(302));
+        assert_eq!(m.nstatv(), nstatv_for_points(302, false));
         assert_eq!(m.order, ShearOrder::Abaqus);
         assert_eq!(m.initial_void_ratio, gma_solver::initial_void_ratio(&m.spec.params));
     }
@@ -358,8 +336,15 @@ mod tests {
         assert!(with(1, 4.0).starts_with("PROPS(2) = 4: expected the preset"));
         assert!(with(1, 1.5).starts_with("PROPS(2) = 1.5: expected an integer"));
         assert!(with(2, 300.0).starts_with("PROPS(3) = 300: expected the size of a Lebedev"));
-        let m = with(3, 63.0);
-        assert!(m.contains("tangential_plasticity (bit 32) is not in this build"), "{m}");
+        let sliding = parse(&{
+            let mut p = toyoura();
+            p[3] = 63.0;
+            p
+        })
+        .unwrap();
+        assert!(sliding.spec.effects.tangential_plasticity && sliding.spec.effects.duffing);
+        assert_eq!(sliding.nstatv(), 9 * 151 + TRAILING, "nine values per direction");
+        assert_eq!(mask_of(&sliding.spec.effects), 63);
         assert!(with(3, 64.0).starts_with("PROPS(4) = 64: expected the effects"));
         assert!(with(4, -0.1).starts_with("PROPS(5) = -0.1: expected the initial void ratio"));
         assert!(with(4, f64::NAN).starts_with("PROPS(5) = NaN"));

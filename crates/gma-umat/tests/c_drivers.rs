@@ -179,7 +179,22 @@ fn an_oedometric_path_through_the_c_umat_is_the_batch_to_1e_10() {
 
 #[test]
 fn a_drained_triaxial_path_through_the_c_umat_is_the_solid_point_to_1e_10() {
-    let props = toyoura(302.0, 0.0);
+    triaxial_through_the_umat("triaxial", &toyoura(302.0, 0.0));
+}
+
+#[test]
+fn with_tangential_plasticity_the_triaxial_path_is_the_solid_point_to_1e_10() {
+    // PROPS(4) = 63: every effect and sliding; nine STATEV values per direction.
+    let mut props = toyoura(302.0, 0.0);
+    props[3] = 63.0;
+    assert_eq!(material(&props).unwrap().description.nstatv(), 9 * 151 + 3);
+    triaxial_through_the_umat("triaxial-sliding", &props);
+}
+
+/// Drained triaxial loading, unloading and reloading of the solid point of `props`, then the
+/// same strains through the C UMAT driver against the batch and the point.
+fn triaxial_through_the_umat(name: &str, props: &[f64]) {
+    let props = props.to_vec();
     let umat = material(&props).unwrap();
     let m = umat.material().material().as_ref();
     let mut point = SolidPoint::new(m, umat.description.initial_void_ratio).unwrap();
@@ -193,10 +208,11 @@ fn a_drained_triaxial_path_through_the_c_umat_is_the_solid_point_to_1e_10() {
     let points = &history.points[1..];
     let path: Vec<[f64; 6]> =
         points.iter().map(|p| tensor_to_voigt::<SolidGrid>(&p.strain)).collect();
-    check_path("triaxial", &props, 6, &path);
+    check_path(name, &props, 6, &path);
     // The UMAT's stresses are the material point's own S.
-    let file = path_file("triaxial-sp", &props, 6, &[0, 1, 2, 3, 4, 5], &path);
-    let (out, _) = run(&compile("umat_driver", "triaxial-sp"), file.to_str().unwrap());
+    let sp = format!("{name}-sp");
+    let file = path_file(&sp, &props, 6, &[0, 1, 2, 3, 4, 5], &path);
+    let (out, _) = run(&compile("umat_driver", &sp), file.to_str().unwrap());
     let mut worst = 0.0f64;
     for (s, p) in rows(&out, "S").iter().zip(points) {
         worst = worst.max(relative(s, &p.stress.components()));
@@ -204,7 +220,7 @@ fn a_drained_triaxial_path_through_the_c_umat_is_the_solid_point_to_1e_10() {
     let (dissipated, last) = (rows(&out, "E").last().unwrap()[1], points.last().unwrap());
     assert!(worst <= TOL, "stress against SolidPoint: {worst:e}");
     assert!((dissipated - last.dissipated).abs() <= TOL * last.dissipated);
-    println!("triaxial against SolidPoint: {} steps, stress {worst:e}", points.len());
+    println!("{name} against SolidPoint: {} steps, stress {worst:e}", points.len());
 }
 
 #[test]

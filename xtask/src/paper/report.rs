@@ -83,8 +83,9 @@ pub fn write(out: &Path, runs: &[Run], figures: &[Figure], timing: Timing) -> an
         let f9 = find(runs, Purpose::Strain, s);
         let p = s.params();
         let peak = r.history.stage_end(0);
-        let max =
-            |f: fn(&PairState) -> f64| r.history.stage_states[0].iter().map(f).fold(0.0, f64::max);
+        let max = |f: fn(&PairState) -> f64| {
+            r.history.stage_states[0].as_ref().pairs().map(f).fold(0.0, f64::max)
+        };
         t.push_row([
             Cell::from(display_name(s)),
             Cell::from(gma_solver::initial_void_ratio(&p)),

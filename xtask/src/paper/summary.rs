@@ -4,14 +4,15 @@
 use std::path::Path;
 
 use anyhow::Context;
+use gma_homogenizer::States;
 use gma_law::{PairState, Specimen};
 use gma_solver::{Geometry, Stop};
 use serde_json::{Map, Value, json};
 
 use super::runs::{Purpose, Run, find};
 
-fn max_over(states: &[PairState], f: impl Fn(&PairState) -> f64) -> f64 {
-    states.iter().map(f).fold(0.0, f64::max)
+fn max_over(states: &States, f: impl Fn(&PairState) -> f64) -> f64 {
+    states.as_ref().pairs().map(f).fold(0.0, f64::max)
 }
 
 /// The summary of a set of runs (SI unless the key says otherwise).

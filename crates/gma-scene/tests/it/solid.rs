@@ -38,13 +38,9 @@ fn a_3d_scene_builds_its_material_on_its_grid_of_the_sphere() {
     // Linear springs (every effect off): the bulk modulus of `docs/model.md` §10.3 with the
     // scene's k_c and density.
     let e = -1e-6;
-    let mut trial = vec![gma_law::PairState::VIRGIN; 151];
+    let mut trial = m.virgin_states();
     let h = m
-        .step(
-            &Sym3::new([e, e, e, 0.0, 0.0, 0.0]),
-            &vec![gma_law::PairState::VIRGIN; 151],
-            &mut trial,
-        )
+        .step(&Sym3::new([e, e, e, 0.0, 0.0, 0.0]), m.virgin_states().as_ref(), trial.as_mut())
         .unwrap();
     let p = scene.params;
     let bulk = 4.0 * std::f64::consts::PI / 9.0 * 20.0 * p.l * p.l * p.k_c;
