@@ -38,12 +38,12 @@ class Material:
     by default) and ``"density"`` (1/m); without ``grid``, Lebedev 590 antipodal, the
     default of ``docs/accuracy-3d.md``). Immutable and picklable.
 
-    ``effects`` overrides "all on" by name (``duffing``, ``tension_compression``,
-    ``normal_damage``, ``tangential_damage``, ``plasticity``); ``params`` and keyword
+    ``effects`` overrides the defaults by name (``duffing``, ``tension_compression``,
+    ``normal_damage``, ``tangential_damage``, ``plasticity``: on; ``tangential_plasticity``,
+    sliding at the contacts of docs/model.md §11, beyond the paper: off); ``params`` and keyword
     ``overrides`` override the preset's parameters (SI units, see ``gma.parameters()``).
     Without a preset every parameter of Table 1 must be given (``mu``, ``c_tau`` and ``psi``,
-    the parameters of tangential plasticity, docs/model.md §11, default to tan 26°, 0 and 0;
-    that effect cannot be switched on from Python yet). ``initial_void_ratio`` is the
+    the parameters of tangential plasticity, default to tan 26°, 0 and 0). ``initial_void_ratio`` is the
     specimen's e₀ (≥ 0; by default Eqn. 61 of the parameters). ``scale_with_k_c=True`` scales
     the preset's k_c-tied parameters (k_t, k_tau, sigma_t, sigma_c, sigma_tt, sigma_cc,
     sigma_tc) with a given ``k_c``, as the fit's k_c scaling does; explicit values still

@@ -81,6 +81,7 @@ def state(material, path):
 
 TOYOURA = dict(preset="toyoura", n_theta=64)
 ELASTIC = {"normal_damage": False, "tangential_damage": False, "plasticity": False}
+SLIDING = {"tangential_plasticity": True}
 
 
 @pytest.mark.parametrize(
@@ -102,6 +103,8 @@ ELASTIC = {"normal_damage": False, "tangential_damage": False, "plasticity": Fal
             [(lateral(0.03), 15), ([-0.003, -0.03, 0.02], 10)],
             [-0.0025, -0.0295, 0.018],
         ),
+        # Lateral extension with shear: the directions near the tensile axis slide.
+        ("sliding", SLIDING, [([0.002, -0.01, 0.006], 6)], [0.0021, -0.0105, 0.0064]),
     ],
 )
 def test_the_tangent_is_the_central_difference_of_integrate(regime, effects, path, trial):
@@ -117,6 +120,21 @@ def test_the_tangent_is_the_central_difference_of_integrate(regime, effects, pat
         assert b.field("D_eta").max() > 1e-3 and b.field("lambda_c").max() == 0.0
     if regime == "plastic":
         assert b.field("lambda_c").max() > 0.0
+    if regime == "sliding":
+        plain = state(gma.Material(**TOYOURA), path)
+        assert b.dissipated()[0] > plain.dissipated()[0], "friction dissipates"
+
+
+def test_a_sliding_batch_pickles_and_restores_its_slip():
+    material = gma.Material(**TOYOURA, effects=SLIDING)
+    assert material.effects["tangential_plasticity"] is True
+    assert "tangential_plasticity" in repr(material)
+    b = state(material, [([0.002, -0.01, 0.006], 6)])
+    c = pickle.loads(pickle.dumps(b))
+    nxt = np.array([[0.0022, -0.011, 0.0066]])
+    s1, k1 = b.integrate(nxt)
+    s2, k2 = c.integrate(nxt)
+    assert np.array_equal(s1, s2) and np.array_equal(k1, k2), "the slip travels with the state"
 
 
 def test_the_shear_column_is_in_engineering_shear():

@@ -93,7 +93,10 @@ def test_presets_and_parameters_are_table_1():
     assert list(gma.parameters()) == list(t)
     assert gma.parameters()["b_c"] == "m" and gma.parameters()["k_nn"] == "1"
     m = gma.Material("toyoura")
-    assert m.params == t and all(m.effects.values())
+    paper = {k: v for k, v in m.effects.items() if k != "tangential_plasticity"}
+    assert m.params == t and all(paper.values()) and len(paper) == 5
+    assert m.effects["tangential_plasticity"] is False, "sliding is beyond the paper: off"
+
 
 
 #: The parameters Table 1 makes proportional to k_c (docs/model.md §5), besides k_c.

@@ -27,6 +27,10 @@ fn the_defaults_are_the_preset_with_every_effect_on_lebedev_590_in_abaqus_order(
     let v = json(&["umat", "props", "--preset", "masado", "--points", "302"]);
     assert_eq!(v["props"], serde_json::json!([1.0, 3.0, 302.0, 31.0, 0.0, 0.0]));
     assert_eq!(v["nstatv"], 909);
+    // With sliding at the contacts: bit 32, and nine values per direction.
+    let v = json(&["umat", "props", "--points", "302", "--effects", "tangential_plasticity=true"]);
+    assert_eq!(v["props"], serde_json::json!([1.0, 2.0, 302.0, 63.0, 0.0, 0.0]));
+    assert_eq!(v["nstatv"], 9 * 151 + 3);
 }
 
 #[test]
@@ -107,7 +111,7 @@ fn bad_input_exits_with_2_and_names_what_was_wrong() {
         (vec!["--points", "300"], "PROPS(3) = 300: expected the size of a Lebedev rule"),
         (vec!["--effects", "plastcity=false"], "did you mean `plasticity`?"),
         (vec!["--effects", "plasticity=maybe"], "expected true or false"),
-        (vec!["--effects", "tangential_plasticity=true"], "not in this build"),
+        (vec!["--effects", "tangential_plastcity=true"], "did you mean `tangential_plasticity`?"),
         (vec!["--order", "fortran"], "--order fortran: expected abaqus or kratos"),
         (vec!["--format", "kratos", "--order", "abaqus"], "PROPS(6) = 1"),
         (vec!["--format", "xml"], "--format xml: expected json, abaqus or kratos"),

@@ -518,6 +518,15 @@ impl FitConfig {
             if self.free[..i].contains(&p) {
                 return Err(invalid(&key, format!("\"{p}\""), "each parameter once"));
             }
+            let friction = matches!(p, Param::Mu | Param::CTau | Param::Psi);
+            if friction && !self.base.effects.tangential_plasticity {
+                return Err(invalid(
+                    &key,
+                    format!("\"{p}\""),
+                    "a parameter the simulations use: mu, c_tau and psi act only with \
+                     tangential plasticity (`[effects] tangential_plasticity = true`)",
+                ));
+            }
         }
         let positive = |key: &str, v: f64, what: &str| {
             if v.is_finite() && v > 0.0 { Ok(()) } else { Err(invalid(key, v, what)) }

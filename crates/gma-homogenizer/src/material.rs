@@ -328,6 +328,13 @@ impl<G> MaterialSpec<G> {
 /// # Errors
 /// [`LawError::InvalidParameter`] for invalid parameters.
 pub fn build<G: Grid>(spec: &MaterialSpec<G>) -> Result<Box<dyn Material<G>>, LawError> {
+    G::build_material(spec)
+}
+
+/// [`build`], instantiated by each grid's [`Grid::build_material`].
+pub(crate) fn build_kernel<G: Grid>(
+    spec: &MaterialSpec<G>,
+) -> Result<Box<dyn Material<G>>, LawError> {
     let f = spec.effects;
     let index = usize::from(f.duffing)
         | usize::from(f.tension_compression) << 1

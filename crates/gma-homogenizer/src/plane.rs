@@ -77,6 +77,12 @@ impl Direction for UnitDirection {
 impl Grid for OrientationGrid {
     type Direction = UnitDirection;
 
+    fn build_material(
+        spec: &crate::MaterialSpec<Self>,
+    ) -> Result<Box<dyn crate::Material<Self>>, gma_law::LawError> {
+        crate::material::build_kernel(spec)
+    }
+
     fn nodes(&self) -> &[Node] {
         OrientationGrid::nodes(self)
     }

@@ -100,6 +100,12 @@ impl SolidGrid {
 impl Grid for SolidGrid {
     type Direction = UnitVector;
 
+    fn build_material(
+        spec: &crate::MaterialSpec<Self>,
+    ) -> Result<Box<dyn crate::Material<Self>>, gma_law::LawError> {
+        crate::material::build_kernel(spec)
+    }
+
     fn nodes(&self) -> &[Node<UnitVector>] {
         &self.nodes
     }

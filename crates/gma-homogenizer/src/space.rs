@@ -10,9 +10,9 @@
 use std::fmt::Debug;
 
 use gma_kinematics::{Sym2, Sym3};
-use gma_law::{PairResponse, PairTangent};
+use gma_law::{LawError, PairResponse, PairTangent};
 
-use crate::{Homogenized, Node, StepError};
+use crate::{Homogenized, Material, MaterialSpec, Node, StepError};
 
 /// A symmetric tensor of the dimension: the strain `G` and the stress `S`.
 pub trait Tensor: Copy + Default + Debug + PartialEq + Send + Sync + 'static {
@@ -210,6 +210,14 @@ pub trait Grid: Debug + Clone + PartialEq + Send + Sync + 'static {
     fn is_empty(&self) -> bool {
         self.nodes().is_empty()
     }
+
+    /// The material of `spec` on this grid: [`crate::build`], whose 64 kernels each grid
+    /// instantiates in a non-generic function of this crate, so that they are compiled once
+    /// here rather than in every crate that builds a material.
+    ///
+    /// # Errors
+    /// [`LawError::InvalidParameter`] for invalid parameters.
+    fn build_material(spec: &MaterialSpec<Self>) -> Result<Box<dyn Material<Self>>, LawError>;
 }
 
 /// The tensor type of a grid's dimension.

@@ -85,7 +85,7 @@ fn every_step_of_every_effect_set_dissipates_a_non_negative_energy_and_elastic_s
         assert!(seen.steps > seen.failed, "{key}: {seen:?}");
         let elastic_only = key.contains("normal_damage: false")
             && key.contains("tangential_damage: false")
-            && key.contains("plasticity: false");
+            && key.contains(" plasticity: false");
         if elastic_only {
             assert_eq!((seen.moving, seen.largest), (0, 0.0), "{key}");
         } else {

@@ -118,8 +118,9 @@ fn grid_dict<'py>(py: Python<'py>, grid: &SolidGrid) -> PyResult<Bound<'py, PyDi
 /// - ``preset``: ``"glass_beads"``, ``"toyoura"`` or ``"masado"`` (Table 1 of the paper), or
 ///   None, in which case ``params`` must give every parameter.
 /// - ``effects``: a dict of ``duffing``, ``tension_compression``, ``normal_damage``,
-///   ``tangential_damage``, ``plasticity`` → bool; effects not named stay on (as in scene
-///   files).
+///   ``tangential_damage``, ``plasticity``, ``tangential_plasticity`` → bool; effects not
+///   named keep their defaults (as in scene files): the paper's five on, sliding at the
+///   contacts (``tangential_plasticity``, docs/model.md §11, beyond the paper) off.
 /// - ``params`` and keyword ``overrides``: parameter values in SI units (see
 ///   ``gma.parameters()``), overriding the preset's.
 /// - ``initial_void_ratio``: the specimen's e₀ (≥ 0); by default Eqn. 61 of the parameters
@@ -490,10 +491,12 @@ impl PyMaterial {
             .filter(|p| base.is_none_or(|b| p.get(&b) != p.get(params)))
             .map(|p| format!("{}={:e}", p.name(), p.get(params)))
             .collect();
+        let defaults = effect_flags(&EffectFlags::default());
         let off: Vec<String> = effect_flags(self.material.effects())
             .iter()
-            .filter(|(_, on)| !on)
-            .map(|(n, _)| format!("\"{n}\": False"))
+            .zip(defaults)
+            .filter(|((_, on), (_, default))| on != default)
+            .map(|((n, on), _)| format!("\"{n}\": {}", if *on { "True" } else { "False" }))
             .collect();
         let mut parts = vec![match self.preset {
             Some(p) => format!("preset=\"{p}\""),

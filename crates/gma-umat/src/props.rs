@@ -256,14 +256,8 @@ pub struct NamedMaterial<'a> {
 /// bad value, or a rule size without a Lebedev rule.
 pub fn props_of(m: &NamedMaterial<'_>) -> Result<(Vec<f64>, usize), String> {
     let specimen = Specimen::from_name(m.preset);
-    let sliding = m.effects.iter().find(|(name, _)| *name == "tangential_plasticity");
-    if let Some((_, true)) = sliding {
-        return Err("effect tangential_plasticity = true: not in this build".to_owned());
-    }
-    let effects: Vec<(&str, bool)> =
-        m.effects.iter().copied().filter(|(name, _)| *name != "tangential_plasticity").collect();
     let (params, flags) =
-        named_material(Some(m.preset), m.params, &effects).map_err(|e| e.to_string())?;
+        named_material(Some(m.preset), m.params, m.effects).map_err(|e| e.to_string())?;
     let specimen = specimen.ok_or_else(|| format!("preset = \"{}\": unknown", m.preset))?;
     let preset_index = Specimen::ALL.iter().position(|s| *s == specimen).unwrap_or(0) + 1;
     let e0 = m.initial_void_ratio.unwrap_or(0.0);
@@ -391,6 +385,8 @@ mod tests {
         let typo = NamedMaterial { params: &[("k_cc", 1.0)], ..named.clone() };
         assert!(props_of(&typo).unwrap_err().contains("did you mean `k_c`"));
         let sliding = NamedMaterial { effects: &[("tangential_plasticity", true)], ..named };
-        assert!(props_of(&sliding).unwrap_err().contains("not in this build"));
+        let (props, nstatv) = props_of(&sliding).unwrap();
+        assert_eq!(props[3], 63.0, "every effect and sliding");
+        assert_eq!(nstatv, 9 * 55 + TRAILING);
     }
 }
