@@ -43,11 +43,11 @@ class Material:
     sliding at the contacts of docs/model.md §11, beyond the paper: off); ``params`` and keyword
     ``overrides`` override the preset's parameters (SI units, see ``gma.parameters()``).
     Without a preset every parameter of Table 1 must be given (``mu``, ``c_tau`` and ``psi``,
-    the parameters of tangential plasticity, default to tan 26°, 0 and 0). ``initial_void_ratio`` is the
-    specimen's e₀ (≥ 0; by default Eqn. 61 of the parameters). ``scale_with_k_c=True`` scales
-    the preset's k_c-tied parameters (k_t, k_tau, sigma_t, sigma_c, sigma_tt, sigma_cc,
-    sigma_tc) with a given ``k_c``, as the fit's k_c scaling does; explicit values still
-    override.
+    the parameters of tangential plasticity, default to tan 26°, 0 and 0).
+    ``initial_void_ratio`` is the specimen's e₀ (≥ 0; by default Eqn. 61 of the parameters).
+    ``scale_with_k_c=True`` scales the preset's k_c-tied parameters (k_t, k_tau, sigma_t,
+    sigma_c, sigma_tt, sigma_cc, sigma_tc) with a given ``k_c``, as the fit's k_c scaling does;
+    explicit values still override.
     Raises ValueError for unknown names (with the nearest valid one) and out-of-range values.
     """
 

@@ -98,7 +98,6 @@ def test_presets_and_parameters_are_table_1():
     assert m.effects["tangential_plasticity"] is False, "sliding is beyond the paper: off"
 
 
-
 #: The parameters Table 1 makes proportional to k_c (docs/model.md §5), besides k_c.
 K_C_TIED = ["k_t", "k_tau", "sigma_t", "sigma_c", "sigma_tt", "sigma_cc", "sigma_tc"]
 

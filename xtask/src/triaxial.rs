@@ -5,7 +5,8 @@
 //! configuration; (f) one parameter set per density, fitted jointly on a triaxial test and the
 //! oedometer test of the nearest e₀; (g) across densities, one stiffness factor on the
 //! parameters Table 1 ties to `k_c`, from the densest-but-one test's fit. Every fit uses
-//! `fixtures/kfs/fit-triaxial.toml`.
+//! `fixtures/kfs/fit-triaxial.toml` (sliding at the contacts on); (d) is also run with
+//! `fixtures/kfs/fit-triaxial-frictionless.toml`, the same fit without sliding, as the baseline.
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -77,6 +78,24 @@ fn fit(tests: &[&str], config: &FitConfig, what: &str) -> anyhow::Result<JointOu
         r.wall_s
     );
     Ok(out)
+}
+
+/// A fit that may fail without stopping the study: its failure is one of its results.
+fn attempt(tests: &[&str], config: &FitConfig, what: &str) -> Result<JointOutcome, String> {
+    fit(tests, config, what).map_err(|e| {
+        let message = format!("{e:#}");
+        eprintln!("  {what} {}: failed: {message}", tests.join("+"));
+        message
+    })
+}
+
+/// The table row of a fit that failed.
+fn failed_row(name: &str, message: &str, columns: usize) -> String {
+    let mut row = format!("| {name} | failed: {} |", message.replace('|', "/"));
+    for _ in 2..columns {
+        row.push_str(" – |");
+    }
+    row
 }
 
 fn opt(v: Option<f64>, digits: usize) -> String {
@@ -183,47 +202,56 @@ fn figure(own: &[JointOutcome], refs: &[&Reference], stem: &Path) -> anyhow::Res
 }
 
 /// Runs the study and writes the page and its figures.
+/// The fit configuration of `fixtures/kfs/<name>`, or its smoke-run variant.
+fn config_of(name: &str, quick: bool) -> anyhow::Result<FitConfig> {
+    let path = root().join("fixtures/kfs").join(name);
+    let text =
+        std::fs::read_to_string(&path).with_context(|| format!("reading {}", path.display()))?;
+    if !quick {
+        return FitConfig::from_toml(&text).with_context(|| format!("reading {}", path.display()));
+    }
+    let mut config = FitConfig::from_toml(
+        &text.replace("points = 590", "points = 50").replace("starts = 4", "starts = 1"),
+    )?;
+    config.max_step = 4e-3;
+    Ok(config)
+}
+
 pub fn run(args: &Args) -> anyhow::Result<()> {
     let clock = Instant::now();
-    let config_path = root().join("fixtures/kfs/fit-triaxial.toml");
-    let mut config = FitConfig::from_path(&config_path)
-        .with_context(|| format!("reading {}", config_path.display()))?;
-    if args.quick {
-        config = FitConfig::from_toml(
-            &std::fs::read_to_string(&config_path)?
-                .replace("points = 590", "points = 50")
-                .replace("starts = 4", "starts = 1"),
-        )?;
-        config.max_step = 4e-3;
-    }
+    let config = config_of("fit-triaxial.toml", args.quick)?;
+    let frictionless = config_of("fit-triaxial-frictionless.toml", args.quick)?;
     let refs_path = root().join("docs/hypoplasticity/results.json");
     let refs: Vec<Reference> = serde_json::from_str(&std::fs::read_to_string(&refs_path)?)
         .with_context(|| format!("reading {}", refs_path.display()))?;
     let reference = |name: &str| refs.iter().find(|r| r.test == name);
 
-    // (d) each triaxial test on its own.
+    // (d) each triaxial test on its own, with and without sliding.
     let mut own = Vec::new();
+    let mut base = Vec::new();
     for (tmd, _) in PAIRS {
         own.push(fit(&[tmd], &config, "(d)")?);
+        base.push(fit(&[tmd], &frictionless, "(d) without sliding")?);
     }
     // (e) the oedometer tests in space.
     let mut oe = Vec::new();
     for name in OEDOMETER {
-        oe.push(fit(&[name], &config, "(e)")?);
+        oe.push((name, attempt(&[name], &config, "(e)")));
     }
     // (f) one parameter set per density.
     let mut joint = Vec::new();
     for (tmd, oed) in PAIRS {
-        joint.push(fit(&[oed, tmd], &config, "(f)")?);
+        joint.push((format!("{oed} + {tmd}"), attempt(&[oed, tmd], &config, "(f)")));
     }
     // (g) the anchor's parameters, one factor on those tied to k_c.
     let anchor = PAIRS.iter().position(|(t, _)| *t == ANCHOR).expect("the anchor is a test");
     let mut scaled_config = config.clone().with_k_c_scaling();
     scaled_config.free = vec![Param::KC];
+    scaled_config.bounds.retain(|b| b.param == Param::KC);
     scaled_config.base.params = own[anchor].params;
     let mut scaled = Vec::new();
     for (tmd, _) in PAIRS {
-        scaled.push(fit(&[tmd], &scaled_config, "(g)")?);
+        scaled.push((tmd, attempt(&[tmd], &scaled_config, "(g)")));
     }
 
     let dir = args.out.join("triaxial");
@@ -254,16 +282,20 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     writeln!(s, "## (d) Each triaxial test fitted on its own, beside hypoplasticity\n")?;
     writeln!(
         s,
-        "| test | e₀ | σ₃ (kPa) | RMS q (kPa) | RMS q / peak | RMS εv (%) | peak q data / GMA / hypo. (kPa) | ε₁ at peak data / GMA / hypo. (%) | hypo. RMS q (kPa) | hypo. RMS εv (%) | not identifiable |"
+        "| test | e₀ | σ₃ (kPa) | RMS q (kPa) | RMS q / peak | RMS εv (%) | peak q data / GMA / hypo. (kPa) | ε₁ at peak data / GMA / hypo. (%) | hypo. RMS q (kPa) | hypo. RMS εv (%) | without sliding: RMS q (kPa), RMS εv (%) | not identifiable |"
     )?;
-    writeln!(s, "| --- | ---: | ---: | ---: | ---: | ---: | --- | --- | ---: | ---: | --- |")?;
-    for (out, r) in own.iter().zip(&ordered) {
+    writeln!(
+        s,
+        "| --- | ---: | ---: | ---: | ---: | ---: | --- | --- | ---: | ---: | --- | --- |"
+    )?;
+    for ((out, r), b) in own.iter().zip(&ordered).zip(&base) {
         let t = &out.report.tests[0];
+        let bt = &b.report.tests[0];
         let (dq, de) = data_peak(t);
         let (mq, me) = model_peak(t);
         writeln!(
             s,
-            "| {} | {:.4} | {:.1} | {} | {:.1} % | {} | {:.0} / {:.0} / {:.0} | {:.1} / {:.1} / {:.1} | {:.1} | {:.2} | {} |",
+            "| {} | {:.4} | {:.1} | {} | {:.1} % | {} | {:.0} / {:.0} / {:.0} | {:.1} / {:.1} / {:.1} | {:.1} | {:.2} | {}, {} | {} |",
             t.name,
             t.initial_void_ratio,
             t.cell_pressure_kpa.unwrap_or(f64::NAN),
@@ -278,6 +310,8 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
             r.model_eps1_at_peak_percent,
             r.rms_q_kpa,
             r.rms_epsv_percent,
+            opt(bt.rms_q_kpa, 1),
+            opt(bt.rms_epsv_percent, 2),
             not_identifiable(&out.report),
         )?;
     }
@@ -289,7 +323,14 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     writeln!(s, "\n## (e) The oedometer tests fitted in space with the same configuration\n")?;
     writeln!(s, "| test | e₀ | RMS e | not identifiable |")?;
     writeln!(s, "| --- | ---: | ---: | --- |")?;
-    for out in &oe {
+    for (name, out) in &oe {
+        let out = match out {
+            Ok(out) => out,
+            Err(m) => {
+                writeln!(s, "{}", failed_row(name, m, 4))?;
+                continue;
+            }
+        };
         let t = &out.report.tests[0];
         writeln!(
             s,
@@ -309,7 +350,14 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         "| tests | RMS e (OE) | RMS q (kPa) | RMS εv (%) | RMS q alone (d) | not identifiable |"
     )?;
     writeln!(s, "| --- | ---: | ---: | ---: | ---: | --- |")?;
-    for (out, alone) in joint.iter().zip(&own) {
+    for ((name, out), alone) in joint.iter().zip(&own) {
+        let out = match out {
+            Ok(out) => out,
+            Err(m) => {
+                writeln!(s, "{}", failed_row(name, m, 6))?;
+                continue;
+            }
+        };
         let r = &out.report;
         writeln!(
             s,
@@ -329,7 +377,14 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     writeln!(s, "| test | e₀ | factor on k_c | RMS q (kPa) | RMS εv (%) | own fit RMS q (kPa) |")?;
     writeln!(s, "| --- | ---: | ---: | ---: | ---: | ---: |")?;
     let k_anchor = own[anchor].params.k_c;
-    for (out, alone) in scaled.iter().zip(&own) {
+    for ((name, out), alone) in scaled.iter().zip(&own) {
+        let out = match out {
+            Ok(out) => out,
+            Err(m) => {
+                writeln!(s, "{}", failed_row(name, m, 6))?;
+                continue;
+            }
+        };
         let t = &out.report.tests[0];
         writeln!(
             s,
@@ -346,26 +401,58 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     let better_g = scaled
         .iter()
         .zip(&own)
-        .filter(|(g, d)| g.report.tests[0].rms_q_kpa < d.report.tests[0].rms_q_kpa)
+        .filter(|((_, g), d)| {
+            g.as_ref().is_ok_and(|g| g.report.tests[0].rms_q_kpa < d.report.tests[0].rms_q_kpa)
+        })
         .count();
-    let better_f =
-        joint.iter().zip(&own).filter(|(f, d)| f.report.rms_q_kpa < d.report.rms_q_kpa).count();
+    let better_f = joint
+        .iter()
+        .zip(&own)
+        .filter(|((_, f), d)| f.as_ref().is_ok_and(|f| f.report.rms_q_kpa < d.report.rms_q_kpa))
+        .count();
+    let failures = oe
+        .iter()
+        .map(|(_, o)| o.is_err())
+        .chain(joint.iter().map(|(_, o)| o.is_err()))
+        .chain(scaled.iter().map(|(_, o)| o.is_err()))
+        .filter(|f| *f)
+        .count();
     let converged = own.iter().filter(|o| o.report.converged).count();
     let beaten = own
         .iter()
         .zip(&ordered)
         .filter(|(o, r)| o.report.rms_q_kpa.is_some_and(|q| q < r.rms_q_kpa))
         .count();
+    let helped =
+        own.iter().zip(&base).filter(|(o, b)| o.report.rms_q_kpa < b.report.rms_q_kpa).count();
+    let dilating = own
+        .iter()
+        .filter(|o| {
+            // The shearing stage: εv (compression positive) falls from its largest value.
+            o.runs.first().is_some_and(|(_, h)| match h {
+                gma_fit::TestHistory::Space(h) => {
+                    let shear = &h.points[h.stage_ends.first().copied().unwrap_or(0)..];
+                    let top = shear.iter().map(|p| p.epsv).fold(f64::NEG_INFINITY, f64::max);
+                    shear.last().is_some_and(|p| p.epsv < top - 1e-4)
+                }
+                gma_fit::TestHistory::Plane(_) => false,
+            })
+        })
+        .count();
     writeln!(
         s,
-        "- The GMA's RMS q is below hypoplasticity's on {beaten} of {n} triaxial tests.\n\
+        "- The GMA's RMS q is below hypoplasticity's on {beaten} of {n} triaxial tests; sliding \
+         at the contacts lowers it against the same fit without sliding on {helped} of {n}, and \
+         the fitted model turns from contraction to dilation while shearing (εv falls by more than \
+         0.01 %) on {dilating} of {n}.\n\
          - {converged} of the {n} own fits (d) converged (projected gradient small); in \
          {better_g} of {n} tests the one-factor refit (g) from {ANCHOR}'s parameters reaches a \
          lower RMS q than the test's own fit, and in {better_f} of {n} the joint fit with an \
          oedometer test (f) does: the triaxial objective of this law is flat and multimodal, and \
          the multi-start stops short of its minimum.\n\
-         - Effects: {effects}. Without sliding at the contacts the law has no shear strength of its \
-         own (`docs/model.md` §11.9), which is what the deviator's misfit shows.",
+         - {failures} of the fits of (e)–(g) failed (their rows say why).\n\
+         - Effects: {effects}. `docs/model.md` §11.9 says what bounds the deviator in this \
+         law and what does not.",
         n = own.len(),
         effects = serde_json::to_string(&e)?,
     )?;

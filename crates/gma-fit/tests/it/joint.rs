@@ -143,6 +143,44 @@ fn triaxial_and_oedometer_data_made_in_space_are_fitted_back_to_their_parameters
     assert!((at_shear.void_ratio - tri.initial_void_ratio).abs() < 1e-12);
 }
 
+/// With sliding at the contacts, a triaxial test made by the model gives back the contact
+/// friction and dilatancy it was made with (and the stiffness), from a start 20 % off.
+#[test]
+fn contact_friction_and_dilatancy_are_fitted_back_from_a_triaxial_test() {
+    let config = FitConfig::from_toml(&format!(
+        "dimension = 3\n[material]\npreset = \"toyoura\"\nk_c = 5.74e7\nk_tau = 6.05e5\n\
+         k_t = 5.74e3\n[effects]\ntangential_plasticity = true\n\
+         [grid]\nkind = \"lebedev\"\npoints = 50\nreduction = \"octant\"\n\
+         [fit]\nmax_step = {MAX_STEP:e}\nfree = [\"k_c\", \"mu\", \"psi\"]\nstarts = 1\n\
+         [fit.bounds]\nmu = [0.45, 1.5]\npsi = [0.0, 0.45]\n"
+    ))
+    .unwrap();
+    let mut truth = config.base.params;
+    Param::KC.set(&mut truth, 8e7);
+    Param::Mu.set(&mut truth, 0.6);
+    Param::Psi.set(&mut truth, 0.2);
+    let data = synthetic_triaxial(&config, &truth);
+    // Without sliding the same parameters make another curve: the data see the friction.
+    let mut plain = config.clone();
+    plain.base.effects.tangential_plasticity = false;
+    let other = synthetic_triaxial(&plain, &truth);
+    let q = |d: &TriaxialData| d.rows.last().map(|r| r.q_kpa).unwrap();
+    assert!((q(&data) - q(&other)).abs() > 1e-3 * q(&data), "{} vs {}", q(&data), q(&other));
+    let start = perturbed(&config, &truth, 1.2);
+    let out = JointProblem::new(vec![TestData::Triaxial(data)], &start).unwrap().fit().unwrap();
+    for p in &config.free {
+        let (got, want) = (p.get(&out.params), p.get(&truth));
+        assert!(((got - want) / want).abs() < 1e-5, "{p}: {got} vs {want}");
+    }
+    let tri = &out.report.tests[0];
+    assert!(tri.rms_q_kpa.unwrap() < 1e-4 * tri.peak_q_kpa.unwrap(), "{:?}", tri.rms_q_kpa);
+    // And without sliding these parameters are refused: the simulations would not see them.
+    let mut off = start.clone();
+    off.base.effects.tangential_plasticity = false;
+    let e = off.validate().unwrap_err().to_string();
+    assert!(e.contains("fit.free[1]") && e.contains("tangential_plasticity = true"), "{e}");
+}
+
 #[test]
 fn the_joint_residual_is_each_tests_own_over_its_range_and_the_root_of_its_count() {
     let config = coarse("", "starts = 1");

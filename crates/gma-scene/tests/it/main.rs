@@ -6,6 +6,7 @@ use std::path::{Path, PathBuf};
 mod fixtures;
 mod solid;
 
+use gma_homogenizer::States;
 use gma_homogenizer::{Homogenizer, OrientationGrid, Reduction};
 use gma_law::{Full, GmaLaw, Specimen};
 use gma_scene::{RunError, RunOutput, SavedState, Scene, replay, run};
@@ -182,6 +183,62 @@ fn a_failed_run_saves_a_state_that_replays_the_failure_and_resumes_the_run() {
     assert!(rel(a.stress.xx, b.stress.xx) < 1e-9);
     let (a, b) = (resumed.points.last().unwrap(), straight.points.last().unwrap());
     assert!(a.stress.yy.abs() < 1e-9 * 1e6 && b.stress.yy.abs() < 1e-9 * 1e6);
+}
+
+#[test]
+fn a_run_with_sliding_saves_and_resumes_its_slip_and_a_plain_scene_refuses_it() {
+    let plain = fixture("bad/solver-failure/iteration-cap.toml");
+    let text = plain.replace("[solver]", "[effects]\ntangential_plasticity = true\n\n[solver]");
+    let state = match run_text(&text) {
+        Err(RunError::Failed { state, .. }) => *state,
+        other => panic!("expected a solver failure, got {other:?}"),
+    };
+    let States::Sliding(slips) = &state.states else {
+        panic!("sliding states: {:?}", state.states)
+    };
+    assert_eq!(slips.len(), 10);
+    // The file format keeps the slip bit for bit; a state without sliding stays the plain list
+    // of per-direction states it always was.
+    let json = serde_json::to_string(&state).unwrap();
+    assert!(json.contains("\"slip_length\""), "{json}");
+    assert_eq!(serde_json::from_str::<SavedState>(&json).unwrap(), state);
+    let Err(RunError::Failed { state: plain_state, .. }) = run_text(&plain) else {
+        panic!("the plain scene fails too")
+    };
+    let plain_json = serde_json::to_string(&plain_state).unwrap();
+    assert!(plain_json.contains("\"states\":[{\"tan_d_eta\""), "{plain_json}");
+    // Resumed with the cap lifted, the run with sliding completes. Unlike the law without
+    // sliding, its monotonic loading depends on the steps (a contact that slides and sticks
+    // again keeps the slip of when it stopped: docs/model.md §11.9), converging as they
+    // shrink; the resumed run (halved steps before the failure) meets the uninterrupted one
+    // within that discretisation error.
+    let fixed =
+        |t: &str| Scene::from_toml(&t.replace("max_iterations = 1", "max_iterations = 100"));
+    let sliding = fixed(&text).unwrap();
+    let resumed = replay(&sliding, &state, &mut |_| {}).unwrap();
+    let straight = run(&sliding, &mut |_| {}).unwrap();
+    let end = |o: &RunOutput| o.points[o.stage_ends[0]].stress.yy;
+    let finer = |step: &str| {
+        let scene = fixed(&text.replace("max_step = 1e-2", step)).unwrap();
+        end(&run(&scene, &mut |_| {}).unwrap())
+    };
+    let (f3, f4) = (finer("max_step = 1e-3"), finer("max_step = 1e-4"));
+    let coarse = rel(end(&straight), f3);
+    assert!(
+        rel(f3, f4) < 0.2 * coarse && coarse < 1e-5,
+        "converging: {coarse:e}, {:e}",
+        rel(f3, f4)
+    );
+    let (a, b) = (end(&resumed), end(&straight));
+    assert!(rel(a, b) <= coarse, "resumed {a} vs straight {b} (discretisation {coarse:e})");
+    let without = end(&run(&fixed(&plain).unwrap(), &mut |_| {}).unwrap());
+    assert!(rel(b, without) > 1e-6, "sliding changes the oedometric response");
+    // States with slip do not resume a scene without sliding: the key and what was expected.
+    let Err(RunError::Input(e)) = replay(&fixed(&plain).unwrap(), &state, &mut |_| {}) else {
+        panic!("refused")
+    };
+    let e = e.to_string();
+    assert!(e.contains("state.states") && e.contains("without tangential plasticity"), "{e}");
 }
 
 #[test]
