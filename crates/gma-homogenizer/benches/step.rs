@@ -16,7 +16,8 @@
 //! of timed, for instruction counts: `GMA_CALLGRIND=1 valgrind --tool=callgrind
 //! --toggle-collect='*run_step*' <bench binary>` counts every grid's step together, so run it
 //! with `GMA_CALLGRIND=<N_θ>` to count one grid; `GMA_CALLGRIND=effects:<variant>` (`all`,
-//! `no_duffing`, …) runs one 3D effect variant's step once, in `run_material_step`;
+//! `no_duffing`, …, `sliding`, `sliding_dilatant`) runs one 3D effect variant's step once, in
+//! `run_material_step`;
 //! `GMA_CALLGRIND=sphere:<points>:<full|antipodal|octant>` runs the `step3d` loading step of
 //! one Lebedev rule and reduction once, in `run_sphere_step` (add `+tangent` to the reduction
 //! for the step with its 6×6 tangent).
@@ -28,7 +29,7 @@ use criterion::{BenchmarkId, Criterion, Throughput, criterion_group};
 use gma_homogenizer::Homogenized;
 use gma_homogenizer::{
     Grid, Homogenizer, Material, MaterialSpec, OrientationGrid, Parallelism, SolidGrid, SphereGrid,
-    SphereReduction, build,
+    SphereReduction, States, StatesMut, StatesRef, build,
 };
 use gma_kinematics::{Sym2, Sym3};
 use gma_law::{EffectFlags, Full, GmaLaw, PairState, Specimen};
@@ -210,6 +211,8 @@ fn effect_variants() -> Vec<(&'static str, EffectFlags)> {
         ("no_normal_damage", off(|e| e.normal_damage = false)),
         ("no_tangential_damage", off(|e| e.tangential_damage = false)),
         ("no_plasticity", off(|e| e.plasticity = false)),
+        ("sliding", off(|e| e.tangential_plasticity = true)),
+        ("sliding_dilatant", off(|e| e.tangential_plasticity = true)),
     ]
 }
 
@@ -217,7 +220,18 @@ fn effect_variants() -> Vec<(&'static str, EffectFlags)> {
 struct Variant {
     name: &'static str,
     material: Box<dyn Material<SolidGrid>>,
-    old: Vec<PairState>,
+    old: States,
+}
+
+/// The states of `m` after 50 steps of the loading path of [`loaded3`].
+fn loaded_material(m: &dyn Material<SolidGrid>) -> States {
+    let mut old = m.virgin_states();
+    let mut new = old.clone();
+    for i in 1..=50 {
+        m.step(&strain3(1e-3 * i as f64), old.as_ref(), new.as_mut()).expect("the path converges");
+        std::mem::swap(&mut old, &mut new);
+    }
+    old
 }
 
 /// Every variant of [`effect_variants`], built by [`build`] and loaded by [`loaded3`].
@@ -229,11 +243,13 @@ fn effect_materials() -> Vec<Variant> {
         .map(|(name, effects)| {
             let mut spec = MaterialSpec::new(Specimen::Toyoura.params(), grid.clone());
             spec.effects = effects;
+            if name == "sliding_dilatant" {
+                // tan ψ = 0.2: the slip solve iterates on the normal update (docs/model.md §11.4).
+                spec.params.psi = 0.2;
+            }
             spec.parallelism = Parallelism::Sequential;
             let material = build(&spec).expect("Table 1 is valid");
-            let old = loaded3(grid.len(), |g, old, new| {
-                material.step(g, old.into(), new.into()).map(|_| ()).map_err(|e| e.to_string())
-            });
+            let old = loaded_material(material.as_ref());
             Variant { name, material, old }
         })
         .collect()
@@ -244,10 +260,10 @@ fn effect_materials() -> Vec<Variant> {
 fn run_material_step(
     m: &dyn Material<SolidGrid>,
     g: &Sym3,
-    old: &[PairState],
-    new: &mut [PairState],
+    old: StatesRef<'_>,
+    new: StatesMut<'_>,
 ) -> Homogenized<Sym3> {
-    m.step(black_box(g), old.into(), new.into()).unwrap()
+    m.step(black_box(g), old, new).unwrap()
 }
 
 fn step3d_effects(c: &mut Criterion) {
@@ -259,7 +275,7 @@ fn step3d_effects(c: &mut Criterion) {
         let mut new = v.old.clone();
         group.throughput(Throughput::Elements(v.old.len() as u64));
         group.bench_function(BenchmarkId::new(v.name, 302), |b| {
-            b.iter(|| black_box(run_material_step(&*v.material, &g, &v.old, &mut new)))
+            b.iter(|| black_box(run_material_step(&*v.material, &g, v.old.as_ref(), new.as_mut())))
         });
     }
     group.finish();
@@ -277,7 +293,8 @@ fn main() {
         if let Some(name) = which.to_str().and_then(|w| w.strip_prefix("effects:")) {
             for v in effect_materials().into_iter().filter(|v| v.name == name) {
                 let mut new = v.old.clone();
-                let s = run_material_step(&*v.material, &strain3(0.0501), &v.old, &mut new);
+                let s =
+                    run_material_step(&*v.material, &strain3(0.0501), v.old.as_ref(), new.as_mut());
                 println!("{}: S33 = {:e}", v.name, s.stress.zz);
             }
             return;

@@ -125,33 +125,41 @@ fn pair_of(v: &[f64]) -> PairState {
     }
 }
 
+/// The methods of [`DirectionState`] that only name the enums' variant.
+macro_rules! variant_views {
+    ($variant:ident) => {
+        fn slice(s: StatesRef<'_>) -> Option<&[Self]> {
+            match s {
+                StatesRef::$variant(s) => Some(s),
+                _ => None,
+            }
+        }
+        fn slice_mut(s: StatesMut<'_>) -> Option<&mut [Self]> {
+            match s {
+                StatesMut::$variant(s) => Some(s),
+                _ => None,
+            }
+        }
+        fn wrap(s: &[Self]) -> StatesRef<'_> {
+            StatesRef::$variant(s)
+        }
+        fn wrap_mut(s: &mut [Self]) -> StatesMut<'_> {
+            StatesMut::$variant(s)
+        }
+        fn own(v: Vec<Self>) -> States {
+            States::$variant(v)
+        }
+    };
+}
+
 impl DirectionState for PairState {
     const KIND: StateKind = StateKind::Pair;
     const VIRGIN: Self = PairState::VIRGIN;
 
+    variant_views!(Pair);
+
     fn pair(&self) -> &PairState {
         self
-    }
-    fn slice(s: StatesRef<'_>) -> Option<&[Self]> {
-        match s {
-            StatesRef::Pair(s) => Some(s),
-            StatesRef::Sliding(_) => None,
-        }
-    }
-    fn slice_mut(s: StatesMut<'_>) -> Option<&mut [Self]> {
-        match s {
-            StatesMut::Pair(s) => Some(s),
-            StatesMut::Sliding(_) => None,
-        }
-    }
-    fn wrap(s: &[Self]) -> StatesRef<'_> {
-        StatesRef::Pair(s)
-    }
-    fn wrap_mut(s: &mut [Self]) -> StatesMut<'_> {
-        StatesMut::Pair(s)
-    }
-    fn own(v: Vec<Self>) -> States {
-        States::Pair(v)
     }
     fn write_values(&self, out: &mut [f64]) {
         pair_values(self, out);
@@ -165,29 +173,10 @@ impl DirectionState for SlidingState {
     const KIND: StateKind = StateKind::Sliding;
     const VIRGIN: Self = SlidingState::VIRGIN;
 
+    variant_views!(Sliding);
+
     fn pair(&self) -> &PairState {
         &self.pair
-    }
-    fn slice(s: StatesRef<'_>) -> Option<&[Self]> {
-        match s {
-            StatesRef::Sliding(s) => Some(s),
-            StatesRef::Pair(_) => None,
-        }
-    }
-    fn slice_mut(s: StatesMut<'_>) -> Option<&mut [Self]> {
-        match s {
-            StatesMut::Sliding(s) => Some(s),
-            StatesMut::Pair(_) => None,
-        }
-    }
-    fn wrap(s: &[Self]) -> StatesRef<'_> {
-        StatesRef::Sliding(s)
-    }
-    fn wrap_mut(s: &mut [Self]) -> StatesMut<'_> {
-        StatesMut::Sliding(s)
-    }
-    fn own(v: Vec<Self>) -> States {
-        States::Sliding(v)
     }
     fn write_values(&self, out: &mut [f64]) {
         pair_values(&self.pair, out);
