@@ -11,8 +11,10 @@
 //! [`Material`] are written once over the dimension ([`Grid`], [`Direction`], [`Tensor`]);
 //! the plane and the sphere implement those traits with their own formulas.
 //!
-//! Architecture invariant: this crate names no item of `gma-law` but the `PairLaw` trait and
-//! its `PairResponse` (and, for laws with tangential plasticity, `TangentialTangent`); it knows nothing of damage, plasticity, loading programs or files.
+//! Architecture invariant: the orientation loop names no item of `gma-law` but the `PairLaw`
+//! trait and its `PairResponse` (and, for laws with tangential plasticity,
+//! `TangentialTangent`); the factory (`material.rs`) names the laws it builds and `states.rs`
+//! the two state types it erases. It knows nothing of loading programs or files.
 #![deny(missing_docs)]
 
 mod grid;
