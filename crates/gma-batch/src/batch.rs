@@ -308,11 +308,7 @@ impl<G: BatchGrid> Batch<G> {
                     slot.stress = h.stress;
                     slot.energy = h.energy;
                     if with_tangent {
-                        let trial = match &trial {
-                            StatesMut::Pair(t) => StatesRef::Pair(t),
-                            StatesMut::Sliding(t) => StatesRef::Sliding(t),
-                        };
-                        slot.tangent = material.tangent(&slot.strain, committed, trial);
+                        slot.tangent = material.tangent(&slot.strain, committed, trial.as_ref());
                     }
                     slot.failure = None;
                 }

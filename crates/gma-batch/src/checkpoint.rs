@@ -123,7 +123,7 @@ impl<G: BatchGrid> Batch<G> {
         let json = serde_json::to_vec(&header).expect("plain numbers and flags serialise");
         let c = self.committed_parts();
         let k = TensorOf::<G>::default().components().as_ref().len();
-        let values = c.states.to_states().to_values();
+        let values = c.states.to_values();
         let mut out =
             Vec::with_capacity(20 + json.len() + 8 * ((2 * k + 2) * self.len()) + 8 * values.len());
         out.extend_from_slice(MAGIC);

@@ -246,18 +246,7 @@ impl States {
     /// Every state's values, state after state, in the layout of
     /// [`DirectionState::write_values`].
     pub fn to_values(&self) -> Vec<f64> {
-        fn all<S: DirectionState>(s: &[S]) -> Vec<f64> {
-            let k = S::KIND.values();
-            let mut out = vec![0.0; k * s.len()];
-            for (s, o) in s.iter().zip(out.chunks_mut(k)) {
-                s.write_values(o);
-            }
-            out
-        }
-        match self {
-            Self::Pair(s) => all(s),
-            Self::Sliding(s) => all(s),
-        }
+        self.as_ref().to_values()
     }
 
     /// The states of `kind` of flat `values` ([`States::to_values`]), unchecked.
@@ -401,6 +390,32 @@ impl<'a> StatesRef<'a> {
         S::slice(self)
     }
 
+    /// Writes every state's values, state after state, into the first
+    /// `len × kind.values()` entries of `out` ([`DirectionState::write_values`]).
+    ///
+    /// # Panics
+    /// If `out` is shorter.
+    pub fn write_values(self, out: &mut [f64]) {
+        fn all<S: DirectionState>(s: &[S], out: &mut [f64]) {
+            let k = S::KIND.values();
+            assert!(out.len() >= k * s.len(), "{k} values per state");
+            for (s, o) in s.iter().zip(out.chunks_exact_mut(k)) {
+                s.write_values(o);
+            }
+        }
+        match self {
+            Self::Pair(s) => all(s, out),
+            Self::Sliding(s) => all(s, out),
+        }
+    }
+
+    /// Every state's values, state after state ([`StatesRef::write_values`]).
+    pub fn to_values(self) -> Vec<f64> {
+        let mut out = vec![0.0; self.kind().values() * self.len()];
+        self.write_values(&mut out);
+        out
+    }
+
     /// An owned copy.
     pub fn to_states(self) -> States {
         match self {
@@ -411,20 +426,22 @@ impl<'a> StatesRef<'a> {
 }
 
 impl StatesMut<'_> {
+    /// The same states, read-only.
+    pub fn as_ref(&self) -> StatesRef<'_> {
+        match self {
+            Self::Pair(s) => StatesRef::Pair(s),
+            Self::Sliding(s) => StatesRef::Sliding(s),
+        }
+    }
+
     /// The kind.
     pub fn kind(&self) -> StateKind {
-        match self {
-            Self::Pair(_) => StateKind::Pair,
-            Self::Sliding(_) => StateKind::Sliding,
-        }
+        self.as_ref().kind()
     }
 
     /// The number of states.
     pub fn len(&self) -> usize {
-        match self {
-            Self::Pair(s) => s.len(),
-            Self::Sliding(s) => s.len(),
-        }
+        self.as_ref().len()
     }
 
     /// Whether there are none.

@@ -3,7 +3,7 @@
 //! the trailing outputs, chosen so that an all-zero STATEV — what Abaqus and Kratos start from
 //! — is the virgin state, and so that every state round-trips bit for bit.
 
-use gma_homogenizer::{DirectionState, StateKind, States, StatesRef};
+use gma_homogenizer::{StateKind, States, StatesRef};
 use gma_law::{PairState, SlidingState};
 
 /// Values per direction of a law without tangential plasticity.
@@ -122,16 +122,7 @@ pub fn decode_all(statev: &[f64], kind: StateKind, n: usize) -> Result<States, S
 
 /// Writes the states of every direction into the first slots of `statev` (6 or 9 each).
 pub fn encode_all(states: StatesRef<'_>, statev: &mut [f64]) {
-    fn all<S: DirectionState>(states: &[S], statev: &mut [f64]) {
-        let per = S::KIND.values();
-        for (s, slots) in states.iter().zip(statev.chunks_exact_mut(per)) {
-            s.write_values(slots);
-        }
-    }
-    match states {
-        StatesRef::Pair(s) => all(s, statev),
-        StatesRef::Sliding(s) => all(s, statev),
-    }
+    states.write_values(statev);
 }
 
 #[cfg(test)]
