@@ -317,6 +317,20 @@ impl<E: Effects> GmaLaw<E> {
         x: f64,
         residual0: f64,
     ) -> Option<(f64, f64, NormalPoint)> {
+        self.damage_coupled_in::<false>(old, u_eta, start, branch, x, residual0)
+    }
+
+    /// [`Self::damage_coupled`] inlined, in the copy `FAST` ([`crate::isa`]).
+    #[inline(always)]
+    pub(crate) fn damage_coupled_in<const FAST: bool>(
+        &self,
+        old: &PairState,
+        u_eta: f64,
+        start: &NormalPoint,
+        branch: Option<PlasticBranch>,
+        x: f64,
+        residual0: f64,
+    ) -> Option<(f64, f64, NormalPoint)> {
         // The common case first: one plastic variable moving with damage, in the iteration
         // written for it, from the Newton step at the start point with the converged damage
         // (whose residuals and Jacobian the start point's coefficients already give).
@@ -332,13 +346,33 @@ impl<E: Effects> GmaLaw<E> {
             }
             None => None,
         };
-        self.damage_coupled_after(old, u_eta, start, branch, x, residual0, fast)
+        if FAST {
+            self.damage_coupled_after_in::<true>(old, u_eta, start, branch, x, residual0, fast)
+        } else {
+            self.damage_coupled_after(old, u_eta, start, branch, x, residual0, fast)
+        }
     }
 
     /// [`Self::damage_coupled`] after its first attempt, [`Self::coupled_one`] from the Newton
     /// step at the converged damage, gave `fast`: accepts it or goes on from the damage guess.
     #[allow(clippy::too_many_arguments)]
     pub(crate) fn damage_coupled_after(
+        &self,
+        old: &PairState,
+        u_eta: f64,
+        start: &NormalPoint,
+        branch: Option<PlasticBranch>,
+        x: f64,
+        residual0: f64,
+        fast: Option<OneSolution>,
+    ) -> Option<(f64, f64, NormalPoint)> {
+        self.damage_coupled_after_in::<false>(old, u_eta, start, branch, x, residual0, fast)
+    }
+
+    /// [`Self::damage_coupled_after`] inlined, in the copy `FAST`.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    pub(crate) fn damage_coupled_after_in<const FAST: bool>(
         &self,
         old: &PairState,
         u_eta: f64,

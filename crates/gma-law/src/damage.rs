@@ -133,10 +133,26 @@ impl<E: Effects> GmaLaw<E> {
         (e0 / c.damage_resistance()).sqrt()
     }
 
+    /// [`Self::damage_exceeded`] in the copy `FAST` ([`crate::isa`]): inlined there.
+    #[inline(always)]
+    pub(crate) fn damage_exceeded_in<const FAST: bool>(
+        &self,
+        old: &PairState,
+        n: &NormalPoint,
+    ) -> Option<f64> {
+        if FAST { self.damage_exceeded_body(old, n) } else { self.damage_exceeded(old, n) }
+    }
+
     /// The damage residual at `n` with the damage of `old`, if it exceeds the tolerance: the
     /// sign of the residual, without its derivative.
     #[inline]
     pub(crate) fn damage_exceeded(&self, old: &PairState, n: &NormalPoint) -> Option<f64> {
+        self.damage_exceeded_body(old, n)
+    }
+
+    /// The body of [`Self::damage_exceeded`].
+    #[inline(always)]
+    fn damage_exceeded_body(&self, old: &PairState, n: &NormalPoint) -> Option<f64> {
         let (y, c) = (old.tan_d_eta, &n.coef);
         let potential = self.plastic_potential(n.lambda_t, n.lambda_c);
         let energy = damage_energy(c.psi(n.u_el), old.one_minus_d_eta, potential);

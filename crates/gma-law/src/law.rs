@@ -24,6 +24,7 @@
 use std::marker::PhantomData;
 
 use crate::coefficients::{Frozen, SwitchTable};
+use crate::isa::{self, KernelPath, PairResult, kernel_path};
 use crate::plastic::PlasticBranch;
 use crate::residuals::{NormalPoint, PlasticThresholds, tangential_damage_history};
 use crate::roots::{Root, RootFailure, Settings, decreasing_root, decreasing_root_from};
@@ -51,6 +52,8 @@ pub struct GmaLaw<E: Effects = Full> {
     pub(crate) energy_scale: f64,
     /// The iteration cap of one scalar solve.
     pub(crate) max_iterations: usize,
+    /// The compiled copy of the update this law runs (docs/performance.md).
+    path: KernelPath,
     effects: PhantomData<E>,
 }
 
@@ -70,6 +73,7 @@ impl<E: Effects> GmaLaw<E> {
             force_scale: p.k_c * p.l,
             energy_scale: p.k_c * p.l * p.l,
             max_iterations: DEFAULT_MAX_ITERATIONS,
+            path: kernel_path(),
             effects: PhantomData,
         })
     }
@@ -79,6 +83,20 @@ impl<E: Effects> GmaLaw<E> {
     pub fn with_max_iterations(mut self, max_iterations: usize) -> Self {
         self.max_iterations = max_iterations.max(1);
         self
+    }
+
+    /// The same law running the compiled copy `path` of the update, or the portable one if
+    /// this processor cannot run `path` ([`KernelPath::is_available`]). A law takes
+    /// [`crate::kernel_path`] when it is built; this fixes the copy for one law whatever the
+    /// environment (the tests run both side by side, the bit digests the portable one).
+    pub fn with_kernel_path(mut self, path: KernelPath) -> Self {
+        self.path = if path.is_available() { path } else { KernelPath::Portable };
+        self
+    }
+
+    /// The compiled copy of the update this law runs.
+    pub fn kernel_path(&self) -> KernelPath {
+        self.path
     }
 
     /// The parameters.
@@ -157,6 +175,20 @@ impl<E: Effects> GmaLaw<E> {
             u_el: u,
         }
     }
+}
+
+/// Writes the state of lane `lane`'s result `r` into `out`, returning its response (a
+/// function, not a closure: the compiler keeps a closure called three times out of line, and
+/// in the AVX2 + FMA copy that would be compiled for the baseline).
+#[inline(always)]
+fn write_lane(
+    lane: usize,
+    out: &mut PairState,
+    r: Result<(PairState, PairResponse), LawError>,
+) -> Result<PairResponse, (usize, Box<LawError>)> {
+    let (state, response) = r.map_err(|e| (lane, Box::new(e)))?;
+    *out = state;
+    Ok(response)
 }
 
 /// The trial state of an update: the converged variables at the new displacement.
@@ -252,34 +284,64 @@ impl<E: Effects> GmaLaw<E> {
         Trial::Moving(Moving { trial, c, t, damage })
     }
 
-    /// The update of `step` from its trial state `m`, on its own.
+    /// The update of `step` from its trial state `m`, on its own (the portable copy).
     #[inline(never)]
     fn solve_alone(&self, step: &Step, m: &Moving) -> Result<(PairState, PairResponse), LawError> {
+        self.solve_alone_in::<false>(step, m)
+    }
+
+    /// [`Self::solve_alone`] inlined, in the copy `FAST` (the AVX2 + FMA one: [`crate::isa`]).
+    #[inline(always)]
+    fn solve_alone_in<const FAST: bool>(
+        &self,
+        step: &Step,
+        m: &Moving,
+    ) -> Result<(PairState, PairResponse), LawError> {
         // Damage grows already at the trial state: damage and the plastic variable the trial
         // state activates are solved together at once, with the general path below as the
         // fallback.
         let direct = match m.coupled_branch() {
-            Some(branch) => {
-                self.damage_coupled(step.old, step.u_eta, &m.trial, branch, 0.0, m.residual())
-            }
+            Some(branch) => self.damage_coupled_in::<FAST>(
+                step.old,
+                step.u_eta,
+                &m.trial,
+                branch,
+                0.0,
+                m.residual(),
+            ),
             None => None,
         };
-        self.complete(step, m, direct, None)
+        self.complete::<FAST>(step, m, direct, None)
     }
 
     /// The update of `step` from its trial state, on its own.
     #[inline(always)]
-    fn finish(&self, step: &Step, trial: &Trial) -> Result<(PairState, PairResponse), LawError> {
+    fn finish<const FAST: bool>(
+        &self,
+        step: &Step,
+        trial: &Trial,
+    ) -> Result<(PairState, PairResponse), LawError> {
         match trial {
             Trial::Elastic(response) => Ok((*step.old, *response)),
+            Trial::Moving(m) if FAST => self.solve_alone_in::<true>(step, m),
             Trial::Moving(m) => self.solve_alone(step, m),
         }
     }
 
     /// Two updates from their trial states `m0`, `m1`, both moving: in lockstep where both
-    /// take the same path ([`PairLaw::update_pair`]).
+    /// take the same path ([`PairLaw::update_pair`]; the portable copy).
     #[inline(never)]
     fn solve_pair(
+        &self,
+        lane0: (&Step, &Moving),
+        lane1: (&Step, &Moving),
+    ) -> [Result<(PairState, PairResponse), LawError>; 2] {
+        self.solve_pair_in::<false>(lane0, lane1)
+    }
+
+    /// [`Self::solve_pair`] inlined, in the copy `FAST`.
+    #[inline(always)]
+    fn solve_pair_in<const FAST: bool>(
         &self,
         (step0, m0): (&Step, &Moving),
         (step1, m1): (&Step, &Moving),
@@ -310,31 +372,51 @@ impl<E: Effects> GmaLaw<E> {
                 };
                 let after = |step: &Step, m: &Moving, b, fast| {
                     let (old, u_eta) = (step.old, step.u_eta);
-                    self.damage_coupled_after(
-                        old,
-                        u_eta,
-                        &m.trial,
-                        Some(b),
-                        0.0,
-                        m.residual(),
-                        fast,
-                    )
+                    let residual = m.residual();
+                    if FAST {
+                        self.damage_coupled_after_in::<true>(
+                            old,
+                            u_eta,
+                            &m.trial,
+                            Some(b),
+                            0.0,
+                            residual,
+                            fast,
+                        )
+                    } else {
+                        self.damage_coupled_after(
+                            old,
+                            u_eta,
+                            &m.trial,
+                            Some(b),
+                            0.0,
+                            residual,
+                            fast,
+                        )
+                    }
                 };
                 let (d0, d1) = (after(step0, m0, b0, f0), after(step1, m1, b1, f1));
-                return [self.complete(step0, m0, d0, None), self.complete(step1, m1, d1, None)];
+                return [
+                    self.complete::<FAST>(step0, m0, d0, None),
+                    self.complete::<FAST>(step1, m1, d1, None),
+                ];
             }
         }
         // Plasticity alone at the trial state (no damage yet): the plastic solves in lockstep.
         let plastic_only = |m: &Moving| m.damage.is_none() && (m.c || m.t);
         if E::PLASTICITY && plastic_only(m0) && plastic_only(m1) {
             let a = [step0.old.one_minus_d_eta, step1.old.one_minus_d_eta];
-            let [n0, n1] = self.plastic_pair(a, [&m0.trial, &m1.trial], [step0, step1]);
+            let [n0, n1] = self.plastic_pair::<FAST>(a, [&m0.trial, &m1.trial], [step0, step1]);
             return [
-                self.complete(step0, m0, None, Some(n0)),
-                self.complete(step1, m1, None, Some(n1)),
+                self.complete::<FAST>(step0, m0, None, Some(n0)),
+                self.complete::<FAST>(step1, m1, None, Some(n1)),
             ];
         }
-        [self.solve_alone(step0, m0), self.solve_alone(step1, m1)]
+        if FAST {
+            [self.solve_alone_in::<true>(step0, m0), self.solve_alone_in::<true>(step1, m1)]
+        } else {
+            [self.solve_alone(step0, m0), self.solve_alone(step1, m1)]
+        }
     }
 
     /// The update of `step` once the coupled iteration from its trial state gave `direct`
@@ -342,7 +424,7 @@ impl<E: Effects> GmaLaw<E> {
     /// the old damage `plastic` if it is known already, then tangential damage and the
     /// response.
     #[inline(always)]
-    fn complete(
+    fn complete<const FAST: bool>(
         &self,
         step: &Step,
         m: &Moving,
@@ -365,11 +447,14 @@ impl<E: Effects> GmaLaw<E> {
             // The general path: plasticity at the old damage decides whether damage grows.
             let mut n = match plastic {
                 Some(solved) => solved?,
-                None if c || t => self.plastic_from(a0, trial, step)?,
+                None if c || t => self.plastic_from_in::<FAST>(a0, trial, step)?,
                 None => *trial,
             };
-            let residual =
-                if E::NORMAL_DAMAGE && (c || t) { self.damage_exceeded(old, &n) } else { damage };
+            let residual = if E::NORMAL_DAMAGE && (c || t) {
+                self.damage_exceeded_in::<FAST>(old, &n)
+            } else {
+                damage
+            };
             if let Some(residual) = residual {
                 let (y, a, solved) = self.damage(step, trial, n, residual)?;
                 new.tan_d_eta = y;
@@ -410,9 +495,7 @@ impl<E: Effects> PairLaw for GmaLaw<E> {
         u_eta: f64,
         u_tau_sq: f64,
     ) -> Result<(PairState, PairResponse), LawError> {
-        Self::check_input(u_eta, u_tau_sq)?;
-        let step = Step { old, u_eta, u_tau_sq };
-        self.finish(&step, &self.trial(&step))
+        isa::update(self, old, u_eta, u_tau_sq)
     }
 
     /// Two updates with their iterations in lockstep where both take the same path (the
@@ -427,35 +510,7 @@ impl<E: Effects> PairLaw for GmaLaw<E> {
         u_tau_sq: [f64; 2],
         new: [&mut PairState; 2],
     ) -> Result<[PairResponse; 2], (usize, Box<LawError>)> {
-        let [new0, new1] = new;
-        let write = |lane: usize, out: &mut PairState, r: Result<(PairState, PairResponse), _>| {
-            let (state, response) = r.map_err(|e| (lane, Box::new(e)))?;
-            *out = state;
-            Ok(response)
-        };
-        Self::check_input(u_eta[0], u_tau_sq[0]).map_err(|e| (0, Box::new(e)))?;
-        if let Err(e) = Self::check_input(u_eta[1], u_tau_sq[1]) {
-            // The lane before the failing one is written, as the contract says.
-            write(0, new0, self.update(old[0], u_eta[0], u_tau_sq[0]))?;
-            return Err((1, Box::new(e)));
-        }
-        let step0 = Step { old: old[0], u_eta: u_eta[0], u_tau_sq: u_tau_sq[0] };
-        let step1 = Step { old: old[1], u_eta: u_eta[1], u_tau_sq: u_tau_sq[1] };
-        match (self.trial(&step0), self.trial(&step1)) {
-            (Trial::Elastic(r0), Trial::Elastic(r1)) => {
-                *new0 = *old[0];
-                *new1 = *old[1];
-                Ok([r0, r1])
-            }
-            (Trial::Moving(m0), Trial::Moving(m1)) => {
-                let [r0, r1] = self.solve_pair((&step0, &m0), (&step1, &m1));
-                Ok([write(0, new0, r0)?, write(1, new1, r1)?])
-            }
-            (t0, t1) => {
-                let r0 = write(0, new0, self.finish(&step0, &t0))?;
-                Ok([r0, write(1, new1, self.finish(&step1, &t1))?])
-            }
-        }
+        isa::update_pair(self, old, u_eta, u_tau_sq, new)
     }
 
     fn response(&self, st: &PairState, u_eta: f64, u_tau_sq: f64) -> PairResponse {
@@ -469,5 +524,60 @@ impl<E: Effects> PairLaw for GmaLaw<E> {
 
     fn hardening_energy(&self, state: &PairState) -> f64 {
         self.stored_hardening(state)
+    }
+}
+
+impl<E: Effects> GmaLaw<E> {
+    /// [`PairLaw::update`] in the copy `FAST` ([`crate::isa`]), inlined into its caller.
+    #[inline(always)]
+    pub(crate) fn update_in<const FAST: bool>(
+        &self,
+        old: &PairState,
+        u_eta: f64,
+        u_tau_sq: f64,
+    ) -> Result<(PairState, PairResponse), LawError> {
+        Self::check_input(u_eta, u_tau_sq)?;
+        let step = Step { old, u_eta, u_tau_sq };
+        self.finish::<FAST>(&step, &self.trial(&step))
+    }
+
+    /// [`PairLaw::update_pair`] in the copy `FAST`, inlined into its caller.
+    #[inline(always)]
+    pub(crate) fn update_pair_in<const FAST: bool>(
+        &self,
+        old: [&PairState; 2],
+        u_eta: [f64; 2],
+        u_tau_sq: [f64; 2],
+        new: [&mut PairState; 2],
+    ) -> PairResult {
+        let [new0, new1] = new;
+        let write = write_lane;
+        Self::check_input(u_eta[0], u_tau_sq[0]).map_err(|e| (0, Box::new(e)))?;
+        if let Err(e) = Self::check_input(u_eta[1], u_tau_sq[1]) {
+            // The lane before the failing one is written, as the contract says.
+            write(0, new0, self.update_in::<FAST>(old[0], u_eta[0], u_tau_sq[0]))?;
+            return Err((1, Box::new(e)));
+        }
+        let step0 = Step { old: old[0], u_eta: u_eta[0], u_tau_sq: u_tau_sq[0] };
+        let step1 = Step { old: old[1], u_eta: u_eta[1], u_tau_sq: u_tau_sq[1] };
+        match (self.trial(&step0), self.trial(&step1)) {
+            (Trial::Elastic(r0), Trial::Elastic(r1)) => {
+                *new0 = *old[0];
+                *new1 = *old[1];
+                Ok([r0, r1])
+            }
+            (Trial::Moving(m0), Trial::Moving(m1)) => {
+                let [r0, r1] = if FAST {
+                    self.solve_pair_in::<true>((&step0, &m0), (&step1, &m1))
+                } else {
+                    self.solve_pair((&step0, &m0), (&step1, &m1))
+                };
+                Ok([write(0, new0, r0)?, write(1, new1, r1)?])
+            }
+            (t0, t1) => {
+                let r0 = write(0, new0, self.finish::<FAST>(&step0, &t0))?;
+                Ok([r0, write(1, new1, self.finish::<FAST>(&step1, &t1))?])
+            }
+        }
     }
 }

@@ -17,7 +17,9 @@
 //! solves at fixed damage (`plastic`), the damage solves (`damage`, and the coupled Newton
 //! iteration of damage and plasticity in `coupled`), the update that drives them (`law`), the
 //! KKT audit (`kkt`), the consistent tangent (`tangent`) and the dissipation of a step
-//! (`dissipation`); the step and the tolerance the solves share are in `step`.
+//! (`dissipation`); the step and the tolerance the solves share are in `step`. The update is
+//! compiled twice, for the baseline and for AVX2 + FMA, and a law runs the copy chosen at run
+//! time ([`KernelPath`], `isa`: the crate's one module with `unsafe` code).
 //!
 //! Naming: mathematical symbols are spelled as in docs/model.md — `u_eta`, `u_tau`, `u_el`,
 //! `d_eta`, `d_tau`, `lambda_t`, `lambda_c`, `k_c`, `k_t`, `k_tau`, `b_c`, `sigma_cc`, … —
@@ -29,6 +31,8 @@ mod coupled;
 mod damage;
 mod dissipation;
 mod effects;
+#[allow(unsafe_code)]
+mod isa;
 mod kkt;
 mod law;
 mod params;
@@ -42,6 +46,7 @@ mod step;
 mod tangent;
 
 pub use effects::{EffectFlags, EffectSet, Effects, Elastic, Full};
+pub use isa::{KernelPath, kernel_path};
 pub use kkt::{KktReport, KktTriple};
 pub use law::{DEFAULT_MAX_ITERATIONS, GmaLaw};
 pub use params::{GLASS_MU, Param, Params, QUARTZ_MU, Specimen, TOYOURA_K_C};

@@ -118,6 +118,33 @@ impl<E: Effects> GmaLaw<E> {
         trial: &NormalPoint,
         step: &Step,
     ) -> Result<NormalPoint, LawError> {
+        self.plastic_from_body(a, trial, step)
+    }
+
+    /// [`Self::plastic_from`] in the copy `FAST` ([`crate::isa`]): inlined there, the portable
+    /// function otherwise.
+    #[inline(always)]
+    pub(crate) fn plastic_from_in<const FAST: bool>(
+        &self,
+        a: f64,
+        trial: &NormalPoint,
+        step: &Step,
+    ) -> Result<NormalPoint, LawError> {
+        if FAST {
+            self.plastic_from_body(a, trial, step)
+        } else {
+            self.plastic_from(a, trial, step)
+        }
+    }
+
+    /// The body of [`Self::plastic_from`].
+    #[inline(always)]
+    fn plastic_from_body(
+        &self,
+        a: f64,
+        trial: &NormalPoint,
+        step: &Step,
+    ) -> Result<NormalPoint, LawError> {
         let trial = *trial;
         if !E::PLASTICITY {
             return Ok(trial);
@@ -159,7 +186,7 @@ impl<E: Effects> GmaLaw<E> {
     /// points, when the same variable is active in both: [`Self::plastic_from`] for each,
     /// with their Newton iterations in lockstep (the same bits).
     #[inline(always)]
-    pub(crate) fn plastic_pair(
+    pub(crate) fn plastic_pair<const FAST: bool>(
         &self,
         a: [f64; 2],
         trial: [&NormalPoint; 2],
@@ -189,6 +216,16 @@ impl<E: Effects> GmaLaw<E> {
                         self.solve_one_newton_pair(PlasticBranch::Tension, lanes)
                     }
                 };
+                if FAST {
+                    // Written out twice rather than a closure called twice, which the
+                    // compiler keeps out of line: compiled for the baseline, not this copy.
+                    let n0 = self.solve_one_after(b0, a[0], trial[0], phi0, step[0], n0);
+                    let n1 = self.solve_one_after(b0, a[1], trial[1], phi1, step[1], n1);
+                    return [
+                        n0.and_then(|n| self.plastic_after(a[0], step[0], b0, n)),
+                        n1.and_then(|n| self.plastic_after(a[1], step[1], b0, n)),
+                    ];
+                }
                 let lane = |i: usize, n: Option<NormalPoint>, phi: f64| {
                     let n = self.solve_one_after(b0, a[i], trial[i], phi, step[i], n)?;
                     self.plastic_after(a[i], step[i], b0, n)
@@ -196,8 +233,8 @@ impl<E: Effects> GmaLaw<E> {
                 [lane(0, n0, phi0), lane(1, n1, phi1)]
             }
             _ => [
-                self.plastic_from(a[0], trial[0], step[0]),
-                self.plastic_from(a[1], trial[1], step[1]),
+                self.plastic_from_in::<FAST>(a[0], trial[0], step[0]),
+                self.plastic_from_in::<FAST>(a[1], trial[1], step[1]),
             ],
         }
     }

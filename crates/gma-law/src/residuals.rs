@@ -150,7 +150,7 @@ impl<E: Effects> GmaLaw<E> {
     }
 
     /// `φ_c` and `φ_t` at `n` with `1 − D_η = a`.
-    #[inline]
+    #[inline(always)]
     pub(crate) fn plastic_thresholds(&self, a: f64, n: &NormalPoint) -> PlasticThresholds {
         let f = n.coef.force(n.u_el);
         PlasticThresholds::at(f, a, self.potential_slopes(n.lambda_t, n.lambda_c))

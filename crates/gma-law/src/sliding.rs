@@ -19,7 +19,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::step::{Step, TOL};
 use crate::{
-    ConsistentTangent, Effects, Full, GmaLaw, KktReport, KktTriple, LawError, PairLaw,
+    ConsistentTangent, Effects, Full, GmaLaw, KernelPath, KktReport, KktTriple, LawError, PairLaw,
     PairResponse, PairState, Params,
 };
 
@@ -92,6 +92,12 @@ impl<E: Effects> Sliding<E> {
     /// The same law with another iteration cap per scalar solve (at least 1).
     pub fn with_max_iterations(self, max_iterations: usize) -> Self {
         Self { law: self.law.with_max_iterations(max_iterations) }
+    }
+
+    /// The same law running the compiled copy `path` of the normal update
+    /// ([`GmaLaw::with_kernel_path`]).
+    pub fn with_kernel_path(self, path: KernelPath) -> Self {
+        Self { law: self.law.with_kernel_path(path) }
     }
 
     /// The normal law it wraps.

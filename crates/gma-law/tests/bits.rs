@@ -15,8 +15,8 @@ use std::fmt::Write as _;
 use std::path::PathBuf;
 
 use gma_law::{
-    ConsistentTangent, DEFAULT_MAX_ITERATIONS, EffectSet, Effects, GmaLaw, KktReport, KktTriple,
-    PairLaw, PairState, Params,
+    ConsistentTangent, DEFAULT_MAX_ITERATIONS, EffectSet, Effects, GmaLaw, KernelPath, KktReport,
+    KktTriple, PairLaw, PairState, Params,
 };
 
 #[macro_use]
@@ -90,7 +90,12 @@ struct Digests {
 }
 
 fn run_case<E: Effects>(p: Params, max_iterations: usize) -> (Digests, Reached) {
-    let law = GmaLaw::<E>::new(p).unwrap().with_max_iterations(max_iterations);
+    // The digests are the portable copy's, whatever the processor and the environment
+    // (`tests/paths.rs` compares the AVX2 + FMA copy with it).
+    let law = GmaLaw::<E>::new(p)
+        .unwrap()
+        .with_max_iterations(max_iterations)
+        .with_kernel_path(KernelPath::Portable);
     let (mut du, mut dt, mut dk) = (Fnv::new(), Fnv::new(), Fnv::new());
     let mut reached = Reached::default();
     for history in histories(p.l) {

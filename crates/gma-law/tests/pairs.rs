@@ -2,9 +2,11 @@
 //! histories of every effect set and parameter case, each paired with the next history (the
 //! lanes take different paths) and with a copy of itself scaled by 1 + 10⁻³ (the lanes take
 //! the same path, so their iterations run in lockstep), state, response and error of every
-//! step are compared bit for bit.
+//! step are compared bit for bit, in each compiled copy of the update (`KernelPath`).
 
-use gma_law::{EffectSet, Effects, GmaLaw, LawError, PairLaw, PairResponse, PairState, Params};
+use gma_law::{
+    EffectSet, Effects, GmaLaw, KernelPath, LawError, PairLaw, PairResponse, PairState, Params,
+};
 
 mod common;
 use common::{Step, cases, histories};
@@ -74,9 +76,16 @@ fn compare<E: Effects>(law: &GmaLaw<E>, a: &[Step], b: &[Step], what: &str) -> (
 }
 
 fn run<E: Effects>() {
-    for (name, p, max_iterations) in cases() {
+    // Each compiled copy of the update (the fast one where the processor has it) against
+    // itself.
+    let paths = [KernelPath::Portable, KernelPath::Avx2Fma];
+    for ((name, p, max_iterations), path) in cases().into_iter().flat_map(|c| paths.map(|k| (c, k)))
+    {
         let p: Params = p;
-        let law = GmaLaw::<E>::new(p).unwrap().with_max_iterations(max_iterations);
+        let law =
+            GmaLaw::<E>::new(p).unwrap().with_max_iterations(max_iterations).with_kernel_path(path);
+        let name = format!("{name} ({})", path.name());
+        let name = name.as_str();
         let hs = histories(p.l);
         let (mut both_moving, mut failed) = (0, 0);
         for (i, h) in hs.iter().enumerate() {
