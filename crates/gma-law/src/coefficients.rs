@@ -17,6 +17,27 @@ use std::sync::OnceLock;
 
 use crate::{Effects, GmaLaw};
 
+/// `a b + c`: fused (one rounding) in the AVX2 + FMA copy of the update (`FAST`,
+/// [`crate::isa`]), the product rounded and then the sum otherwise, which are the portable
+/// copy's bits. Every use is written so that its portable form is the expression it replaced,
+/// operand for operand.
+#[inline(always)]
+pub(crate) fn madd<const FAST: bool>(a: f64, b: f64, c: f64) -> f64 {
+    if FAST { a.mul_add(b, c) } else { a * b + c }
+}
+
+/// `c − a b`, as [`madd`] (the portable copy's bits are those of `c - a * b`).
+#[inline(always)]
+pub(crate) fn nmadd<const FAST: bool>(a: f64, b: f64, c: f64) -> f64 {
+    if FAST { (-a).mul_add(b, c) } else { c - a * b }
+}
+
+/// `a b − c`, as [`madd`] (the portable copy's bits are those of `a * b - c`).
+#[inline(always)]
+pub(crate) fn mul_sub<const FAST: bool>(a: f64, b: f64, c: f64) -> f64 {
+    if FAST { a.mul_add(b, -c) } else { a * b - c }
+}
+
 /// The frozen coefficients at one `u_el`, with their derivatives in `u_el`.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Frozen {
@@ -53,42 +74,54 @@ pub(crate) struct SwitchPoint {
 impl Frozen {
     /// The undamaged normal force `f(u) = k_η u + k_ηη u³` (docs/model.md §2).
     #[inline]
-    pub(crate) fn force(&self, u: f64) -> f64 {
-        u * (self.k_eta + self.k_eta_eta * u * u)
+    pub(crate) fn force<const FAST: bool>(&self, u: f64) -> f64 {
+        u * madd::<FAST>(self.k_eta_eta * u, u, self.k_eta)
     }
 
     /// `f′(u) = df/du`, including the variation of the frozen coefficients.
     #[inline]
-    pub(crate) fn force_slope(&self, u: f64) -> f64 {
+    pub(crate) fn force_slope<const FAST: bool>(&self, u: f64) -> f64 {
         let u2 = u * u;
-        self.k_eta + 3.0 * self.k_eta_eta * u2 + u * (self.dk_eta + self.dk_eta_eta * u2)
+        madd::<FAST>(
+            u,
+            madd::<FAST>(self.dk_eta_eta, u2, self.dk_eta),
+            madd::<FAST>(3.0 * self.k_eta_eta, u2, self.k_eta),
+        )
     }
 
     /// The undamaged normal energy `ψ(u) = ½ k_η u² + ¼ k_ηη u⁴` (docs/model.md §3).
     #[inline]
-    pub(crate) fn psi(&self, u: f64) -> f64 {
+    pub(crate) fn psi<const FAST: bool>(&self, u: f64) -> f64 {
         let u2 = u * u;
-        u2 * (0.5 * self.k_eta + 0.25 * self.k_eta_eta * u2)
+        u2 * madd::<FAST>(0.25 * self.k_eta_eta, u2, 0.5 * self.k_eta)
     }
 
     /// `ψ′(u) = dψ/du`, including the variation of the frozen coefficients.
     #[inline]
-    pub(crate) fn psi_slope(&self, u: f64) -> f64 {
+    pub(crate) fn psi_slope<const FAST: bool>(&self, u: f64) -> f64 {
         let u2 = u * u;
-        self.force(u) + u2 * (0.5 * self.dk_eta + 0.25 * self.dk_eta_eta * u2)
+        madd::<FAST>(
+            u2,
+            madd::<FAST>(0.25 * self.dk_eta_eta, u2, 0.5 * self.dk_eta),
+            self.force::<FAST>(u),
+        )
     }
 
     /// The damage resistance `½ k_η B_η²`: the factor of `tan²(πD_η/2)` in the `D_η` row of
     /// the KKT table (Eqn. 49) and of the potential `W_D^η` (docs/model.md §3).
     #[inline]
-    pub(crate) fn damage_resistance(&self) -> f64 {
+    pub(crate) fn damage_resistance<const FAST: bool>(&self) -> f64 {
         0.5 * self.k_eta * self.b_eta * self.b_eta
     }
 
     /// `d(½ k_η B_η²)/du_el`.
     #[inline]
-    pub(crate) fn damage_resistance_slope(&self) -> f64 {
-        0.5 * (self.dk_eta * self.b_eta * self.b_eta + 2.0 * self.k_eta * self.b_eta * self.db_eta)
+    pub(crate) fn damage_resistance_slope<const FAST: bool>(&self) -> f64 {
+        0.5 * madd::<FAST>(
+            2.0 * self.k_eta * self.b_eta,
+            self.db_eta,
+            self.dk_eta * self.b_eta * self.b_eta,
+        )
     }
 }
 
@@ -101,15 +134,15 @@ pub(crate) const ATAN_SMALL_MAX: f64 = 1.0 / 32.0;
 /// and `P` of degree 5 in Estrin's form: it lies on the critical path of every iterate, and
 /// Estrin's pairs cut that path from six multiply-adds in a row to three.
 #[inline(always)]
-pub(crate) fn atan_small(z: f64) -> f64 {
+pub(crate) fn atan_small<const FAST: bool>(z: f64) -> f64 {
     let w = z * z;
     let w2 = w * w;
     let w4 = w2 * w2;
-    let p01 = -1.0 / 3.0 + w * (1.0 / 5.0);
-    let p23 = -1.0 / 7.0 + w * (1.0 / 9.0);
-    let p45 = -1.0 / 11.0 + w * (1.0 / 13.0);
-    let p = p01 + w2 * p23 + w4 * p45;
-    z + z * w * p
+    let p01 = madd::<FAST>(w, 1.0 / 5.0, -1.0 / 3.0);
+    let p23 = madd::<FAST>(w, 1.0 / 9.0, -1.0 / 7.0);
+    let p45 = madd::<FAST>(w, 1.0 / 13.0, -1.0 / 11.0);
+    let p = madd::<FAST>(w4, p45, madd::<FAST>(w2, p23, p01));
+    madd::<FAST>(z * w, p, z)
 }
 
 /// The library's `atan` at the points `s₀` of a table that covers every `s = u/α`: for
@@ -157,10 +190,10 @@ impl SwitchTable {
 
     /// `atan s`, to an ulp or two of the library's (NaN for NaN).
     #[inline(always)]
-    pub(crate) fn atan(&self, s: f64) -> f64 {
+    pub(crate) fn atan<const FAST: bool>(&self, s: f64) -> f64 {
         let a = s.abs();
         if a >= Self::S_MAX {
-            return (std::f64::consts::FRAC_PI_2 - atan_small(1.0 / a)).copysign(s);
+            return (std::f64::consts::FRAC_PI_2 - atan_small::<FAST>(1.0 / a)).copysign(s);
         }
         let (s0, angle0) = if a >= Self::S_MIN {
             let bits = a.to_bits();
@@ -168,7 +201,7 @@ impl SwitchTable {
         } else {
             (0.0, 0.0)
         };
-        (angle0 + atan_small((a - s0) / (1.0 + a * s0))).copysign(s)
+        (angle0 + atan_small::<FAST>((a - s0) / madd::<FAST>(a, s0, 1.0))).copysign(s)
     }
 }
 
@@ -178,11 +211,11 @@ impl SwitchTable {
     /// division, three more multiplications) was no faster in the kernel bench: it lengthens
     /// the chain every iterate waits on.
     #[inline(always)]
-    pub(crate) fn atan_and_slope(&self, s: f64) -> (f64, f64) {
+    pub(crate) fn atan_and_slope<const FAST: bool>(&self, s: f64) -> (f64, f64) {
         let a = s.abs();
-        let one_plus_s2 = 1.0 + s * s;
+        let one_plus_s2 = madd::<FAST>(s, s, 1.0);
         if a >= Self::S_MAX {
-            let angle = std::f64::consts::FRAC_PI_2 - atan_small(1.0 / a);
+            let angle = std::f64::consts::FRAC_PI_2 - atan_small::<FAST>(1.0 / a);
             return (angle.copysign(s), 1.0 / one_plus_s2);
         }
         let (s0, angle0) = if a >= Self::S_MIN {
@@ -191,8 +224,8 @@ impl SwitchTable {
         } else {
             (0.0, 0.0)
         };
-        let z = (a - s0) / (1.0 + a * s0);
-        ((angle0 + atan_small(z)).copysign(s), 1.0 / one_plus_s2)
+        let z = (a - s0) / madd::<FAST>(a, s0, 1.0);
+        ((angle0 + atan_small::<FAST>(z)).copysign(s), 1.0 / one_plus_s2)
     }
 }
 
@@ -202,7 +235,11 @@ impl SwitchTable {
 #[inline(always)]
 pub(crate) fn two_over_pi_atan2_one(y: f64) -> f64 {
     let table = SwitchTable::get();
-    if y < 1.0 { 1.0 - FRAC_2_PI * table.atan(y) } else { FRAC_2_PI * table.atan(1.0 / y) }
+    if y < 1.0 {
+        1.0 - FRAC_2_PI * table.atan::<false>(y)
+    } else {
+        FRAC_2_PI * table.atan::<false>(1.0 / y)
+    }
 }
 
 impl SwitchPoint {
@@ -227,20 +264,24 @@ impl<E: Effects> GmaLaw<E> {
         } else {
             SwitchPoint { ratio: 0.0, angle: 0.0 }
         };
-        self.with_slopes(self.frozen_values(point), u)
+        self.with_slopes::<false>(self.frozen_values::<false>(point), u)
     }
 
     /// The frozen coefficients at `u` with the angle from the table ([`SwitchTable`]): what the
     /// update's solves use.
     #[inline(always)]
-    pub(crate) fn frozen_fast(&self, u: f64) -> Frozen {
+    pub(crate) fn frozen_fast<const FAST: bool>(&self, u: f64) -> Frozen {
         if !E::TENSION_COMPRESSION {
-            return self.with_switch_slope(self.frozen_values(SwitchPoint::ZERO), 0.0);
+            return self
+                .with_switch_slope::<FAST>(self.frozen_values::<FAST>(SwitchPoint::ZERO), 0.0);
         }
         let ratio = u * self.inv_alpha;
-        let (angle, inv) = SwitchTable::get().atan_and_slope(ratio);
+        let (angle, inv) = SwitchTable::get().atan_and_slope::<FAST>(ratio);
         let point = SwitchPoint { ratio, angle };
-        self.with_switch_slope(self.frozen_values(point), FRAC_1_PI * self.inv_alpha * inv)
+        self.with_switch_slope::<FAST>(
+            self.frozen_values::<FAST>(point),
+            FRAC_1_PI * self.inv_alpha * inv,
+        )
     }
 
     /// The frozen coefficients at `u` from those at a nearby `u_el` (`near`, within the same
@@ -248,43 +289,49 @@ impl<E: Effects> GmaLaw<E> {
     /// division and the short series, without the table's look-up on the iterate's critical
     /// path. The table's when the argument is not small.
     #[inline(always)]
-    pub(crate) fn frozen_near(&self, u: f64, near: &Frozen) -> Frozen {
+    pub(crate) fn frozen_near<const FAST: bool>(&self, u: f64, near: &Frozen) -> Frozen {
         if !E::TENSION_COMPRESSION {
-            return self.frozen_fast(u);
+            return self.frozen_fast::<FAST>(u);
         }
         let (ratio, r0) = (u * self.inv_alpha, near.point);
-        let den = 1.0 + ratio * r0.ratio;
+        let den = madd::<FAST>(ratio, r0.ratio, 1.0);
         let z = (ratio - r0.ratio) / den;
         if !(den > 0.0 && z.abs() <= ATAN_SMALL_MAX) {
-            return self.frozen_fast(u);
+            return self.frozen_fast::<FAST>(u);
         }
-        let point = SwitchPoint { ratio, angle: r0.angle + atan_small(z) };
-        let inv = 1.0 / (1.0 + ratio * ratio);
-        self.with_switch_slope(self.frozen_values(point), FRAC_1_PI * self.inv_alpha * inv)
+        let point = SwitchPoint { ratio, angle: r0.angle + atan_small::<FAST>(z) };
+        let inv = 1.0 / madd::<FAST>(ratio, ratio, 1.0);
+        self.with_switch_slope::<FAST>(
+            self.frozen_values::<FAST>(point),
+            FRAC_1_PI * self.inv_alpha * inv,
+        )
     }
 
     /// The coefficients of [`Self::frozen_fast`] without their slopes (NaN), which the
     /// thresholds and the response do not need: what an update computes before it knows
     /// whether anything moves. [`Self::with_slopes`] completes them.
     #[inline(always)]
-    pub(crate) fn frozen_values_fast(&self, u: f64) -> Frozen {
+    pub(crate) fn frozen_values_fast<const FAST: bool>(&self, u: f64) -> Frozen {
         if !E::TENSION_COMPRESSION {
-            return self.frozen_values(SwitchPoint::ZERO);
+            return self.frozen_values::<FAST>(SwitchPoint::ZERO);
         }
         let ratio = u * self.inv_alpha;
-        self.frozen_values(SwitchPoint { ratio, angle: SwitchTable::get().atan(ratio) })
+        self.frozen_values::<FAST>(SwitchPoint {
+            ratio,
+            angle: SwitchTable::get().atan::<FAST>(ratio),
+        })
     }
 
     /// The coefficients from the switch's point at `u_el`, their slopes NaN.
     #[inline(always)]
-    fn frozen_values(&self, point: SwitchPoint) -> Frozen {
+    fn frozen_values<const FAST: bool>(&self, point: SwitchPoint) -> Frozen {
         let (p, angle) = (&self.p, point.angle);
         let (k_eta, b_eta, b_tau) = if E::TENSION_COMPRESSION {
-            let h = 0.5 + FRAC_1_PI * angle;
+            let h = madd::<FAST>(FRAC_1_PI, angle, 0.5);
             (
-                p.k_c + (p.k_t - p.k_c) * h,
-                p.b_c + (p.b_t - p.b_c) * h,
-                p.b_tau0 * (p.alpha1 + (1.0 - p.alpha1) * h),
+                madd::<FAST>(p.k_t - p.k_c, h, p.k_c),
+                madd::<FAST>(p.b_t - p.b_c, h, p.b_c),
+                p.b_tau0 * madd::<FAST>(1.0 - p.alpha1, h, p.alpha1),
             )
         } else {
             (p.k_c, p.b_c, p.alpha1 * p.b_tau0)
@@ -304,19 +351,19 @@ impl<E: Effects> GmaLaw<E> {
 
     /// `c` with the slopes of its coefficients in `u_el` at `u`.
     #[inline]
-    pub(crate) fn with_slopes(&self, c: Frozen, u: f64) -> Frozen {
+    pub(crate) fn with_slopes<const FAST: bool>(&self, c: Frozen, u: f64) -> Frozen {
         let p = &self.p;
         let dh = if E::TENSION_COMPRESSION {
-            FRAC_1_PI * p.alpha / (p.alpha * p.alpha + u * u)
+            FRAC_1_PI * p.alpha / madd::<FAST>(u, u, p.alpha * p.alpha)
         } else {
             0.0
         };
-        self.with_switch_slope(c, dh)
+        self.with_switch_slope::<FAST>(c, dh)
     }
 
     /// `c` with the slopes of its coefficients from the switch's `dH/du_el = dh`.
     #[inline(always)]
-    fn with_switch_slope(&self, c: Frozen, dh: f64) -> Frozen {
+    fn with_switch_slope<const FAST: bool>(&self, c: Frozen, dh: f64) -> Frozen {
         let p = &self.p;
         let (dk_eta, db_eta, db_tau) = if E::TENSION_COMPRESSION {
             ((p.k_t - p.k_c) * dh, (p.b_t - p.b_c) * dh, p.b_tau0 * (1.0 - p.alpha1) * dh)
@@ -336,7 +383,10 @@ mod tests {
     fn the_short_arctangent_series_is_exact_to_rounding() {
         for i in -100..=100 {
             let z = ATAN_SMALL_MAX * i as f64 / 100.0;
-            assert!((atan_small(z) - z.atan()).abs() <= 2.0 * f64::EPSILON * z.abs(), "{z}");
+            assert!(
+                (atan_small::<false>(z) - z.atan()).abs() <= 2.0 * f64::EPSILON * z.abs(),
+                "{z}"
+            );
         }
     }
 
@@ -347,21 +397,23 @@ mod tests {
         let mut worst = 0.0f64;
         while s < 1e9 {
             for x in [s, -s, s * (1.0 + f64::EPSILON), s * (1.0 + 1.0 / 32.0)] {
-                let (t, l) = (table.atan(x), x.atan());
+                let (t, l) = (table.atan::<false>(x), x.atan());
                 worst = worst.max((t - l).abs() / l.abs());
             }
             s *= 1.0 + 1.0 / 37.0;
         }
         assert!(worst <= 2.0 * f64::EPSILON, "{worst:e}");
         for x in [0.0, -0.0, 1e-300, 2f64.powi(20), 2f64.powi(-20), f64::MAX, f64::INFINITY] {
-            assert!((table.atan(x) - x.atan()).abs() <= 2.0 * f64::EPSILON * x.atan().abs());
-            assert_eq!(table.atan(x).to_bits() >> 63, x.to_bits() >> 63);
+            assert!(
+                (table.atan::<false>(x) - x.atan()).abs() <= 2.0 * f64::EPSILON * x.atan().abs()
+            );
+            assert_eq!(table.atan::<false>(x).to_bits() >> 63, x.to_bits() >> 63);
         }
-        assert!(table.atan(f64::NAN).is_nan());
+        assert!(table.atan::<false>(f64::NAN).is_nan());
         let mut s = 1e-9;
         while s < 1e9 {
             for x in [s, -s] {
-                let (angle, inv) = table.atan_and_slope(x);
+                let (angle, inv) = table.atan_and_slope::<false>(x);
                 assert!((angle - x.atan()).abs() <= 2.0 * f64::EPSILON * x.atan().abs(), "{x}");
                 let exact = 1.0 / (1.0 + x * x);
                 assert!((inv - exact).abs() <= 4.0 * f64::EPSILON * exact, "{x}");
@@ -393,7 +445,7 @@ mod tests {
     fn coefficients_from_the_table_match_the_library_ones() {
         let law = GmaLaw::<Full>::new(Specimen::Toyoura.params()).unwrap();
         for u in [-3e-4, -2.9e-4, -1e-5, 1e-5, 2e-5, 2.1e-5, -1e-3, -1e-3 + 1e-7, 0.0, 1e-12] {
-            let (fast, direct) = (law.frozen_fast(u), law.frozen(u));
+            let (fast, direct) = (law.frozen_fast::<false>(u), law.frozen(u));
             for (a, b) in [
                 (fast.k_eta, direct.k_eta),
                 (fast.b_eta, direct.b_eta),

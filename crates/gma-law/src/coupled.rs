@@ -15,7 +15,7 @@
 
 use std::f64::consts::FRAC_2_PI;
 
-use crate::coefficients::Frozen;
+use crate::coefficients::{Frozen, madd, mul_sub, nmadd};
 use crate::damage::one_minus_d_eta;
 use crate::plastic::PlasticBranch;
 use crate::residuals::{
@@ -73,24 +73,24 @@ impl<E: Effects> GmaLaw<E> {
             None => (old.lambda_t, old.lambda_c),
             Some(b) => b.moved(old.lambda_t, old.lambda_c, x),
         };
-        let n = self.normal_fast(u_eta, lambda_t, lambda_c);
+        let n = self.normal_fast::<false>(u_eta, lambda_t, lambda_c);
         let (u, c) = (n.u_el, &n.coef);
-        let (a, w) = self.one_minus_d_and_weight_near(old, y);
-        let row = self.damage_row_weighted(y, a, w, &n);
+        let (a, w) = self.one_minus_d_and_weight_near::<false>(old, y);
+        let row = self.damage_row_weighted::<false>(y, a, w, &n);
         let (w, r) = (row.weight, row.resistance);
         let da = -FRAC_2_PI * w;
         let damage = row.weighted();
         let damage_y = (2.0 * da * row.potential - 2.0 * r * y) * w - 2.0 * y * w * damage;
-        let slopes = self.potential_slopes(lambda_t, lambda_c);
-        let thresholds = PlasticThresholds::at(c.force(u), a, slopes);
+        let slopes = self.potential_slopes::<false>(lambda_t, lambda_c);
+        let thresholds = PlasticThresholds::at::<false>(c.force::<false>(u), a, slopes);
         let (plastic, plastic_x, plastic_y, damage_x) = match branch {
             None => (0.0, 1.0, 0.0, 0.0),
             Some(b) => {
                 let (phi, dphi) = (b.threshold(thresholds), b.potential_slope(slopes));
                 let s = b.u_el_slope();
-                let dr = c.damage_resistance_slope();
-                let damage_x = (c.psi_slope(u) * s + 2.0 * a * dphi - dr * s * y * y) * w;
-                let plastic_x = -c.force_slope(u) - 2.0 * a * b.hardening(&self.p);
+                let dr = c.damage_resistance_slope::<false>();
+                let damage_x = (c.psi_slope::<false>(u) * s + 2.0 * a * dphi - dr * s * y * y) * w;
+                let plastic_x = -c.force_slope::<false>(u) - 2.0 * a * b.hardening(&self.p);
                 (phi, plastic_x, -da * dphi, damage_x)
             }
         };
@@ -106,7 +106,7 @@ impl<E: Effects> GmaLaw<E> {
     /// Jacobian, damage that would cross its converged value, the iteration cap), which then
     /// starts again from the same point.
     #[inline(always)]
-    pub(crate) fn coupled_one<const TENSION: bool>(
+    pub(crate) fn coupled_one<const TENSION: bool, const FAST: bool>(
         &self,
         old: &PairState,
         u_eta: f64,
@@ -115,7 +115,7 @@ impl<E: Effects> GmaLaw<E> {
         mut y: f64,
     ) -> Option<OneSolution> {
         for _ in 0..self.max_iterations.min(COUPLED_MAX_ITERATIONS) {
-            match self.coupled_one_iterate::<TENSION>(old, u_eta, near, x, y) {
+            match self.coupled_one_iterate::<TENSION, FAST>(old, u_eta, near, x, y) {
                 Iterate::Converged(solution) => return Some(solution),
                 Iterate::Next((next_x, next_y)) => (x, y) = (next_x, next_y),
                 Iterate::GiveUp => return None,
@@ -127,7 +127,7 @@ impl<E: Effects> GmaLaw<E> {
     /// [`Self::coupled_one`] for the plastic variable of `branch` from `start`, if there is
     /// one: the variable as a constant of each inlined copy.
     #[inline(always)]
-    pub(crate) fn coupled_one_for(
+    pub(crate) fn coupled_one_for<const FAST: bool>(
         &self,
         branch: PlasticBranch,
         old: &PairState,
@@ -137,8 +137,8 @@ impl<E: Effects> GmaLaw<E> {
     ) -> Option<OneSolution> {
         let (x, y) = start?;
         match branch {
-            PlasticBranch::Compression => self.coupled_one::<false>(old, u_eta, near, x, y),
-            PlasticBranch::Tension => self.coupled_one::<true>(old, u_eta, near, x, y),
+            PlasticBranch::Compression => self.coupled_one::<false, FAST>(old, u_eta, near, x, y),
+            PlasticBranch::Tension => self.coupled_one::<true, FAST>(old, u_eta, near, x, y),
         }
     }
 
@@ -148,7 +148,7 @@ impl<E: Effects> GmaLaw<E> {
     /// iterates are independent chains of divisions and polynomials next to each other in the
     /// instruction stream, which the processor overlaps (docs/performance.md).
     #[inline(always)]
-    pub(crate) fn coupled_one_pair<const TENSION: bool>(
+    pub(crate) fn coupled_one_pair<const TENSION: bool, const FAST: bool>(
         &self,
         lanes: [(&PairState, f64, &Frozen); 2],
         start: [(f64, f64); 2],
@@ -159,14 +159,14 @@ impl<E: Effects> GmaLaw<E> {
         let (mut live0, mut live1) = (true, true);
         for _ in 0..self.max_iterations.min(COUPLED_MAX_ITERATIONS) {
             if live0 {
-                match self.coupled_one_iterate::<TENSION>(old0, u0, near0, x0, y0) {
+                match self.coupled_one_iterate::<TENSION, FAST>(old0, u0, near0, x0, y0) {
                     Iterate::Converged(solution) => (out0, live0) = (Some(solution), false),
                     Iterate::Next((x, y)) => (x0, y0) = (x, y),
                     Iterate::GiveUp => live0 = false,
                 }
             }
             if live1 {
-                match self.coupled_one_iterate::<TENSION>(old1, u1, near1, x1, y1) {
+                match self.coupled_one_iterate::<TENSION, FAST>(old1, u1, near1, x1, y1) {
                     Iterate::Converged(solution) => (out1, live1) = (Some(solution), false),
                     Iterate::Next((x, y)) => (x1, y1) = (x, y),
                     Iterate::GiveUp => live1 = false,
@@ -181,7 +181,7 @@ impl<E: Effects> GmaLaw<E> {
 
     /// One iterate of [`Self::coupled_one`] at `(x, y)`.
     #[inline(always)]
-    fn coupled_one_iterate<const TENSION: bool>(
+    fn coupled_one_iterate<const TENSION: bool, const FAST: bool>(
         &self,
         old: &PairState,
         u_eta: f64,
@@ -197,15 +197,20 @@ impl<E: Effects> GmaLaw<E> {
         let s = branch.u_el_slope();
         let (lambda_t, lambda_c) = branch.moved(old.lambda_t, old.lambda_c, x);
         let u = u_eta - lambda_t + lambda_c;
-        let c = self.frozen_near(u, near);
-        let (a, w) = self.one_minus_d_and_weight_near(old, y);
-        let potential = self.plastic_potential(lambda_t, lambda_c);
-        let r = c.damage_resistance();
-        let damage = damage_threshold(damage_energy(c.psi(u), a, potential), r, y) * w;
-        let dphi = branch.potential_slope(self.potential_slopes(lambda_t, lambda_c));
-        let f = c.force(u);
-        let plastic =
-            if TENSION { tension_threshold(f, a, dphi) } else { compression_threshold(f, a, dphi) };
+        let c = self.frozen_near::<FAST>(u, near);
+        let (a, w) = self.one_minus_d_and_weight_near::<FAST>(old, y);
+        let potential = self.plastic_potential::<FAST>(lambda_t, lambda_c);
+        let r = c.damage_resistance::<FAST>();
+        let damage =
+            damage_threshold::<FAST>(damage_energy::<FAST>(c.psi::<FAST>(u), a, potential), r, y)
+                * w;
+        let dphi = branch.potential_slope(self.potential_slopes::<FAST>(lambda_t, lambda_c));
+        let f = c.force::<FAST>(u);
+        let plastic = if TENSION {
+            tension_threshold::<FAST>(f, a, dphi)
+        } else {
+            compression_threshold::<FAST>(f, a, dphi)
+        };
         if !(damage.is_finite() && plastic.is_finite()) {
             return Iterate::GiveUp;
         }
@@ -221,18 +226,24 @@ impl<E: Effects> GmaLaw<E> {
             return Iterate::Converged((x, y, n, a));
         }
         let da = -FRAC_2_PI * w;
-        let damage_y = (2.0 * da * potential - 2.0 * r * y) * w - 2.0 * y * w * damage;
-        let dr = c.damage_resistance_slope();
-        let damage_x = (c.psi_slope(u) * s + 2.0 * a * dphi - dr * s * y * y) * w;
-        let plastic_x = -c.force_slope(u) - 2.0 * a * hardening;
+        let damage_y = nmadd::<FAST>(
+            2.0 * y * w,
+            damage,
+            mul_sub::<FAST>(2.0 * da, potential, 2.0 * r * y) * w,
+        );
+        let dr = c.damage_resistance_slope::<FAST>();
+        let damage_x =
+            nmadd::<FAST>(dr * s * y, y, madd::<FAST>(c.psi_slope::<FAST>(u), s, 2.0 * a * dphi))
+                * w;
+        let plastic_x = nmadd::<FAST>(2.0 * a, hardening, -c.force_slope::<FAST>(u));
         let plastic_y = -da * dphi;
-        let det = plastic_x * damage_y - plastic_y * damage_x;
+        let det = mul_sub::<FAST>(plastic_x, damage_y, plastic_y * damage_x);
         if !(det.is_finite() && det != 0.0) {
             return Iterate::GiveUp;
         }
         let inv_det = 1.0 / det;
-        let dx = (damage * plastic_y - plastic * damage_y) * inv_det;
-        let dy = (plastic * damage_x - damage * plastic_x) * inv_det;
+        let dx = mul_sub::<FAST>(damage, plastic_y, plastic * damage_y) * inv_det;
+        let dy = mul_sub::<FAST>(plastic, damage_x, damage * plastic_x) * inv_det;
         let next = y + dy;
         if next.is_nan() || next <= y0 {
             return Iterate::GiveUp;
@@ -247,7 +258,7 @@ impl<E: Effects> GmaLaw<E> {
     /// state and, unlike the damage guess, accounts for the plastic increment from the start.
     /// `None` unless it moves damage up and stays finite.
     #[inline(always)]
-    pub(crate) fn newton_from_start(
+    pub(crate) fn newton_from_start<const FAST: bool>(
         &self,
         old: &PairState,
         start: &NormalPoint,
@@ -259,20 +270,28 @@ impl<E: Effects> GmaLaw<E> {
         let (y, a) = (old.tan_d_eta, old.one_minus_d_eta);
         let w = 1.0 / (1.0 + y * y);
         let da = -FRAC_2_PI * w;
-        let potential = self.plastic_potential(start.lambda_t, start.lambda_c);
-        let slopes = self.potential_slopes(start.lambda_t, start.lambda_c);
+        let potential = self.plastic_potential::<FAST>(start.lambda_t, start.lambda_c);
+        let slopes = self.potential_slopes::<FAST>(start.lambda_t, start.lambda_c);
         let dphi = branch.potential_slope(slopes);
-        let plastic = branch.threshold(PlasticThresholds::at(c.force(u), a, slopes));
-        let r = c.damage_resistance();
+        let plastic =
+            branch.threshold(PlasticThresholds::at::<FAST>(c.force::<FAST>(u), a, slopes));
+        let r = c.damage_resistance::<FAST>();
         let s = branch.u_el_slope();
-        let damage_y = (2.0 * da * potential - 2.0 * r * y) * w - 2.0 * y * w * residual0;
-        let dr = c.damage_resistance_slope();
-        let damage_x = (c.psi_slope(u) * s + 2.0 * a * dphi - dr * s * y * y) * w;
-        let plastic_x = -c.force_slope(u) - 2.0 * a * branch.hardening(&self.p);
+        let damage_y = nmadd::<FAST>(
+            2.0 * y * w,
+            residual0,
+            mul_sub::<FAST>(2.0 * da, potential, 2.0 * r * y) * w,
+        );
+        let dr = c.damage_resistance_slope::<FAST>();
+        let damage_x =
+            nmadd::<FAST>(dr * s * y, y, madd::<FAST>(c.psi_slope::<FAST>(u), s, 2.0 * a * dphi))
+                * w;
+        let hardening = branch.hardening(&self.p);
+        let plastic_x = nmadd::<FAST>(2.0 * a, hardening, -c.force_slope::<FAST>(u));
         let plastic_y = -da * dphi;
-        let inv_det = 1.0 / (plastic_x * damage_y - plastic_y * damage_x);
-        let dx = (residual0 * plastic_y - plastic * damage_y) * inv_det;
-        let dy = (plastic * damage_x - residual0 * plastic_x) * inv_det;
+        let inv_det = 1.0 / mul_sub::<FAST>(plastic_x, damage_y, plastic_y * damage_x);
+        let dx = mul_sub::<FAST>(residual0, plastic_y, plastic * damage_y) * inv_det;
+        let dy = mul_sub::<FAST>(plastic, damage_x, residual0 * plastic_x) * inv_det;
         (dy > 0.0 && dx.is_finite() && dy.is_finite()).then_some((x + dx, y + dy))
     }
 
@@ -282,7 +301,7 @@ impl<E: Effects> GmaLaw<E> {
     /// increment came out negative, which the general iteration handles (it drops the
     /// variable).
     #[inline(always)]
-    fn accept_one(
+    fn accept_one<const FAST: bool>(
         &self,
         old: &PairState,
         branch: PlasticBranch,
@@ -291,7 +310,8 @@ impl<E: Effects> GmaLaw<E> {
         if x < 0.0 {
             return None;
         }
-        if branch.other().threshold(self.plastic_thresholds(a, &n)) > TOL * self.force_scale {
+        if branch.other().threshold(self.plastic_thresholds::<FAST>(a, &n)) > TOL * self.force_scale
+        {
             return Some(None);
         }
         branch.mark_active(&mut n);
@@ -337,12 +357,12 @@ impl<E: Effects> GmaLaw<E> {
         // One arm per branch, so that each inlined copy of the iteration knows its variable.
         let fast = match branch {
             Some(b @ PlasticBranch::Compression) => {
-                let s = self.newton_from_start(old, start, b, x, residual0);
-                self.coupled_one_for(b, old, u_eta, &start.coef, s)
+                let s = self.newton_from_start::<FAST>(old, start, b, x, residual0);
+                self.coupled_one_for::<FAST>(b, old, u_eta, &start.coef, s)
             }
             Some(b @ PlasticBranch::Tension) => {
-                let s = self.newton_from_start(old, start, b, x, residual0);
-                self.coupled_one_for(b, old, u_eta, &start.coef, s)
+                let s = self.newton_from_start::<FAST>(old, start, b, x, residual0);
+                self.coupled_one_for::<FAST>(b, old, u_eta, &start.coef, s)
             }
             None => None,
         };
@@ -386,27 +406,27 @@ impl<E: Effects> GmaLaw<E> {
         let tol_e = TOL * self.energy_scale;
         let y0 = old.tan_d_eta;
         if let (Some(solved), Some(b)) = (fast, branch) {
-            if let Some(done) = self.accept_one(old, b, solved) {
+            if let Some(done) = self.accept_one::<FAST>(old, b, solved) {
                 return done;
             }
         }
         // Otherwise from the damage the start point's energy calls for.
         let c = &start.coef;
-        let guess = self.damage_guess(old, start);
+        let guess = self.damage_guess::<FAST>(old, start);
         // Without a usable guess (e.g. at y0 by rounding), one Newton-like step from y0
         // with the curvature of −r y² alone.
         let mut y = if guess > y0 {
             guess
         } else {
-            y0 + residual0 / (c.damage_resistance() * (2.0 * y0).max(1e-3))
+            y0 + residual0 / (c.damage_resistance::<FAST>() * (2.0 * y0).max(1e-3))
         };
         if !(y > y0 && y.is_finite()) {
             return None;
         }
-        let fast =
-            branch.and_then(|b| self.coupled_one_for(b, old, u_eta, &start.coef, Some((x, y))));
+        let fast = branch
+            .and_then(|b| self.coupled_one_for::<FAST>(b, old, u_eta, &start.coef, Some((x, y))));
         if let (Some(solved), Some(b)) = (fast, branch) {
-            if let Some(done) = self.accept_one(old, b, solved) {
+            if let Some(done) = self.accept_one::<FAST>(old, b, solved) {
                 return done;
             }
         }
@@ -497,7 +517,7 @@ mod tests {
         }
         new.lambda_t = n.lambda_t;
         new.lambda_c = n.lambda_c;
-        (new, new.one_minus_d_eta * n.coef.force(n.u_el))
+        (new, new.one_minus_d_eta * n.coef.force::<false>(n.u_el))
     }
 
     /// A xorshift64* generator, so the histories are the same on every run.

@@ -37,9 +37,9 @@ impl<E: Effects> GmaLaw<E> {
 
         // Sensitivity of the plastic solution to a: J dλ = ∂Φ/∂λ · da.
         let (mut dlc, mut dlt) = (0.0, 0.0);
-        let slopes = self.potential_slopes(n.lambda_t, n.lambda_c);
+        let slopes = self.potential_slopes::<false>(n.lambda_t, n.lambda_c);
         if n.active_c || n.active_t {
-            let j = self.plastic_jacobian(a, c.force_slope(u));
+            let j = self.plastic_jacobian(a, c.force_slope::<false>(u));
             match (n.active_c, n.active_t) {
                 (true, false) => dlc = slopes.c * da / j.cc,
                 (false, true) => dlt = slopes.t * da / j.tt,
@@ -51,10 +51,10 @@ impl<E: Effects> GmaLaw<E> {
             }
         }
         let du = dlc - dlt;
-        let de = c.psi_slope(u) * du
+        let de = c.psi_slope::<false>(u) * du
             + 2.0 * da * row.potential
             + 2.0 * a * (slopes.c * dlc + slopes.t * dlt);
-        let dr = c.damage_resistance_slope() * du;
+        let dr = c.damage_resistance_slope::<false>() * du;
         let derivative = (de - dr * y * y - 2.0 * r * y - 2.0 * y * w * row.threshold) * w;
         (row.weighted(), derivative)
     }
@@ -107,7 +107,7 @@ impl<E: Effects> GmaLaw<E> {
         // The root if neither the energy nor the plastic state moved with D: a good first
         // upper end, since both decrease as damage grows.
         // A NaN guess (e0/r0 undefined) or one at y0 by rounding falls back to a nudge.
-        let guess = self.damage_guess(step.old, &start);
+        let guess = self.damage_guess::<false>(step.old, &start);
         let hi = if guess > y0 { guess } else { y0 + f64::EPSILON * y0.max(1.0) };
         let mut last = (f64::NAN, start);
         let g = |y: f64| -> Result<(f64, f64), LawError> {
@@ -126,11 +126,11 @@ impl<E: Effects> GmaLaw<E> {
     /// `e = ψ + 2(1 − D_old)Φ` nor the resistance `r = ½ k_η B_η²` moved with damage (both
     /// fall as it grows, so this lies above the root when plasticity does not move).
     #[inline]
-    pub(crate) fn damage_guess(&self, old: &PairState, n: &NormalPoint) -> f64 {
+    pub(crate) fn damage_guess<const FAST: bool>(&self, old: &PairState, n: &NormalPoint) -> f64 {
         let c = &n.coef;
-        let potential = self.plastic_potential(n.lambda_t, n.lambda_c);
-        let e0 = damage_energy(c.psi(n.u_el), old.one_minus_d_eta, potential);
-        (e0 / c.damage_resistance()).sqrt()
+        let potential = self.plastic_potential::<FAST>(n.lambda_t, n.lambda_c);
+        let e0 = damage_energy::<FAST>(c.psi::<FAST>(n.u_el), old.one_minus_d_eta, potential);
+        (e0 / c.damage_resistance::<FAST>()).sqrt()
     }
 
     /// [`Self::damage_exceeded`] in the copy `FAST` ([`crate::isa`]): inlined there.
@@ -140,23 +140,27 @@ impl<E: Effects> GmaLaw<E> {
         old: &PairState,
         n: &NormalPoint,
     ) -> Option<f64> {
-        if FAST { self.damage_exceeded_body(old, n) } else { self.damage_exceeded(old, n) }
+        if FAST { self.damage_exceeded_body::<FAST>(old, n) } else { self.damage_exceeded(old, n) }
     }
 
     /// The damage residual at `n` with the damage of `old`, if it exceeds the tolerance: the
     /// sign of the residual, without its derivative.
     #[inline]
     pub(crate) fn damage_exceeded(&self, old: &PairState, n: &NormalPoint) -> Option<f64> {
-        self.damage_exceeded_body(old, n)
+        self.damage_exceeded_body::<false>(old, n)
     }
 
     /// The body of [`Self::damage_exceeded`].
     #[inline(always)]
-    fn damage_exceeded_body(&self, old: &PairState, n: &NormalPoint) -> Option<f64> {
+    fn damage_exceeded_body<const FAST: bool>(
+        &self,
+        old: &PairState,
+        n: &NormalPoint,
+    ) -> Option<f64> {
         let (y, c) = (old.tan_d_eta, &n.coef);
-        let potential = self.plastic_potential(n.lambda_t, n.lambda_c);
-        let energy = damage_energy(c.psi(n.u_el), old.one_minus_d_eta, potential);
-        let excess = damage_threshold(energy, c.damage_resistance(), y);
+        let potential = self.plastic_potential::<FAST>(n.lambda_t, n.lambda_c);
+        let energy = damage_energy::<FAST>(c.psi::<FAST>(n.u_el), old.one_minus_d_eta, potential);
+        let excess = damage_threshold::<FAST>(energy, c.damage_resistance::<FAST>(), y);
         // `excess / (1 + y²) > tol`, without the division unless it is.
         let w = 1.0 + y * y;
         (excess > TOL * self.energy_scale * w).then(|| excess / w)
@@ -166,17 +170,21 @@ impl<E: Effects> GmaLaw<E> {
     /// division for both: `q = 1/((1 + y y₀)(1 + y²))` gives the argument `(y − y₀)(1 + y²) q`
     /// and the weight `(1 + y y₀) q` (two divisions where the product is not finite).
     #[inline(always)]
-    pub(crate) fn one_minus_d_and_weight_near(&self, old: &PairState, y: f64) -> (f64, f64) {
+    pub(crate) fn one_minus_d_and_weight_near<const FAST: bool>(
+        &self,
+        old: &PairState,
+        y: f64,
+    ) -> (f64, f64) {
         let y0 = old.tan_d_eta;
         let (den, one_plus_y2) = (1.0 + y * y0, 1.0 + y * y);
         let product = den * one_plus_y2;
         if !product.is_finite() {
-            return (self.one_minus_d_near(old, y), 1.0 / one_plus_y2);
+            return (self.one_minus_d_near::<FAST>(old, y), 1.0 / one_plus_y2);
         }
         let q = 1.0 / product;
         let z = (y - y0) * one_plus_y2 * q;
         let a = if z.abs() <= ATAN_SMALL_MAX {
-            old.one_minus_d_eta - FRAC_2_PI * atan_small(z)
+            old.one_minus_d_eta - FRAC_2_PI * atan_small::<FAST>(z)
         } else {
             one_minus_d_eta(y)
         };
@@ -187,10 +195,10 @@ impl<E: Effects> GmaLaw<E> {
     /// `atan2(1, y) = atan2(1, y₀) − atan((y − y₀)/(1 + y y₀))` for `y, y₀ ≥ 0`, whose second
     /// term has a small argument within one update ([`atan_small`]).
     #[inline]
-    pub(crate) fn one_minus_d_near(&self, old: &PairState, y: f64) -> f64 {
+    pub(crate) fn one_minus_d_near<const FAST: bool>(&self, old: &PairState, y: f64) -> f64 {
         let z = (y - old.tan_d_eta) / (1.0 + y * old.tan_d_eta);
         if z.abs() <= ATAN_SMALL_MAX {
-            old.one_minus_d_eta - FRAC_2_PI * atan_small(z)
+            old.one_minus_d_eta - FRAC_2_PI * atan_small::<FAST>(z)
         } else {
             one_minus_d_eta(y)
         }

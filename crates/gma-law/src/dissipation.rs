@@ -66,7 +66,7 @@ impl<E: Effects> GmaLaw<E> {
             } else {
                 0.0
             };
-            dissipated += (n.coef.psi(n.u_el) + 2.0 * a * q) * d_d_eta;
+            dissipated += (n.coef.psi::<false>(n.u_el) + 2.0 * a * q) * d_d_eta;
         }
         if E::TANGENTIAL_DAMAGE && new.kappa_tau != old.kappa_tau {
             // ΔD_τ = exp(−κ_old) − exp(−κ) = (1 − D_τ,old)(−expm1(−Δκ)), without cancellation.

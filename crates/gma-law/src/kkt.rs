@@ -57,7 +57,7 @@ impl<E: Effects> GmaLaw<E> {
         let l = self.p.l;
         let n = self.normal_at(u_eta, new.lambda_t, new.lambda_c);
         let a = new.one_minus_d_eta;
-        let plastic = E::PLASTICITY.then(|| self.plastic_thresholds(a, &n));
+        let plastic = E::PLASTICITY.then(|| self.plastic_thresholds::<false>(a, &n));
         let lambda_c = plastic.map(|phi| KktTriple {
             phi: phi.c / self.force_scale,
             delta: (new.lambda_c - old.lambda_c) / l,

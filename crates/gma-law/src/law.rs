@@ -23,7 +23,7 @@
 
 use std::marker::PhantomData;
 
-use crate::coefficients::{Frozen, SwitchTable};
+use crate::coefficients::{Frozen, SwitchTable, madd};
 use crate::isa::{self, KernelPath, PairResult, kernel_path};
 use crate::plastic::PlasticBranch;
 use crate::residuals::{NormalPoint, PlasticThresholds, tangential_damage_history};
@@ -166,12 +166,22 @@ impl<E: Effects> GmaLaw<E> {
 
     /// The response of a direction in state `st` at elastic normal displacement `u`.
     #[inline]
-    fn respond(&self, st: &PairState, c: &Frozen, u: f64, u_tau_sq: f64) -> PairResponse {
+    fn respond<const FAST: bool>(
+        &self,
+        st: &PairState,
+        c: &Frozen,
+        u: f64,
+        u_tau_sq: f64,
+    ) -> PairResponse {
         let tangential_stiffness = st.one_minus_d_tau * self.p.k_tau;
         PairResponse {
-            normal_force: st.one_minus_d_eta * c.force(u),
+            normal_force: st.one_minus_d_eta * c.force::<FAST>(u),
             tangential_stiffness,
-            energy: st.one_minus_d_eta * c.psi(u) + 0.5 * tangential_stiffness * u_tau_sq,
+            energy: madd::<FAST>(
+                st.one_minus_d_eta,
+                c.psi::<FAST>(u),
+                0.5 * tangential_stiffness * u_tau_sq,
+            ),
             u_el: u,
         }
     }
@@ -253,10 +263,10 @@ impl<E: Effects> GmaLaw<E> {
     /// The trial state of `step` (with checked input), first without the coefficients'
     /// slopes, which only a solve needs.
     #[inline(always)]
-    fn trial(&self, step: &Step) -> Trial {
+    fn trial<const FAST: bool>(&self, step: &Step) -> Trial {
         let (old, u_eta, u_tau_sq) = (step.old, step.u_eta, step.u_tau_sq);
         let u_el = u_eta - old.lambda_t + old.lambda_c;
-        let values = self.frozen_values_fast(u_el);
+        let values = self.frozen_values_fast::<FAST>(u_el);
         let trial = NormalPoint {
             u_el,
             lambda_t: old.lambda_t,
@@ -268,19 +278,20 @@ impl<E: Effects> GmaLaw<E> {
         let a0 = old.one_minus_d_eta;
         let tol = TOL * self.force_scale;
         let at_trial = if E::PLASTICITY {
-            self.plastic_thresholds(a0, &trial)
+            self.plastic_thresholds::<FAST>(a0, &trial)
         } else {
             PlasticThresholds::NEVER
         };
-        let damage = if E::NORMAL_DAMAGE { self.damage_exceeded(old, &trial) } else { None };
+        let damage =
+            if E::NORMAL_DAMAGE { self.damage_exceeded_in::<FAST>(old, &trial) } else { None };
         let (c, t) = (at_trial.c > tol, at_trial.t > tol);
         let reach = old.kappa_tau * values.b_tau;
         let tau = E::TANGENTIAL_DAMAGE && u_tau_sq > reach * reach * (1.0 - 1e-12);
         if !c && !t && damage.is_none() && !tau {
             // No threshold is exceeded: the step is elastic.
-            return Trial::Elastic(self.respond(old, &values, u_el, u_tau_sq));
+            return Trial::Elastic(self.respond::<FAST>(old, &values, u_el, u_tau_sq));
         }
-        let trial = NormalPoint { coef: self.with_slopes(values, u_el), ..trial };
+        let trial = NormalPoint { coef: self.with_slopes::<FAST>(values, u_el), ..trial };
         Trial::Moving(Moving { trial, c, t, damage })
     }
 
@@ -348,8 +359,10 @@ impl<E: Effects> GmaLaw<E> {
     ) -> [Result<(PairState, PairResponse), LawError>; 2] {
         if let (Some(Some(b0)), Some(Some(b1))) = (m0.coupled_branch(), m1.coupled_branch()) {
             if b0 == b1 {
-                let s0 = self.newton_from_start(step0.old, &m0.trial, b0, 0.0, m0.residual());
-                let s1 = self.newton_from_start(step1.old, &m1.trial, b1, 0.0, m1.residual());
+                let s0 =
+                    self.newton_from_start::<FAST>(step0.old, &m0.trial, b0, 0.0, m0.residual());
+                let s1 =
+                    self.newton_from_start::<FAST>(step1.old, &m1.trial, b1, 0.0, m1.residual());
                 let [f0, f1] = match (s0, s1) {
                     (Some(s0), Some(s1)) => {
                         let lanes = [
@@ -358,16 +371,28 @@ impl<E: Effects> GmaLaw<E> {
                         ];
                         match b0 {
                             PlasticBranch::Compression => {
-                                self.coupled_one_pair::<false>(lanes, [s0, s1])
+                                self.coupled_one_pair::<false, FAST>(lanes, [s0, s1])
                             }
                             PlasticBranch::Tension => {
-                                self.coupled_one_pair::<true>(lanes, [s0, s1])
+                                self.coupled_one_pair::<true, FAST>(lanes, [s0, s1])
                             }
                         }
                     }
                     (s0, s1) => [
-                        self.coupled_one_for(b0, step0.old, step0.u_eta, &m0.trial.coef, s0),
-                        self.coupled_one_for(b1, step1.old, step1.u_eta, &m1.trial.coef, s1),
+                        self.coupled_one_for::<FAST>(
+                            b0,
+                            step0.old,
+                            step0.u_eta,
+                            &m0.trial.coef,
+                            s0,
+                        ),
+                        self.coupled_one_for::<FAST>(
+                            b1,
+                            step1.old,
+                            step1.u_eta,
+                            &m1.trial.coef,
+                            s1,
+                        ),
                     ],
                 };
                 let after = |step: &Step, m: &Moving, b, fast| {
@@ -477,7 +502,7 @@ impl<E: Effects> GmaLaw<E> {
                 new.one_minus_d_tau = (-kappa).exp();
             }
         }
-        Ok((new, self.respond(&new, &n.coef, n.u_el, u_tau_sq)))
+        Ok((new, self.respond::<FAST>(&new, &n.coef, n.u_el, u_tau_sq)))
     }
 }
 
@@ -515,7 +540,7 @@ impl<E: Effects> PairLaw for GmaLaw<E> {
 
     fn response(&self, st: &PairState, u_eta: f64, u_tau_sq: f64) -> PairResponse {
         let n = self.normal_at(u_eta, st.lambda_t, st.lambda_c);
-        self.respond(st, &n.coef, n.u_el, u_tau_sq)
+        self.respond::<false>(st, &n.coef, n.u_el, u_tau_sq)
     }
 
     fn dissipation(&self, old: &PairState, new: &PairState, u_eta: f64, u_tau_sq: f64) -> f64 {
@@ -538,7 +563,7 @@ impl<E: Effects> GmaLaw<E> {
     ) -> Result<(PairState, PairResponse), LawError> {
         Self::check_input(u_eta, u_tau_sq)?;
         let step = Step { old, u_eta, u_tau_sq };
-        self.finish::<FAST>(&step, &self.trial(&step))
+        self.finish::<FAST>(&step, &self.trial::<FAST>(&step))
     }
 
     /// [`PairLaw::update_pair`] in the copy `FAST`, inlined into its caller.
@@ -560,7 +585,7 @@ impl<E: Effects> GmaLaw<E> {
         }
         let step0 = Step { old: old[0], u_eta: u_eta[0], u_tau_sq: u_tau_sq[0] };
         let step1 = Step { old: old[1], u_eta: u_eta[1], u_tau_sq: u_tau_sq[1] };
-        match (self.trial(&step0), self.trial(&step1)) {
+        match (self.trial::<FAST>(&step0), self.trial::<FAST>(&step1)) {
             (Trial::Elastic(r0), Trial::Elastic(r1)) => {
                 *new0 = *old[0];
                 *new1 = *old[1];

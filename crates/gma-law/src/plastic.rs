@@ -118,7 +118,7 @@ impl<E: Effects> GmaLaw<E> {
         trial: &NormalPoint,
         step: &Step,
     ) -> Result<NormalPoint, LawError> {
-        self.plastic_from_body(a, trial, step)
+        self.plastic_from_body::<false>(a, trial, step)
     }
 
     /// [`Self::plastic_from`] in the copy `FAST` ([`crate::isa`]): inlined there, the portable
@@ -131,7 +131,7 @@ impl<E: Effects> GmaLaw<E> {
         step: &Step,
     ) -> Result<NormalPoint, LawError> {
         if FAST {
-            self.plastic_from_body(a, trial, step)
+            self.plastic_from_body::<FAST>(a, trial, step)
         } else {
             self.plastic_from(a, trial, step)
         }
@@ -139,7 +139,7 @@ impl<E: Effects> GmaLaw<E> {
 
     /// The body of [`Self::plastic_from`].
     #[inline(always)]
-    fn plastic_from_body(
+    fn plastic_from_body<const FAST: bool>(
         &self,
         a: f64,
         trial: &NormalPoint,
@@ -150,32 +150,34 @@ impl<E: Effects> GmaLaw<E> {
             return Ok(trial);
         }
         let tol = TOL * self.force_scale;
-        let at_trial = self.plastic_thresholds(a, &trial);
+        let at_trial = self.plastic_thresholds::<FAST>(a, &trial);
         if at_trial.c <= tol && at_trial.t <= tol {
             return Ok(trial);
         }
         // One call per branch, so that each inlined copy of the solve knows its branch.
         let (branch, n) = if at_trial.c > tol {
             let branch = PlasticBranch::Compression;
-            (branch, self.solve_one(branch, a, &trial, at_trial.c, step)?)
+            (branch, self.solve_one::<FAST>(branch, a, &trial, at_trial.c, step)?)
         } else {
             let branch = PlasticBranch::Tension;
-            (branch, self.solve_one(branch, a, &trial, at_trial.t, step)?)
+            (branch, self.solve_one::<FAST>(branch, a, &trial, at_trial.t, step)?)
         };
-        self.plastic_after(a, step, branch, n)
+        self.plastic_after::<FAST>(a, step, branch, n)
     }
 
     /// [`Self::plastic_from`] once the variable of `branch` is solved for (`n`): done unless
     /// the other threshold is then exceeded, when both are solved together.
     #[inline(always)]
-    pub(crate) fn plastic_after(
+    pub(crate) fn plastic_after<const FAST: bool>(
         &self,
         a: f64,
         step: &Step,
         branch: PlasticBranch,
         n: NormalPoint,
     ) -> Result<NormalPoint, LawError> {
-        if branch.other().threshold(self.plastic_thresholds(a, &n)) <= TOL * self.force_scale {
+        if branch.other().threshold(self.plastic_thresholds::<FAST>(a, &n))
+            <= TOL * self.force_scale
+        {
             Ok(n)
         } else {
             self.solve_both(a, step)
@@ -193,8 +195,8 @@ impl<E: Effects> GmaLaw<E> {
         step: [&Step; 2],
     ) -> [Result<NormalPoint, LawError>; 2] {
         let tol = TOL * self.force_scale;
-        let at0 = self.plastic_thresholds(a[0], trial[0]);
-        let at1 = self.plastic_thresholds(a[1], trial[1]);
+        let at0 = self.plastic_thresholds::<FAST>(a[0], trial[0]);
+        let at1 = self.plastic_thresholds::<FAST>(a[1], trial[1]);
         let active = |at: PlasticThresholds| {
             if at.c > tol {
                 Some((PlasticBranch::Compression, at.c))
@@ -210,25 +212,25 @@ impl<E: Effects> GmaLaw<E> {
                     [(a[0], trial[0], phi0, step[0].u_eta), (a[1], trial[1], phi1, step[1].u_eta)];
                 let [n0, n1] = match b0 {
                     PlasticBranch::Compression => {
-                        self.solve_one_newton_pair(PlasticBranch::Compression, lanes)
+                        self.solve_one_newton_pair::<FAST>(PlasticBranch::Compression, lanes)
                     }
                     PlasticBranch::Tension => {
-                        self.solve_one_newton_pair(PlasticBranch::Tension, lanes)
+                        self.solve_one_newton_pair::<FAST>(PlasticBranch::Tension, lanes)
                     }
                 };
                 if FAST {
                     // Written out twice rather than a closure called twice, which the
                     // compiler keeps out of line: compiled for the baseline, not this copy.
-                    let n0 = self.solve_one_after(b0, a[0], trial[0], phi0, step[0], n0);
-                    let n1 = self.solve_one_after(b0, a[1], trial[1], phi1, step[1], n1);
+                    let n0 = self.solve_one_after::<FAST>(b0, a[0], trial[0], phi0, step[0], n0);
+                    let n1 = self.solve_one_after::<FAST>(b0, a[1], trial[1], phi1, step[1], n1);
                     return [
-                        n0.and_then(|n| self.plastic_after(a[0], step[0], b0, n)),
-                        n1.and_then(|n| self.plastic_after(a[1], step[1], b0, n)),
+                        n0.and_then(|n| self.plastic_after::<FAST>(a[0], step[0], b0, n)),
+                        n1.and_then(|n| self.plastic_after::<FAST>(a[1], step[1], b0, n)),
                     ];
                 }
                 let lane = |i: usize, n: Option<NormalPoint>, phi: f64| {
-                    let n = self.solve_one_after(b0, a[i], trial[i], phi, step[i], n)?;
-                    self.plastic_after(a[i], step[i], b0, n)
+                    let n = self.solve_one_after::<FAST>(b0, a[i], trial[i], phi, step[i], n)?;
+                    self.plastic_after::<FAST>(a[i], step[i], b0, n)
                 };
                 [lane(0, n0, phi0), lane(1, n1, phi1)]
             }
@@ -245,7 +247,7 @@ impl<E: Effects> GmaLaw<E> {
     /// the variable, so `φ(x) ≤ φ(0) − 2aσ x`. Inlined into each caller, whose branch is a
     /// constant there, so that no iteration asks which variable it solves for.
     #[inline(always)]
-    fn solve_one(
+    fn solve_one<const FAST: bool>(
         &self,
         branch: PlasticBranch,
         a: f64,
@@ -253,14 +255,14 @@ impl<E: Effects> GmaLaw<E> {
         phi0: f64,
         step: &Step,
     ) -> Result<NormalPoint, LawError> {
-        let newton = self.solve_one_newton(branch, a, start, phi0, step.u_eta);
-        self.solve_one_after(branch, a, start, phi0, step, newton)
+        let newton = self.solve_one_newton::<FAST>(branch, a, start, phi0, step.u_eta);
+        self.solve_one_after::<FAST>(branch, a, start, phi0, step, newton)
     }
 
     /// [`Self::solve_one`] once its Newton iteration gave `newton`: that, or (`None`) the
     /// safeguarded iteration from `start`.
     #[inline(always)]
-    fn solve_one_after(
+    fn solve_one_after<const FAST: bool>(
         &self,
         branch: PlasticBranch,
         a: f64,
@@ -275,16 +277,16 @@ impl<E: Effects> GmaLaw<E> {
         let hardening = 2.0 * a * branch.hardening(&self.p);
         let at = |x: f64| {
             let (lambda_t, lambda_c) = branch.moved(start.lambda_t, start.lambda_c, x);
-            self.normal_fast(step.u_eta, lambda_t, lambda_c)
+            self.normal_fast::<FAST>(step.u_eta, lambda_t, lambda_c)
         };
         let mut last = (0.0, *start);
         let g = |x: f64| -> Result<(f64, f64), LawError> {
             let n = at(x);
             last = (x, n);
-            let phi = branch.threshold(self.plastic_thresholds(a, &n));
-            Ok((phi, -n.coef.force_slope(n.u_el) - hardening))
+            let phi = branch.threshold(self.plastic_thresholds::<FAST>(a, &n));
+            Ok((phi, -n.coef.force_slope::<FAST>(n.u_el) - hardening))
         };
-        let d0 = -start.coef.force_slope(start.u_el) - hardening;
+        let d0 = -start.coef.force_slope::<FAST>(start.u_el) - hardening;
         let root =
             self.root_from(g, (phi0, d0), phi0 / hardening, self.force_scale, branch.name(), step)?;
         let mut n = if last.0 == root.x { last.1 } else { at(root.x) };
@@ -299,7 +301,7 @@ impl<E: Effects> GmaLaw<E> {
     /// where the safeguarded iteration would bisect or search for an upper end; it then
     /// starts again from `start`.
     #[inline(always)]
-    fn solve_one_newton(
+    fn solve_one_newton<const FAST: bool>(
         &self,
         branch: PlasticBranch,
         a: f64,
@@ -307,9 +309,9 @@ impl<E: Effects> GmaLaw<E> {
         phi0: f64,
         u_eta: f64,
     ) -> Option<NormalPoint> {
-        let mut at = self.newton_one_start(branch, a, start, phi0);
+        let mut at = self.newton_one_start::<FAST>(branch, a, start, phi0);
         for _ in 0..self.max_iterations {
-            match self.newton_one_iterate(branch, a, start, u_eta, at) {
+            match self.newton_one_iterate::<FAST>(branch, a, start, u_eta, at) {
                 Iterate::Converged(n) => return Some(n),
                 Iterate::Next(next) => at = next,
                 Iterate::GiveUp => return None,
@@ -322,26 +324,26 @@ impl<E: Effects> GmaLaw<E> {
     /// lockstep: each lane takes exactly its own iterates, and one that has converged or given
     /// up waits for the other.
     #[inline(always)]
-    fn solve_one_newton_pair(
+    fn solve_one_newton_pair<const FAST: bool>(
         &self,
         branch: PlasticBranch,
         lanes: [(f64, &NormalPoint, f64, f64); 2],
     ) -> [Option<NormalPoint>; 2] {
         let [(a0, start0, phi0, u0), (a1, start1, phi1, u1)] = lanes;
-        let mut at0 = self.newton_one_start(branch, a0, start0, phi0);
-        let mut at1 = self.newton_one_start(branch, a1, start1, phi1);
+        let mut at0 = self.newton_one_start::<FAST>(branch, a0, start0, phi0);
+        let mut at1 = self.newton_one_start::<FAST>(branch, a1, start1, phi1);
         let (mut out0, mut out1) = (None, None);
         let (mut live0, mut live1) = (true, true);
         for _ in 0..self.max_iterations {
             if live0 {
-                match self.newton_one_iterate(branch, a0, start0, u0, at0) {
+                match self.newton_one_iterate::<FAST>(branch, a0, start0, u0, at0) {
                     Iterate::Converged(n) => (out0, live0) = (Some(n), false),
                     Iterate::Next(next) => at0 = next,
                     Iterate::GiveUp => live0 = false,
                 }
             }
             if live1 {
-                match self.newton_one_iterate(branch, a1, start1, u1, at1) {
+                match self.newton_one_iterate::<FAST>(branch, a1, start1, u1, at1) {
                     Iterate::Converged(n) => (out1, live1) = (Some(n), false),
                     Iterate::Next(next) => at1 = next,
                     Iterate::GiveUp => live1 = false,
@@ -356,7 +358,7 @@ impl<E: Effects> GmaLaw<E> {
 
     /// The first iterate of [`Self::solve_one_newton`]: the start point.
     #[inline(always)]
-    fn newton_one_start(
+    fn newton_one_start<const FAST: bool>(
         &self,
         branch: PlasticBranch,
         a: f64,
@@ -369,14 +371,14 @@ impl<E: Effects> GmaLaw<E> {
             hi: f64::INFINITY,
             x: 0.0,
             g: phi0,
-            slope: -start.coef.force_slope(start.u_el) - hardening,
+            slope: -start.coef.force_slope::<FAST>(start.u_el) - hardening,
             previous: f64::INFINITY,
         }
     }
 
     /// One step of [`Self::solve_one_newton`] from `at`.
     #[inline(always)]
-    fn newton_one_iterate(
+    fn newton_one_iterate<const FAST: bool>(
         &self,
         branch: PlasticBranch,
         a: f64,
@@ -393,8 +395,8 @@ impl<E: Effects> GmaLaw<E> {
         }
         let (previous, x) = (g.abs(), newton);
         let (lambda_t, lambda_c) = branch.moved(start.lambda_t, start.lambda_c, x);
-        let mut n = self.normal_near(u_eta, lambda_t, lambda_c, &start.coef);
-        let g = branch.threshold(self.plastic_thresholds(a, &n));
+        let mut n = self.normal_near::<FAST>(u_eta, lambda_t, lambda_c, &start.coef);
+        let g = branch.threshold(self.plastic_thresholds::<FAST>(a, &n));
         if !g.is_finite() {
             return Iterate::GiveUp;
         }
@@ -402,7 +404,7 @@ impl<E: Effects> GmaLaw<E> {
             branch.mark_active(&mut n);
             return Iterate::Converged(n);
         }
-        let slope = -n.coef.force_slope(n.u_el) - hardening;
+        let slope = -n.coef.force_slope::<FAST>(n.u_el) - hardening;
         if g > 0.0 {
             lo = x;
         } else {
@@ -419,18 +421,18 @@ impl<E: Effects> GmaLaw<E> {
         let tol = TOL * self.force_scale;
         let inner = |x: f64| -> Result<NormalPoint, LawError> {
             let lambda_c = old.lambda_c + x;
-            let n = self.normal_fast(step.u_eta, old.lambda_t, lambda_c);
-            let phi_t = self.plastic_thresholds(a, &n).t;
+            let n = self.normal_fast::<false>(step.u_eta, old.lambda_t, lambda_c);
+            let phi_t = self.plastic_thresholds::<false>(a, &n).t;
             if phi_t > tol {
-                self.solve_one(PlasticBranch::Tension, a, &n, phi_t, step)
+                self.solve_one::<false>(PlasticBranch::Tension, a, &n, phi_t, step)
             } else {
                 Ok(n)
             }
         };
         let outer = |x: f64| -> Result<(f64, f64), LawError> {
             let n = inner(x)?;
-            let j = self.plastic_jacobian(a, n.coef.force_slope(n.u_el));
-            let phi = self.plastic_thresholds(a, &n).c;
+            let j = self.plastic_jacobian(a, n.coef.force_slope::<false>(n.u_el));
+            let phi = self.plastic_thresholds::<false>(a, &n).c;
             let slope = if n.active_t { j.cc - j.ct * j.ct / j.tt } else { j.cc };
             Ok((phi, slope))
         };

@@ -7,7 +7,7 @@
 //! threshold out again. The tests audit updates against their own transcription of the table
 //! (`tests/kkt.rs`), so a sign error here cannot pass unseen.
 
-use crate::coefficients::Frozen;
+use crate::coefficients::{Frozen, madd, nmadd};
 use crate::{Effects, GmaLaw};
 
 /// The normal problem at given plastic variables: the elastic displacement
@@ -41,15 +41,15 @@ pub(crate) struct PotentialSlopes {
 /// The row `λ_c` (Eqn. 52): `φ_c = −f(u_el) − (1 − D_η) ∂Φ/∂λ_c`, from `f = f(u_el)`,
 /// `a = 1 − D_η` and `slope_c = ∂Φ/∂λ_c`.
 #[inline]
-pub(crate) fn compression_threshold(f: f64, a: f64, slope_c: f64) -> f64 {
-    -f - a * slope_c
+pub(crate) fn compression_threshold<const FAST: bool>(f: f64, a: f64, slope_c: f64) -> f64 {
+    nmadd::<FAST>(a, slope_c, -f)
 }
 
 /// The row `λ_t` (Eqn. 51): `φ_t = f(u_el) − (1 − D_η) ∂Φ/∂λ_t`, from `f = f(u_el)`,
 /// `a = 1 − D_η` and `slope_t = ∂Φ/∂λ_t`.
 #[inline]
-pub(crate) fn tension_threshold(f: f64, a: f64, slope_t: f64) -> f64 {
-    f - a * slope_t
+pub(crate) fn tension_threshold<const FAST: bool>(f: f64, a: f64, slope_t: f64) -> f64 {
+    nmadd::<FAST>(a, slope_t, f)
 }
 
 /// Both plastic thresholds at one point.
@@ -67,8 +67,11 @@ impl PlasticThresholds {
 
     /// Both thresholds from `f = f(u_el)`, `a = 1 − D_η` and the potential's slopes.
     #[inline]
-    pub(crate) fn at(f: f64, a: f64, slopes: PotentialSlopes) -> Self {
-        Self { c: compression_threshold(f, a, slopes.c), t: tension_threshold(f, a, slopes.t) }
+    pub(crate) fn at<const FAST: bool>(f: f64, a: f64, slopes: PotentialSlopes) -> Self {
+        Self {
+            c: compression_threshold::<FAST>(f, a, slopes.c),
+            t: tension_threshold::<FAST>(f, a, slopes.t),
+        }
     }
 }
 
@@ -87,8 +90,8 @@ pub(crate) struct PlasticJacobian {
 /// The energy part of the `D_η` row, `ψ(u_el) + 2(1 − D_η) Φ`, from `psi = ψ(u_el)`,
 /// `a = 1 − D_η` and `potential = Φ`.
 #[inline]
-pub(crate) fn damage_energy(psi: f64, a: f64, potential: f64) -> f64 {
-    psi + 2.0 * a * potential
+pub(crate) fn damage_energy<const FAST: bool>(psi: f64, a: f64, potential: f64) -> f64 {
+    madd::<FAST>(2.0 * a, potential, psi)
 }
 
 /// The row `D_η` (Eqn. 49, as ∂(U + W)/∂D_η; docs/model.md §9.1):
@@ -96,8 +99,8 @@ pub(crate) fn damage_energy(psi: f64, a: f64, potential: f64) -> f64 {
 /// ([`damage_energy`]), the damage resistance `½ k_η B_η²` ([`Frozen::damage_resistance`]) and
 /// `y = tan(πD_η/2)`.
 #[inline]
-pub(crate) fn damage_threshold(energy: f64, resistance: f64, y: f64) -> f64 {
-    energy - resistance * y * y
+pub(crate) fn damage_threshold<const FAST: bool>(energy: f64, resistance: f64, y: f64) -> f64 {
+    nmadd::<FAST>(resistance * y, y, energy)
 }
 
 /// The row `D_τ` (Eqns. 50, 57) in closed form: the history variable `κ = u_τ / B_τ(u_el)`
@@ -133,27 +136,46 @@ impl<E: Effects> GmaLaw<E> {
     /// The plastic potential `Φ = σ_t λ_t + σ_c λ_c + σ_tt λ_t² + σ_cc λ_c² + σ_tc λ_t λ_c`
     /// (docs/model.md §3, without the `(1 − D_η)²` of `W_pl`).
     #[inline]
-    pub(crate) fn plastic_potential(&self, lambda_t: f64, lambda_c: f64) -> f64 {
+    pub(crate) fn plastic_potential<const FAST: bool>(&self, lambda_t: f64, lambda_c: f64) -> f64 {
         let p = &self.p;
-        lambda_t * (p.sigma_t + p.sigma_tt * lambda_t + p.sigma_tc * lambda_c)
-            + lambda_c * (p.sigma_c + p.sigma_cc * lambda_c)
+        madd::<FAST>(
+            lambda_t,
+            madd::<FAST>(p.sigma_tc, lambda_c, madd::<FAST>(p.sigma_tt, lambda_t, p.sigma_t)),
+            lambda_c * madd::<FAST>(p.sigma_cc, lambda_c, p.sigma_c),
+        )
     }
 
     /// `∂Φ/∂λ_c` and `∂Φ/∂λ_t`.
     #[inline]
-    pub(crate) fn potential_slopes(&self, lambda_t: f64, lambda_c: f64) -> PotentialSlopes {
+    pub(crate) fn potential_slopes<const FAST: bool>(
+        &self,
+        lambda_t: f64,
+        lambda_c: f64,
+    ) -> PotentialSlopes {
         let p = &self.p;
         PotentialSlopes {
-            c: p.sigma_c + 2.0 * p.sigma_cc * lambda_c + p.sigma_tc * lambda_t,
-            t: p.sigma_t + 2.0 * p.sigma_tt * lambda_t + p.sigma_tc * lambda_c,
+            c: madd::<FAST>(
+                p.sigma_tc,
+                lambda_t,
+                madd::<FAST>(2.0 * p.sigma_cc, lambda_c, p.sigma_c),
+            ),
+            t: madd::<FAST>(
+                p.sigma_tc,
+                lambda_c,
+                madd::<FAST>(2.0 * p.sigma_tt, lambda_t, p.sigma_t),
+            ),
         }
     }
 
     /// `φ_c` and `φ_t` at `n` with `1 − D_η = a`.
     #[inline(always)]
-    pub(crate) fn plastic_thresholds(&self, a: f64, n: &NormalPoint) -> PlasticThresholds {
-        let f = n.coef.force(n.u_el);
-        PlasticThresholds::at(f, a, self.potential_slopes(n.lambda_t, n.lambda_c))
+    pub(crate) fn plastic_thresholds<const FAST: bool>(
+        &self,
+        a: f64,
+        n: &NormalPoint,
+    ) -> PlasticThresholds {
+        let f = n.coef.force::<FAST>(n.u_el);
+        PlasticThresholds::at::<FAST>(f, a, self.potential_slopes::<FAST>(n.lambda_t, n.lambda_c))
     }
 
     /// The plastic Jacobian from `f′(u_el)` and `a = 1 − D_η`.
@@ -170,22 +192,22 @@ impl<E: Effects> GmaLaw<E> {
     /// The `D_η` row at `n` with `y = tan(πD_η/2)` and `a = 1 − D_η`.
     #[inline]
     pub(crate) fn damage_row(&self, y: f64, a: f64, n: &NormalPoint) -> DamageRow {
-        self.damage_row_weighted(y, a, 1.0 / (1.0 + y * y), n)
+        self.damage_row_weighted::<false>(y, a, 1.0 / (1.0 + y * y), n)
     }
 
     /// [`Self::damage_row`] with its weight `1/(1 + y²)` already known.
     #[inline(always)]
-    pub(crate) fn damage_row_weighted(
+    pub(crate) fn damage_row_weighted<const FAST: bool>(
         &self,
         y: f64,
         a: f64,
         weight: f64,
         n: &NormalPoint,
     ) -> DamageRow {
-        let potential = self.plastic_potential(n.lambda_t, n.lambda_c);
-        let energy = damage_energy(n.coef.psi(n.u_el), a, potential);
-        let resistance = n.coef.damage_resistance();
-        let threshold = damage_threshold(energy, resistance, y);
+        let potential = self.plastic_potential::<FAST>(n.lambda_t, n.lambda_c);
+        let energy = damage_energy::<FAST>(n.coef.psi::<FAST>(n.u_el), a, potential);
+        let resistance = n.coef.damage_resistance::<FAST>();
+        let threshold = damage_threshold::<FAST>(energy, resistance, y);
         DamageRow { weight, potential, resistance, threshold }
     }
 
@@ -200,7 +222,7 @@ impl<E: Effects> GmaLaw<E> {
     /// As [`Self::normal_at`], with the coefficients from those at a nearby `u_el`
     /// ([`Self::frozen_near`]).
     #[inline(always)]
-    pub(crate) fn normal_near(
+    pub(crate) fn normal_near<const FAST: bool>(
         &self,
         u_eta: f64,
         lambda_t: f64,
@@ -208,16 +230,21 @@ impl<E: Effects> GmaLaw<E> {
         near: &Frozen,
     ) -> NormalPoint {
         let u_el = u_eta - lambda_t + lambda_c;
-        let coef = self.frozen_near(u_el, near);
+        let coef = self.frozen_near::<FAST>(u_el, near);
         NormalPoint { u_el, lambda_t, lambda_c, coef, active_t: false, active_c: false }
     }
 
     /// As [`Self::normal_at`], with the coefficients from the table of the switch's angles
     /// ([`Self::frozen_fast`]).
     #[inline(always)]
-    pub(crate) fn normal_fast(&self, u_eta: f64, lambda_t: f64, lambda_c: f64) -> NormalPoint {
+    pub(crate) fn normal_fast<const FAST: bool>(
+        &self,
+        u_eta: f64,
+        lambda_t: f64,
+        lambda_c: f64,
+    ) -> NormalPoint {
         let u_el = u_eta - lambda_t + lambda_c;
-        let coef = self.frozen_fast(u_el);
+        let coef = self.frozen_fast::<FAST>(u_el);
         NormalPoint { u_el, lambda_t, lambda_c, coef, active_t: false, active_c: false }
     }
 }

@@ -122,7 +122,7 @@ impl<E: Effects> ConsistentTangent for GmaLaw<E> {
         // them (`Frozen::force` rounds k_ηη u·u instead; they differ in the last bit).
         let f = u * (c.k_eta + c.k_eta_eta * u2);
         let dpsi = f + u2 * (0.5 * c.dk_eta + 0.25 * c.dk_eta_eta * u2);
-        let fp = c.force_slope(u);
+        let fp = c.force_slope::<false>(u);
 
         let active = ActiveSet::new([
             E::PLASTICITY && new.lambda_c > old.lambda_c,
@@ -131,13 +131,13 @@ impl<E: Effects> ConsistentTangent for GmaLaw<E> {
         ]);
 
         // Residual partials in the order (u_η; λ_c, λ_t, y), the rows of docs/model.md §3.
-        let slopes = self.potential_slopes(new.lambda_t, new.lambda_c);
-        let potential = self.plastic_potential(new.lambda_t, new.lambda_c);
+        let slopes = self.potential_slopes::<false>(new.lambda_t, new.lambda_c);
+        let potential = self.plastic_potential::<false>(new.lambda_t, new.lambda_c);
         let j = self.plastic_jacobian(a, fp);
         // d(1 − D)/dy.
         let a_y = -FRAC_2_PI / (1.0 + y * y);
         // ∂φ_D/∂u_el at fixed D: ψ′ − ½ y² d(k_η B_η²)/du_el.
-        let g = dpsi - y * y * c.damage_resistance_slope();
+        let g = dpsi - y * y * c.damage_resistance_slope::<false>();
         // Rows: residual r_c, r_t, r_D; columns: ∂/∂u_η, ∂/∂λ_c, ∂/∂λ_t, ∂/∂y.
         let rows = [
             [-fp, j.cc, j.ct, -a_y * slopes.c],
@@ -146,7 +146,7 @@ impl<E: Effects> ConsistentTangent for GmaLaw<E> {
                 g,
                 g + 2.0 * a * slopes.c,
                 -g + 2.0 * a * slopes.t,
-                2.0 * a_y * potential - 2.0 * c.damage_resistance() * y,
+                2.0 * a_y * potential - 2.0 * c.damage_resistance::<false>() * y,
             ],
         ];
         let mut jac = [[0.0; 3]; 3];

@@ -21,6 +21,8 @@ struct Seen {
     identical: usize,
     /// Steps where one copy converged and the other hit the iteration cap.
     one_failed: usize,
+    /// The largest difference seen of each quantity of [`QUANTITIES`].
+    worst: [f64; 9],
 }
 
 /// The largest difference allowed between the copies' results, each over its scale: the
@@ -31,23 +33,23 @@ fn assert_close<E: Effects>(
     a: (&PairState, &PairResponse),
     b: (&PairState, &PairResponse),
     what: &str,
-) {
+) -> [f64; 9] {
     let p = law.params();
     let (fs, es) = (p.k_c * p.l, p.k_c * p.l * p.l);
     let (sa, ra) = a;
     let (sb, rb) = b;
     let checks = [
-        ("lambda_t / L", (sa.lambda_t - sb.lambda_t) / p.l, 1e-12),
-        ("lambda_c / L", (sa.lambda_c - sb.lambda_c) / p.l, 1e-12),
+        (QUANTITIES[0], (sa.lambda_t - sb.lambda_t) / p.l, 1e-12),
+        (QUANTITIES[1], (sa.lambda_c - sb.lambda_c) / p.l, 1e-12),
         // D_η is known to TOL E / |∂R/∂y|, large where the damage residual is flat (small
         // damage, tension); 1e-9 is the band the coupled iteration's own test allows.
-        ("1 - D_eta", sa.one_minus_d_eta - sb.one_minus_d_eta, 1e-9),
-        ("1 - D_tau", sa.one_minus_d_tau - sb.one_minus_d_tau, 1e-12),
-        ("kappa (relative)", (sa.kappa_tau - sb.kappa_tau) / sb.kappa_tau.max(1e-300), 1e-12),
-        ("N / (k_c L)", (ra.normal_force - rb.normal_force) / fs, 1e-10),
-        ("U / (k_c L^2)", (ra.energy - rb.energy) / es, 1e-12),
-        ("k_T / k_tau", (ra.tangential_stiffness - rb.tangential_stiffness) / p.k_tau, 1e-12),
-        ("u_el / L", (ra.u_el - rb.u_el) / p.l, 1e-12),
+        (QUANTITIES[2], sa.one_minus_d_eta - sb.one_minus_d_eta, 1e-9),
+        (QUANTITIES[3], sa.one_minus_d_tau - sb.one_minus_d_tau, 1e-12),
+        (QUANTITIES[4], (sa.kappa_tau - sb.kappa_tau) / sb.kappa_tau.max(1e-300), 1e-12),
+        (QUANTITIES[5], (ra.normal_force - rb.normal_force) / fs, 1e-10),
+        (QUANTITIES[6], (ra.energy - rb.energy) / es, 1e-12),
+        (QUANTITIES[7], (ra.tangential_stiffness - rb.tangential_stiffness) / p.k_tau, 1e-12),
+        (QUANTITIES[8], (ra.u_el - rb.u_el) / p.l, 1e-12),
     ];
     for (name, diff, bound) in checks {
         assert!(
@@ -55,7 +57,21 @@ fn assert_close<E: Effects>(
             "{what}: {name} differs by {diff:e} (> {bound:e}): {a:?} vs {b:?}"
         );
     }
+    checks.map(|(_, diff, _)| diff.abs())
 }
+
+/// The quantities [`assert_close`] compares, each over its scale.
+const QUANTITIES: [&str; 9] = [
+    "lambda_t / L",
+    "lambda_c / L",
+    "1 - D_eta",
+    "1 - D_tau",
+    "kappa (relative)",
+    "N / (k_c L)",
+    "U / (k_c L^2)",
+    "k_T / k_tau",
+    "u_el / L",
+];
 
 /// Every number of a state and a response, as bits.
 fn bits(s: &PairState, r: &PairResponse) -> [u64; 10] {
@@ -106,7 +122,10 @@ fn compare_case<E: Effects>(p: Params, max_iterations: usize, name: &str) -> See
             }
             match (&a, &b) {
                 (Ok((sa, ra)), Ok((sb, rb))) => {
-                    assert_close(&portable, (sb, rb), (sa, ra), &at);
+                    let d = assert_close(&portable, (sb, rb), (sa, ra), &at);
+                    for (w, d) in seen.worst.iter_mut().zip(d) {
+                        *w = w.max(d);
+                    }
                     seen.identical += usize::from(bits(sa, ra) == bits(sb, rb));
                 }
                 (Err(_), Err(_)) => seen.identical += 1,
@@ -141,6 +160,7 @@ fn the_fast_copy_agrees_with_the_portable_one_to_the_solver_tolerance() {
         compared: t.compared + s.compared,
         identical: t.identical + s.identical,
         one_failed: t.one_failed + s.one_failed,
+        worst: std::array::from_fn(|i| t.worst[i].max(s.worst[i])),
     });
     assert_eq!(total.compared, seen.len() * common::HISTORIES * common::STEPS);
     eprintln!(
@@ -150,6 +170,9 @@ fn the_fast_copy_agrees_with_the_portable_one_to_the_solver_tolerance() {
         total.identical,
         total.one_failed
     );
+    for (name, w) in QUANTITIES.iter().zip(total.worst) {
+        eprintln!("  worst {name}: {w:.2e}");
+    }
 }
 
 #[test]
