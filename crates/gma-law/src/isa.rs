@@ -17,6 +17,8 @@
 
 use std::sync::OnceLock;
 
+use crate::law::Moving;
+use crate::step::Step;
 use crate::{Effects, GmaLaw, LawError, PairResponse, PairState};
 
 /// Which compiled copy of the per-direction update a law runs.
@@ -114,7 +116,36 @@ pub(crate) fn update_pair<E: Effects>(
     law.update_pair_in::<false>(old, u_eta, u_tau_sq, new)
 }
 
-/// The update with everything it calls on its common paths inlined, compiled for AVX2 + FMA.
+/// What the solve of one moving update returns.
+type Solved = Result<(PairState, PairResponse), LawError>;
+
+/// The solve of one update whose trial state moves, in the law's copy, out of line (as the
+/// portable `GmaLaw::solve_alone`): what the fast update of a pair calls for a lane that does
+/// not take the lockstep path, so that it does not carry four inlined copies of the solve.
+#[inline(always)]
+pub(crate) fn solve_alone<E: Effects>(law: &GmaLaw<E>, step: &Step, m: &Moving) -> Solved {
+    #[cfg(target_arch = "x86_64")]
+    if law.kernel_path() == KernelPath::Avx2Fma {
+        // SAFETY: as in `update`: the law's path is `Avx2Fma` only where the processor has
+        // AVX2 and FMA.
+        return unsafe { solve_alone_avx2_fma(law, step, m) };
+    }
+    law.solve_alone(step, m)
+}
+
+/// [`solve_alone`] compiled for AVX2 + FMA.
+///
+/// # Safety
+/// The processor must have AVX2 and FMA.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+#[inline(never)]
+unsafe fn solve_alone_avx2_fma<E: Effects>(law: &GmaLaw<E>, step: &Step, m: &Moving) -> Solved {
+    law.solve_alone_in::<true>(step, m)
+}
+
+/// The update, compiled for AVX2 + FMA, with everything it calls on its common paths
+/// inlined.
 ///
 /// # Safety
 /// The processor must have AVX2 and FMA.
@@ -129,7 +160,8 @@ unsafe fn update_avx2_fma<E: Effects>(
     law.update_in::<true>(old, u_eta, u_tau_sq)
 }
 
-/// The update of a pair, as [`update_avx2_fma`].
+/// The update of a pair, compiled for AVX2 + FMA: the trial states and the lockstep solves
+/// inlined, a lane's solve on its own out of line ([`solve_alone_avx2_fma`]).
 ///
 /// # Safety
 /// The processor must have AVX2 and FMA.

@@ -203,7 +203,7 @@ fn write_lane(
 
 /// The trial state of an update: the converged variables at the new displacement.
 #[derive(Debug, Clone, Copy)]
-enum Trial {
+pub(crate) enum Trial {
     /// No threshold is exceeded: the step is elastic (the state stays), with this response.
     Elastic(PairResponse),
     /// Something moves.
@@ -212,7 +212,7 @@ enum Trial {
 
 /// A trial state at which something moves, with what the solves need of it.
 #[derive(Debug, Clone, Copy)]
-struct Moving {
+pub(crate) struct Moving {
     /// The trial point, with its coefficients' slopes.
     trial: NormalPoint,
     /// `φ_c` exceeds the tolerance at the trial point.
@@ -297,13 +297,17 @@ impl<E: Effects> GmaLaw<E> {
 
     /// The update of `step` from its trial state `m`, on its own (the portable copy).
     #[inline(never)]
-    fn solve_alone(&self, step: &Step, m: &Moving) -> Result<(PairState, PairResponse), LawError> {
+    pub(crate) fn solve_alone(
+        &self,
+        step: &Step,
+        m: &Moving,
+    ) -> Result<(PairState, PairResponse), LawError> {
         self.solve_alone_in::<false>(step, m)
     }
 
     /// [`Self::solve_alone`] inlined, in the copy `FAST` (the AVX2 + FMA one: [`crate::isa`]).
     #[inline(always)]
-    fn solve_alone_in<const FAST: bool>(
+    pub(crate) fn solve_alone_in<const FAST: bool>(
         &self,
         step: &Step,
         m: &Moving,
@@ -325,16 +329,19 @@ impl<E: Effects> GmaLaw<E> {
         self.complete::<FAST>(step, m, direct, None)
     }
 
-    /// The update of `step` from its trial state, on its own.
+    /// The update of `step` from its trial state, on its own. In the fast copy the solve is
+    /// inlined where `INLINE` (the single update: one copy of it) and out of line otherwise (the
+    /// update of a pair, whose lanes may each need it: [`isa::solve_alone`]).
     #[inline(always)]
-    fn finish<const FAST: bool>(
+    fn finish<const FAST: bool, const INLINE: bool>(
         &self,
         step: &Step,
         trial: &Trial,
     ) -> Result<(PairState, PairResponse), LawError> {
         match trial {
             Trial::Elastic(response) => Ok((*step.old, *response)),
-            Trial::Moving(m) if FAST => self.solve_alone_in::<true>(step, m),
+            Trial::Moving(m) if FAST && INLINE => self.solve_alone_in::<true>(step, m),
+            Trial::Moving(m) if FAST => isa::solve_alone(self, step, m),
             Trial::Moving(m) => self.solve_alone(step, m),
         }
     }
@@ -342,7 +349,7 @@ impl<E: Effects> GmaLaw<E> {
     /// Two updates from their trial states `m0`, `m1`, both moving: in lockstep where both
     /// take the same path ([`PairLaw::update_pair`]; the portable copy).
     #[inline(never)]
-    fn solve_pair(
+    pub(crate) fn solve_pair(
         &self,
         lane0: (&Step, &Moving),
         lane1: (&Step, &Moving),
@@ -352,7 +359,7 @@ impl<E: Effects> GmaLaw<E> {
 
     /// [`Self::solve_pair`] inlined, in the copy `FAST`.
     #[inline(always)]
-    fn solve_pair_in<const FAST: bool>(
+    pub(crate) fn solve_pair_in<const FAST: bool>(
         &self,
         (step0, m0): (&Step, &Moving),
         (step1, m1): (&Step, &Moving),
@@ -438,7 +445,7 @@ impl<E: Effects> GmaLaw<E> {
             ];
         }
         if FAST {
-            [self.solve_alone_in::<true>(step0, m0), self.solve_alone_in::<true>(step1, m1)]
+            [isa::solve_alone(self, step0, m0), isa::solve_alone(self, step1, m1)]
         } else {
             [self.solve_alone(step0, m0), self.solve_alone(step1, m1)]
         }
@@ -563,7 +570,7 @@ impl<E: Effects> GmaLaw<E> {
     ) -> Result<(PairState, PairResponse), LawError> {
         Self::check_input(u_eta, u_tau_sq)?;
         let step = Step { old, u_eta, u_tau_sq };
-        self.finish::<FAST>(&step, &self.trial::<FAST>(&step))
+        self.finish::<FAST, true>(&step, &self.trial::<FAST>(&step))
     }
 
     /// [`PairLaw::update_pair`] in the copy `FAST`, inlined into its caller.
@@ -600,8 +607,8 @@ impl<E: Effects> GmaLaw<E> {
                 Ok([write(0, new0, r0)?, write(1, new1, r1)?])
             }
             (t0, t1) => {
-                let r0 = write(0, new0, self.finish::<FAST>(&step0, &t0))?;
-                Ok([r0, write(1, new1, self.finish::<FAST>(&step1, &t1))?])
+                let r0 = write(0, new0, self.finish::<FAST, false>(&step0, &t0))?;
+                Ok([r0, write(1, new1, self.finish::<FAST, false>(&step1, &t1))?])
             }
         }
     }
