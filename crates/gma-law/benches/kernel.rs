@@ -10,6 +10,10 @@
 //! `GMA_CALLGRIND=1 valgrind --tool=callgrind --toggle-collect='*run_batch*' <bench binary>`,
 //! divided by the batch size; `GMA_CALLGRIND=<regime>` (`elastic`, `plastic`,
 //! `damage_plastic`) runs that regime alone.
+//!
+//! Both modes measure the compiled copy of the update the process chooses
+//! (`gma_law::kernel_path`: AVX2 + FMA where the processor has it); `GMA_PORTABLE=1` measures
+//! the portable one. The copy is printed first.
 
 use std::hint::black_box;
 use std::time::Duration;
@@ -172,6 +176,7 @@ fn kernel(c: &mut Criterion) {
 criterion_group!(benches, kernel);
 
 fn main() {
+    eprintln!("kernel path: {}", gma_law::kernel_path().name());
     if let Some(which) = std::env::var_os("GMA_CALLGRIND") {
         let law = GmaLaw::<Full>::new(Specimen::Toyoura.params()).expect("Table 1 is valid");
         let which = which.to_str().unwrap_or("").to_owned();

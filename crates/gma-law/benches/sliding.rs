@@ -9,6 +9,9 @@
 //! --toggle-collect='*run_*' <bench binary>`, each function's count divided by the batch
 //! size; `GMA_CALLGRIND=<law>_<regime>` (`psi0_stick`, `psi0_slip`, `psi0.1_stick`,
 //! `psi0.1_slip`) runs that batch alone.
+//!
+//! Both modes measure the compiled copy of the update the process chooses
+//! (`gma_law::kernel_path`); `GMA_PORTABLE=1` measures the portable one.
 
 use std::hint::black_box;
 use std::time::Duration;
@@ -109,6 +112,7 @@ fn bench(c: &mut Criterion) {
 criterion_group!(benches, bench);
 
 fn main() {
+    eprintln!("kernel path: {}", gma_law::kernel_path().name());
     if let Some(which) = std::env::var_os("GMA_CALLGRIND") {
         let which = which.to_str().unwrap_or("").to_owned();
         for (name, law) in laws() {
