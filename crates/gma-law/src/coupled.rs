@@ -30,8 +30,9 @@ use crate::{Effects, GmaLaw, PairState};
 const COUPLED_MAX_ITERATIONS: usize = 12;
 
 /// A converged [`GmaLaw::coupled_one`]: the plastic increment `x`, `y = tan(πD/2)`, the
-/// normal point and `1 − D` of the last iterate.
-pub(crate) type OneSolution = (f64, f64, NormalPoint, f64);
+/// normal point and `1 − D` of the last iterate, and there the threshold of the other plastic
+/// variable (from the force and the potential's slopes the iterate has computed already).
+pub(crate) type OneSolution = (f64, f64, NormalPoint, f64, f64);
 
 /// The residuals and Jacobian of the coupled damage–plasticity problem at one iterate.
 #[derive(Debug, Clone, Copy)]
@@ -204,7 +205,8 @@ impl<E: Effects> GmaLaw<E> {
         let damage =
             damage_threshold::<FAST>(damage_energy::<FAST>(c.psi::<FAST>(u), a, potential), r, y)
                 * w;
-        let dphi = branch.potential_slope(self.potential_slopes::<FAST>(lambda_t, lambda_c));
+        let slopes = self.potential_slopes::<FAST>(lambda_t, lambda_c);
+        let dphi = branch.potential_slope(slopes);
         let f = c.force::<FAST>(u);
         let plastic = if TENSION {
             tension_threshold::<FAST>(f, a, dphi)
@@ -223,7 +225,8 @@ impl<E: Effects> GmaLaw<E> {
                 active_t: false,
                 active_c: false,
             };
-            return Iterate::Converged((x, y, n, a));
+            let other = branch.other().threshold(PlasticThresholds::at::<FAST>(f, a, slopes));
+            return Iterate::Converged((x, y, n, a, other));
         }
         let da = -FRAC_2_PI * w;
         let damage_y = nmadd::<FAST>(
@@ -305,13 +308,12 @@ impl<E: Effects> GmaLaw<E> {
         &self,
         old: &PairState,
         branch: PlasticBranch,
-        (x, y, mut n, a): OneSolution,
+        (x, y, mut n, _, other): OneSolution,
     ) -> Option<Option<(f64, f64, NormalPoint)>> {
         if x < 0.0 {
             return None;
         }
-        if branch.other().threshold(self.plastic_thresholds::<FAST>(a, &n)) > TOL * self.force_scale
-        {
+        if other > TOL * self.force_scale {
             return Some(None);
         }
         branch.mark_active(&mut n);
