@@ -20,7 +20,10 @@ use crate::{Effects, GmaLaw};
 /// `a b + c`: fused (one rounding) in the AVX2 + FMA copy of the update (`FAST`,
 /// [`crate::isa`]), the product rounded and then the sum otherwise, which are the portable
 /// copy's bits. Every use is written so that its portable form is the expression it replaced,
-/// operand for operand.
+/// operand for operand. Every function generic over `FAST` is `#[inline(always)]`: one left
+/// out of line would be compiled for the baseline, where `mul_add` is a call of the software
+/// `fma` (the out-of-line safeguarded solves of [`crate::roots`] are therefore given the
+/// portable arithmetic in both copies; the bench binaries link no `fma`).
 #[inline(always)]
 pub(crate) fn madd<const FAST: bool>(a: f64, b: f64, c: f64) -> f64 {
     if FAST { a.mul_add(b, c) } else { a * b + c }
@@ -73,13 +76,13 @@ pub(crate) struct SwitchPoint {
 
 impl Frozen {
     /// The undamaged normal force `f(u) = k_η u + k_ηη u³` (docs/model.md §2).
-    #[inline]
+    #[inline(always)]
     pub(crate) fn force<const FAST: bool>(&self, u: f64) -> f64 {
         u * madd::<FAST>(self.k_eta_eta * u, u, self.k_eta)
     }
 
     /// `f′(u) = df/du`, including the variation of the frozen coefficients.
-    #[inline]
+    #[inline(always)]
     pub(crate) fn force_slope<const FAST: bool>(&self, u: f64) -> f64 {
         let u2 = u * u;
         madd::<FAST>(
@@ -90,14 +93,14 @@ impl Frozen {
     }
 
     /// The undamaged normal energy `ψ(u) = ½ k_η u² + ¼ k_ηη u⁴` (docs/model.md §3).
-    #[inline]
+    #[inline(always)]
     pub(crate) fn psi<const FAST: bool>(&self, u: f64) -> f64 {
         let u2 = u * u;
         u2 * madd::<FAST>(0.25 * self.k_eta_eta, u2, 0.5 * self.k_eta)
     }
 
     /// `ψ′(u) = dψ/du`, including the variation of the frozen coefficients.
-    #[inline]
+    #[inline(always)]
     pub(crate) fn psi_slope<const FAST: bool>(&self, u: f64) -> f64 {
         let u2 = u * u;
         madd::<FAST>(
@@ -109,13 +112,13 @@ impl Frozen {
 
     /// The damage resistance `½ k_η B_η²`: the factor of `tan²(πD_η/2)` in the `D_η` row of
     /// the KKT table (Eqn. 49) and of the potential `W_D^η` (docs/model.md §3).
-    #[inline]
+    #[inline(always)]
     pub(crate) fn damage_resistance<const FAST: bool>(&self) -> f64 {
         0.5 * self.k_eta * self.b_eta * self.b_eta
     }
 
     /// `d(½ k_η B_η²)/du_el`.
-    #[inline]
+    #[inline(always)]
     pub(crate) fn damage_resistance_slope<const FAST: bool>(&self) -> f64 {
         0.5 * madd::<FAST>(
             2.0 * self.k_eta * self.b_eta,
@@ -350,7 +353,7 @@ impl<E: Effects> GmaLaw<E> {
     }
 
     /// `c` with the slopes of its coefficients in `u_el` at `u`.
-    #[inline]
+    #[inline(always)]
     pub(crate) fn with_slopes<const FAST: bool>(&self, c: Frozen, u: f64) -> Frozen {
         let p = &self.p;
         let dh = if E::TENSION_COMPRESSION {

@@ -125,7 +125,7 @@ impl<E: Effects> GmaLaw<E> {
     /// `y = √(e/r)`, the root of the damage residual at `n` if neither the energy
     /// `e = ψ + 2(1 − D_old)Φ` nor the resistance `r = ½ k_η B_η²` moved with damage (both
     /// fall as it grows, so this lies above the root when plasticity does not move).
-    #[inline]
+    #[inline(always)]
     pub(crate) fn damage_guess<const FAST: bool>(&self, old: &PairState, n: &NormalPoint) -> f64 {
         let c = &n.coef;
         let potential = self.plastic_potential::<FAST>(n.lambda_t, n.lambda_c);
@@ -194,7 +194,7 @@ impl<E: Effects> GmaLaw<E> {
     /// `1 − D = (2/π) atan2(1, y)` from the converged `y₀` and `1 − D₀`:
     /// `atan2(1, y) = atan2(1, y₀) − atan((y − y₀)/(1 + y y₀))` for `y, y₀ ≥ 0`, whose second
     /// term has a small argument within one update ([`atan_small`]).
-    #[inline]
+    #[inline(always)]
     pub(crate) fn one_minus_d_near<const FAST: bool>(&self, old: &PairState, y: f64) -> f64 {
         let z = (y - old.tan_d_eta) / (1.0 + y * old.tan_d_eta);
         if z.abs() <= ATAN_SMALL_MAX {

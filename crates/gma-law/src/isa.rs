@@ -1,5 +1,5 @@
-//! The per-direction update compiled twice, chosen at run time (docs/performance.md, "AVX2 and
-//! FMA chosen at run time"): the portable copy for the x86-64 baseline (SSE2), and on x86-64
+//! The per-direction update compiled twice, chosen at run time (docs/performance.md, "Round two:
+//! AVX2 and FMA chosen at run time"): the portable copy for the x86-64 baseline (SSE2), and on x86-64
 //! processors with AVX2 and FMA a copy compiled for them (three-operand VEX instructions and
 //! fused multiply-adds on the iterations' chains).
 //!
@@ -12,8 +12,9 @@
 //! agrees with it to the solver tolerance (docs/model.md §3, "Tolerance"; tested on the
 //! seeded histories of all 32 effect sets).
 //!
-//! This is the crate's one module with `unsafe` code: the calls of the functions compiled with
-//! `#[target_feature]`, each after the processor was seen to have the features.
+//! This is the crate's one module with `unsafe` code: the three calls of the functions compiled
+//! with `#[target_feature]`, each behind the law's path check, which is `Avx2Fma` only where the
+//! processor has both features.
 
 use std::sync::OnceLock;
 

@@ -165,7 +165,7 @@ impl<E: Effects> GmaLaw<E> {
     }
 
     /// The response of a direction in state `st` at elastic normal displacement `u`.
-    #[inline]
+    #[inline(always)]
     fn respond<const FAST: bool>(
         &self,
         st: &PairState,

@@ -274,19 +274,22 @@ impl<E: Effects> GmaLaw<E> {
         if let Some(n) = newton {
             return Ok(n);
         }
+        // The safeguarded iteration runs out of line ([`crate::roots`]), compiled for the
+        // baseline in both copies, so its closures keep the portable arithmetic (fused
+        // multiply-adds there would be calls of the software `fma`).
         let hardening = 2.0 * a * branch.hardening(&self.p);
         let at = |x: f64| {
             let (lambda_t, lambda_c) = branch.moved(start.lambda_t, start.lambda_c, x);
-            self.normal_fast::<FAST>(step.u_eta, lambda_t, lambda_c)
+            self.normal_fast::<false>(step.u_eta, lambda_t, lambda_c)
         };
         let mut last = (0.0, *start);
         let g = |x: f64| -> Result<(f64, f64), LawError> {
             let n = at(x);
             last = (x, n);
-            let phi = branch.threshold(self.plastic_thresholds::<FAST>(a, &n));
-            Ok((phi, -n.coef.force_slope::<FAST>(n.u_el) - hardening))
+            let phi = branch.threshold(self.plastic_thresholds::<false>(a, &n));
+            Ok((phi, -n.coef.force_slope::<false>(n.u_el) - hardening))
         };
-        let d0 = -start.coef.force_slope::<FAST>(start.u_el) - hardening;
+        let d0 = -start.coef.force_slope::<false>(start.u_el) - hardening;
         let root =
             self.root_from(g, (phi0, d0), phi0 / hardening, self.force_scale, branch.name(), step)?;
         let mut n = if last.0 == root.x { last.1 } else { at(root.x) };

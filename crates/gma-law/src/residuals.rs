@@ -40,14 +40,14 @@ pub(crate) struct PotentialSlopes {
 
 /// The row `λ_c` (Eqn. 52): `φ_c = −f(u_el) − (1 − D_η) ∂Φ/∂λ_c`, from `f = f(u_el)`,
 /// `a = 1 − D_η` and `slope_c = ∂Φ/∂λ_c`.
-#[inline]
+#[inline(always)]
 pub(crate) fn compression_threshold<const FAST: bool>(f: f64, a: f64, slope_c: f64) -> f64 {
     nmadd::<FAST>(a, slope_c, -f)
 }
 
 /// The row `λ_t` (Eqn. 51): `φ_t = f(u_el) − (1 − D_η) ∂Φ/∂λ_t`, from `f = f(u_el)`,
 /// `a = 1 − D_η` and `slope_t = ∂Φ/∂λ_t`.
-#[inline]
+#[inline(always)]
 pub(crate) fn tension_threshold<const FAST: bool>(f: f64, a: f64, slope_t: f64) -> f64 {
     nmadd::<FAST>(a, slope_t, f)
 }
@@ -66,7 +66,7 @@ impl PlasticThresholds {
     pub(crate) const NEVER: Self = Self { c: f64::NEG_INFINITY, t: f64::NEG_INFINITY };
 
     /// Both thresholds from `f = f(u_el)`, `a = 1 − D_η` and the potential's slopes.
-    #[inline]
+    #[inline(always)]
     pub(crate) fn at<const FAST: bool>(f: f64, a: f64, slopes: PotentialSlopes) -> Self {
         Self {
             c: compression_threshold::<FAST>(f, a, slopes.c),
@@ -89,7 +89,7 @@ pub(crate) struct PlasticJacobian {
 
 /// The energy part of the `D_η` row, `ψ(u_el) + 2(1 − D_η) Φ`, from `psi = ψ(u_el)`,
 /// `a = 1 − D_η` and `potential = Φ`.
-#[inline]
+#[inline(always)]
 pub(crate) fn damage_energy<const FAST: bool>(psi: f64, a: f64, potential: f64) -> f64 {
     madd::<FAST>(2.0 * a, potential, psi)
 }
@@ -98,7 +98,7 @@ pub(crate) fn damage_energy<const FAST: bool>(psi: f64, a: f64, potential: f64) 
 /// `φ_D = ψ(u_el) + 2(1 − D_η) Φ − ½ k_η B_η² tan²(πD_η/2)`, from its energy part
 /// ([`damage_energy`]), the damage resistance `½ k_η B_η²` ([`Frozen::damage_resistance`]) and
 /// `y = tan(πD_η/2)`.
-#[inline]
+#[inline(always)]
 pub(crate) fn damage_threshold<const FAST: bool>(energy: f64, resistance: f64, y: f64) -> f64 {
     nmadd::<FAST>(resistance * y, y, energy)
 }
@@ -135,7 +135,7 @@ impl DamageRow {
 impl<E: Effects> GmaLaw<E> {
     /// The plastic potential `Φ = σ_t λ_t + σ_c λ_c + σ_tt λ_t² + σ_cc λ_c² + σ_tc λ_t λ_c`
     /// (docs/model.md §3, without the `(1 − D_η)²` of `W_pl`).
-    #[inline]
+    #[inline(always)]
     pub(crate) fn plastic_potential<const FAST: bool>(&self, lambda_t: f64, lambda_c: f64) -> f64 {
         let p = &self.p;
         madd::<FAST>(
@@ -146,7 +146,7 @@ impl<E: Effects> GmaLaw<E> {
     }
 
     /// `∂Φ/∂λ_c` and `∂Φ/∂λ_t`.
-    #[inline]
+    #[inline(always)]
     pub(crate) fn potential_slopes<const FAST: bool>(
         &self,
         lambda_t: f64,
