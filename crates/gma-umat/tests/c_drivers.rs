@@ -42,8 +42,14 @@ fn compile(name: &str, tag: &str) -> PathBuf {
     exe
 }
 
+/// Runs a driver with `arg`; returns its stdout and stderr (and fails the test if it failed).
+///
+/// The driver finds the library through its RUNPATH, which the dynamic loader consults only
+/// after `LD_LIBRARY_PATH`; `cargo test` puts `target/release` on that path, where an older
+/// `libgma_umat.so` from an earlier `cargo build` may lie. So the child's `LD_LIBRARY_PATH` is
+/// the test binary's own directory, and the driver runs the library built with this test.
 fn run(exe: &Path, arg: &str) -> (String, String) {
-    let out = Command::new(exe).arg(arg).output().unwrap();
+    let out = Command::new(exe).arg(arg).env("LD_LIBRARY_PATH", deps()).output().unwrap();
     let (stdout, stderr) = (
         String::from_utf8_lossy(&out.stdout).into_owned(),
         String::from_utf8_lossy(&out.stderr).into_owned(),
