@@ -16,7 +16,8 @@ does the work (with the GIL released); this package gives it numpy arrays:
   several oedometer and triaxial tests jointly), as ``gma fit``, its starts on a Dask cluster
   when a client is given; ``FitProblem`` is the one-test fit's residual function, for
   comparing other optimisers on it.
-- ``presets()``, ``parameters()``, ``IntegrationError``, ``RunError``.
+- ``presets()``, ``parameters()``, ``kernel_path()`` (the compiled copy of the update the
+  processor runs), ``IntegrationError``, ``RunError``.
 
 Conventions: strains in Voigt order ``(ε11, ε22, γ12)`` with ``γ12 = 2 G12`` (Green–St-Venant
 G), stresses ``(S11, S22, S12)`` in N/m, tangents ``K[p, i, j] = ∂S_i/∂ε_j``; compression is
@@ -33,6 +34,7 @@ from ._gma import (
     RunError,
     __version__,
     check_scene,
+    kernel_path,
     parameters,
     presets,
     run_scene,
@@ -51,6 +53,7 @@ __all__ = [
     "check_scene",
     "combinations",
     "fit",
+    "kernel_path",
     "parameters",
     "presets",
     "run_scene",

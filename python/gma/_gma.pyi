@@ -177,6 +177,9 @@ def presets() -> dict[str, dict[str, float]]:
 def parameters() -> dict[str, str]:
     """Parameter name → SI unit."""
 
+def kernel_path() -> str:
+    """The compiled copy of the update this process runs: "avx2+fma" or "portable"."""
+
 def _rust_integrate_times(
     batch: Batch, strain: _F64, repeats: int, tangent: bool = True
 ) -> list[float]: ...

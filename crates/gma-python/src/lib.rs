@@ -126,6 +126,15 @@ fn parameters(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
     Ok(out)
 }
 
+/// The compiled copy of the per-direction update this process runs: ``"avx2+fma"`` where the
+/// processor has both features (unless the environment variable ``GMA_PORTABLE`` is set when
+/// gma is first used), ``"portable"`` otherwise. The wheel is built for the x86-64 baseline
+/// and chooses at run time; both copies agree to the solver tolerance.
+#[pyfunction]
+fn kernel_path() -> &'static str {
+    gma_law::kernel_path().name()
+}
+
 /// For benchmarks: ``repeats`` integrations of ``batch`` at ``strain`` (each reverted),
 /// driven from Rust with the strain already converted; the wall time of each in seconds.
 /// The Python call's overhead is what ``Batch.integrate`` costs beyond these.
@@ -174,6 +183,7 @@ fn _gma(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(check_scene, m)?)?;
     m.add_function(wrap_pyfunction!(presets, m)?)?;
     m.add_function(wrap_pyfunction!(parameters, m)?)?;
+    m.add_function(wrap_pyfunction!(kernel_path, m)?)?;
     m.add_function(wrap_pyfunction!(_rust_integrate_times, m)?)?;
     let columns: Vec<&str> = HISTORY_COLUMNS.iter().map(|(n, _)| *n).collect();
     m.add("HISTORY_COLUMNS", pyo3::types::PyTuple::new(py, columns)?)?;
