@@ -9,17 +9,22 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
+
 import gma
 
 #: A batch of points along a cycle with damage and plasticity, printed as JSON: the stresses
-#: and tangents at every step, and the kernel path that computed them.
+#: and tangents at every step, and the kernel path that computed them. The reloading steps
+#: miss the earlier maximum (0.04): a step that lands on it leaves every threshold zero to
+#: rounding, where the tangent is one-sided by nature (a variable moved by an ulp in one copy and
+#: not at all in the other gives the loading or the unloading tangent).
 SCRIPT = """
 import json, numpy as np, gma
 m = gma.Material("toyoura", n_theta=64)
 b = gma.Batch(m, 3)
 out = {"path": gma.kernel_path(), "S": [], "K": []}
 for g in list(np.linspace(0, 0.04, 41)[1:]) + list(np.linspace(0.04, 0.01, 16)[1:]) + list(
-    np.linspace(0.01, 0.06, 51)[1:]
+    np.linspace(0.01, 0.061, 51)[1:]
 ):
     e = np.array([[-0.1 * g, -g, 0.0], [-0.3 * g, -g, 0.2 * g], [0.05 * g, -g, -0.1 * g]])
     s, k = b.integrate(e)
@@ -66,14 +71,12 @@ def test_both_copies_agree_to_the_solver_tolerance():
     fast, portable = run(False), run(True)
     assert portable["path"] == "portable"
     for name in ("S", "K"):
-        a, b = fast[name], portable[name]
-        assert len(a) == len(b) == 105
-        worst = 0.0
-        for step_a, step_b in zip(a, b, strict=True):
-            flat_a = [x for row in step_a for x in (row if name == "S" else sum(row, []))]
-            flat_b = [x for row in step_b for x in (row if name == "S" else sum(row, []))]
-            scale = max(abs(x) for x in flat_b)
-            worst = max(worst, max(abs(x - y) for x, y in zip(flat_a, flat_b)) / scale)
+        a, b = np.asarray(fast[name]), np.asarray(portable[name])
+        assert a.shape == b.shape and len(a) == 105
+        # Per step, the largest difference relative to the step's largest entry.
+        flat_a, flat_b = a.reshape(len(a), -1), b.reshape(len(b), -1)
+        scale = np.abs(flat_b).max(axis=1)
+        worst = float((np.abs(flat_a - flat_b).max(axis=1) / scale).max())
         # The solver tolerance is 1e-10 relative per direction; sums over directions keep it.
         assert worst <= 1e-10, f"{name}: {worst:e}"
         if fast["path"] == "portable":
