@@ -18,6 +18,7 @@
 use gma_kinematics::solve_small;
 use std::f64::consts::FRAC_2_PI;
 
+use crate::residuals::NormalPoint;
 use crate::{Effects, GmaLaw, PairLaw, PairState};
 
 /// Derivatives of one direction's converged response with respect to its pair displacements.
@@ -117,12 +118,12 @@ impl<E: Effects> ConsistentTangent for GmaLaw<E> {
         let (u, c) = (n.u_el, &n.coef);
         let a = new.one_minus_d_eta;
         let y = new.tan_d_eta;
-        let u2 = u * u;
-        // f(u_el) and ψ′(u_el) with u² rounded once, as the committed tangent has always had
-        // them (`Frozen::force` rounds k_ηη u·u instead; they differ in the last bit).
-        let f = u * (c.k_eta + c.k_eta_eta * u2);
-        let dpsi = f + u2 * (0.5 * c.dk_eta + 0.25 * c.dk_eta_eta * u2);
+        // f(u_el) with u² rounded once, as the committed tangent has always had it
+        // (`Frozen::force` rounds k_ηη u·u instead; they differ in the last bit).
+        let f = u * (c.k_eta + c.k_eta_eta * (u * u));
         let fp = c.force_slope::<false>(u);
+        // d(1 − D)/dy.
+        let a_y = -FRAC_2_PI / (1.0 + y * y);
 
         let active = ActiveSet::new([
             E::PLASTICITY && new.lambda_c > old.lambda_c,
@@ -130,6 +131,93 @@ impl<E: Effects> ConsistentTangent for GmaLaw<E> {
             E::NORMAL_DAMAGE && new.tan_d_eta > old.tan_d_eta,
         ]);
 
+        // Nothing moved (an elastic step): no system, and `dx = 0` as the solve of an empty
+        // one gives.
+        let dx = if active.len == 0 { [0.0; 3] } else { self.active_rates(new, &n, fp, active) };
+        let [dlc, dlt, dy] = dx;
+        let du_el = 1.0 + dlc - dlt;
+        let dn_du_eta = a_y * dy * f + a * fp * du_el;
+
+        let kt = new.one_minus_d_tau * p.k_tau;
+        let (dkt_du_eta, dkt_du_tau_sq) =
+            if E::TANGENTIAL_DAMAGE && new.kappa_tau > old.kappa_tau && u_tau_sq > 0.0 {
+                // κ = √(u_τ²) / B_τ(u_el), (1 − D_τ) k_τ = k_τ e^{−κ}.
+                let s = u_tau_sq.sqrt();
+                let dkappa_du = -s * c.db_tau / (c.b_tau * c.b_tau) * du_el;
+                let dkappa_ds = 0.5 / (s * c.b_tau);
+                (-kt * dkappa_du, -kt * dkappa_ds)
+            } else {
+                (0.0, 0.0)
+            };
+        PairTangent {
+            dn_du_eta,
+            dn_du_tau_sq: 0.0,
+            dkt_du_eta,
+            dkt_du_tau_sq,
+            tangential_stiffness: kt,
+        }
+    }
+}
+
+/// [`solve_small`] of the leading `n × n` block, `n ≤ 3`, with the one- and two-variable
+/// systems (the common active sets: one plastic variable, or one with damage) written out:
+/// the same operations in the same order, pivot choice and singularity tests included, so the
+/// same bits (a test below compares them), without the general elimination's loops and row
+/// swaps.
+#[inline(always)]
+fn solve_active(n: usize, a: [[f64; 3]; 3], b: [f64; 3]) -> Option<[f64; 3]> {
+    let singular = |pivot: f64| pivot == 0.0 || !pivot.is_finite();
+    match n {
+        0 => Some([0.0; 3]),
+        1 => {
+            if singular(a[0][0]) {
+                return None;
+            }
+            let x = b[0] / a[0][0];
+            x.is_finite().then_some([x, 0.0, 0.0])
+        }
+        2 => {
+            // `solve_small`'s pivot: the last row of the largest magnitude in the column.
+            let swap = a[1][0].abs().total_cmp(&a[0][0].abs()) != std::cmp::Ordering::Less;
+            let (r0, r1, b0, b1) =
+                if swap { (a[1], a[0], b[1], b[0]) } else { (a[0], a[1], b[0], b[1]) };
+            if singular(r0[0]) {
+                return None;
+            }
+            let f = r1[0] / r0[0];
+            let a11 = r1[1] - f * r0[1];
+            let b1 = b1 - f * b0;
+            if singular(a11) {
+                return None;
+            }
+            let x1 = b1 / a11;
+            let x0 = (b0 - r0[1] * x1) / r0[0];
+            (x0.is_finite() && x1.is_finite()).then_some([x0, x1, 0.0])
+        }
+        _ => solve_small(n, a, b),
+    }
+}
+
+impl<E: Effects> GmaLaw<E> {
+    /// The rates `d(λ_c, λ_t, y)/du_η` of the active variables of a converged update at its
+    /// normal point `n` (`fp = f′(u_el)`), zero for the others: the implicit function theorem
+    /// on the active rows of the KKT table.
+    #[inline(always)]
+    fn active_rates(
+        &self,
+        new: &PairState,
+        n: &NormalPoint,
+        fp: f64,
+        active: ActiveSet,
+    ) -> [f64; 3] {
+        let (u, c) = (n.u_el, &n.coef);
+        let a = new.one_minus_d_eta;
+        let y = new.tan_d_eta;
+        let u2 = u * u;
+        // f(u_el) and ψ′(u_el) with u² rounded once, as the committed tangent has always had
+        // them (`Frozen::force` rounds k_ηη u·u instead; they differ in the last bit).
+        let f = u * (c.k_eta + c.k_eta_eta * u2);
+        let dpsi = f + u2 * (0.5 * c.dk_eta + 0.25 * c.dk_eta_eta * u2);
         // Residual partials in the order (u_η; λ_c, λ_t, y), the rows of docs/model.md §3.
         let slopes = self.potential_slopes::<false>(new.lambda_t, new.lambda_c);
         let potential = self.plastic_potential::<false>(new.lambda_t, new.lambda_c);
@@ -159,33 +247,12 @@ impl<E: Effects> ConsistentTangent for GmaLaw<E> {
         }
         // The strictly monotone KKT residuals make the active Jacobian regular; should round-off
         // make it singular, no variable is taken to move rather than a NaN.
-        let x = solve_small(active.len, jac, rhs).unwrap_or([0.0; 3]);
+        let x = solve_active(active.len, jac, rhs).unwrap_or([0.0; 3]);
         let mut dx = [0.0; 3];
         for (i, &v) in active.as_slice().iter().enumerate() {
             dx[v] = x[i];
         }
-        let [dlc, dlt, dy] = dx;
-        let du_el = 1.0 + dlc - dlt;
-        let dn_du_eta = a_y * dy * f + a * fp * du_el;
-
-        let kt = new.one_minus_d_tau * p.k_tau;
-        let (dkt_du_eta, dkt_du_tau_sq) =
-            if E::TANGENTIAL_DAMAGE && new.kappa_tau > old.kappa_tau && u_tau_sq > 0.0 {
-                // κ = √(u_τ²) / B_τ(u_el), (1 − D_τ) k_τ = k_τ e^{−κ}.
-                let s = u_tau_sq.sqrt();
-                let dkappa_du = -s * c.db_tau / (c.b_tau * c.b_tau) * du_el;
-                let dkappa_ds = 0.5 / (s * c.b_tau);
-                (-kt * dkappa_du, -kt * dkappa_ds)
-            } else {
-                (0.0, 0.0)
-            };
-        PairTangent {
-            dn_du_eta,
-            dn_du_tau_sq: 0.0,
-            dkt_du_eta,
-            dkt_du_tau_sq,
-            tangential_stiffness: kt,
-        }
+        dx
     }
 }
 
@@ -193,6 +260,43 @@ impl<E: Effects> ConsistentTangent for GmaLaw<E> {
 mod tests {
     use super::*;
     use crate::{EffectSet, Elastic, Full, Specimen};
+
+    /// The written-out solves give `solve_small`'s bits, pivot ties, singular and non-finite
+    /// systems included.
+    #[test]
+    fn solve_active_gives_the_bits_of_solve_small() {
+        let mut seed = 0x2545_f491_4f6c_dd1d_u64;
+        let mut next = || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64 * 4.0 - 2.0
+        };
+        let special = [0.0, -0.0, 1.0, -1.0, f64::INFINITY, f64::NAN, 1e-300, 1e300];
+        for case in 0..20_000 {
+            let mut a = [[0.0; 3]; 3];
+            let mut b = [0.0; 3];
+            for (row, bi) in a.iter_mut().zip(&mut b) {
+                for v in row.iter_mut() {
+                    *v = next();
+                }
+                *bi = next();
+            }
+            // Ties of the pivot's magnitude, zeros and non-finite entries now and then.
+            if case % 5 == 0 {
+                a[1][0] = -a[0][0];
+            }
+            if case % 7 == 0 {
+                let k = (case / 7) % special.len();
+                a[case % 2][(case / 2) % 2] = special[k];
+            }
+            for n in 1..=2 {
+                let want = solve_small(n, a, b).map(|x| x.map(f64::to_bits));
+                let got = solve_active(n, a, b).map(|x| x.map(f64::to_bits));
+                assert_eq!(got, want, "n = {n}, a = {a:?}, b = {b:?}");
+            }
+        }
+    }
 
     /// Central differences of the update's normal force and tangential stiffness.
     fn finite_difference<E: Effects>(
