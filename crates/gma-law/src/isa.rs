@@ -90,10 +90,11 @@ pub(crate) fn update<E: Effects>(
 ) -> Result<(PairState, PairResponse), LawError> {
     #[cfg(target_arch = "x86_64")]
     if law.kernel_path() == KernelPath::Avx2Fma {
+        // The path is a field private to the law, and its only writers, `GmaLaw::new`
+        // (through `kernel_path`) and `GmaLaw::with_kernel_path`, check
+        // `KernelPath::is_available`.
         // SAFETY: a law's path is `Avx2Fma` only where the processor has AVX2 and FMA, the
-        // only features the function is compiled for beyond the baseline: the path is a field
-        // private to the law, and its only writers, `GmaLaw::new` (through `kernel_path`) and
-        // `GmaLaw::with_kernel_path`, check `KernelPath::is_available`.
+        // only features the function is compiled for beyond the baseline.
         return unsafe { update_avx2_fma(law, old, u_eta, u_tau_sq) };
     }
     law.update_in::<false>(old, u_eta, u_tau_sq)
@@ -141,6 +142,8 @@ pub(crate) fn solve_alone<E: Effects>(law: &GmaLaw<E>, step: &Step, m: &Moving) 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
 #[inline(never)]
+// SAFETY: callers must make sure the processor has AVX2 and FMA (`KernelPath::Avx2Fma`,
+// checked by `KernelPath::is_available`); the body is safe code.
 unsafe fn solve_alone_avx2_fma<E: Effects>(law: &GmaLaw<E>, step: &Step, m: &Moving) -> Solved {
     law.solve_alone_in::<true>(step, m)
 }
@@ -152,6 +155,8 @@ unsafe fn solve_alone_avx2_fma<E: Effects>(law: &GmaLaw<E>, step: &Step, m: &Mov
 /// The processor must have AVX2 and FMA.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
+// SAFETY: callers must make sure the processor has AVX2 and FMA (`KernelPath::Avx2Fma`,
+// checked by `KernelPath::is_available`); the body is safe code.
 unsafe fn update_avx2_fma<E: Effects>(
     law: &GmaLaw<E>,
     old: &PairState,
@@ -168,6 +173,8 @@ unsafe fn update_avx2_fma<E: Effects>(
 /// The processor must have AVX2 and FMA.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
+// SAFETY: callers must make sure the processor has AVX2 and FMA (`KernelPath::Avx2Fma`,
+// checked by `KernelPath::is_available`); the body is safe code.
 unsafe fn update_pair_avx2_fma<E: Effects>(
     law: &GmaLaw<E>,
     old: [&PairState; 2],

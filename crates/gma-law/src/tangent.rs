@@ -133,7 +133,8 @@ impl<E: Effects> ConsistentTangent for GmaLaw<E> {
 
         // Nothing moved (an elastic step): no system, and `dx = 0` as the solve of an empty
         // one gives.
-        let dx = if active.len == 0 { [0.0; 3] } else { self.active_rates(new, &n, fp, active) };
+        let dx =
+            if active.len == 0 { [0.0; 3] } else { self.active_rates(new, &n, f, fp, a_y, active) };
         let [dlc, dlt, dy] = dx;
         let du_el = 1.0 + dlc - dlt;
         let dn_du_eta = a_y * dy * f + a * fp * du_el;
@@ -168,7 +169,6 @@ impl<E: Effects> ConsistentTangent for GmaLaw<E> {
 fn solve_active(n: usize, a: [[f64; 3]; 3], b: [f64; 3]) -> Option<[f64; 3]> {
     let singular = |pivot: f64| pivot == 0.0 || !pivot.is_finite();
     match n {
-        0 => Some([0.0; 3]),
         1 => {
             if singular(a[0][0]) {
                 return None;
@@ -200,30 +200,28 @@ fn solve_active(n: usize, a: [[f64; 3]; 3], b: [f64; 3]) -> Option<[f64; 3]> {
 
 impl<E: Effects> GmaLaw<E> {
     /// The rates `d(λ_c, λ_t, y)/du_η` of the active variables of a converged update at its
-    /// normal point `n` (`fp = f′(u_el)`), zero for the others: the implicit function theorem
-    /// on the active rows of the KKT table.
+    /// normal point `n` (`f = f(u_el)`, `fp = f′(u_el)`, `a_y = d(1 − D)/dy`), zero for the
+    /// others: the implicit function theorem on the active rows of the KKT table.
     #[inline(always)]
     fn active_rates(
         &self,
         new: &PairState,
         n: &NormalPoint,
+        f: f64,
         fp: f64,
+        a_y: f64,
         active: ActiveSet,
     ) -> [f64; 3] {
         let (u, c) = (n.u_el, &n.coef);
         let a = new.one_minus_d_eta;
         let y = new.tan_d_eta;
         let u2 = u * u;
-        // f(u_el) and ψ′(u_el) with u² rounded once, as the committed tangent has always had
-        // them (`Frozen::force` rounds k_ηη u·u instead; they differ in the last bit).
-        let f = u * (c.k_eta + c.k_eta_eta * u2);
+        // ψ′(u_el) with u² rounded once, as f.
         let dpsi = f + u2 * (0.5 * c.dk_eta + 0.25 * c.dk_eta_eta * u2);
         // Residual partials in the order (u_η; λ_c, λ_t, y), the rows of docs/model.md §3.
         let slopes = self.potential_slopes::<false>(new.lambda_t, new.lambda_c);
         let potential = self.plastic_potential::<false>(new.lambda_t, new.lambda_c);
         let j = self.plastic_jacobian(a, fp);
-        // d(1 − D)/dy.
-        let a_y = -FRAC_2_PI / (1.0 + y * y);
         // ∂φ_D/∂u_el at fixed D: ψ′ − ½ y² d(k_η B_η²)/du_el.
         let g = dpsi - y * y * c.damage_resistance_slope::<false>();
         // Rows: residual r_c, r_t, r_D; columns: ∂/∂u_η, ∂/∂λ_c, ∂/∂λ_t, ∂/∂y.

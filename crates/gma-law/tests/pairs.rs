@@ -9,28 +9,14 @@ use gma_law::{
 };
 
 mod common;
-use common::{Step, cases, histories};
+use common::{Step, cases, histories, update_bits};
 
 type Outcome = Result<(PairState, PairResponse), LawError>;
 
 /// The bits of an outcome: every number of state and response, or the error's text.
 fn bits(r: &Outcome) -> Vec<u64> {
     match r {
-        Ok((s, p)) => [
-            s.tan_d_eta,
-            s.one_minus_d_eta,
-            s.kappa_tau,
-            s.one_minus_d_tau,
-            s.lambda_t,
-            s.lambda_c,
-            p.normal_force,
-            p.tangential_stiffness,
-            p.energy,
-            p.u_el,
-        ]
-        .iter()
-        .map(|x| x.to_bits())
-        .collect(),
+        Ok((s, p)) => update_bits(s, p).to_vec(),
         Err(e) => e.to_string().bytes().map(u64::from).collect(),
     }
 }

@@ -12,7 +12,7 @@ use gma_law::{
 
 #[macro_use]
 mod common;
-use common::{cases, histories};
+use common::{cases, histories, update_bits};
 
 /// What the comparison of one law saw.
 #[derive(Debug, Default, Clone, Copy)]
@@ -73,23 +73,6 @@ const QUANTITIES: [&str; 9] = [
     "u_el / L",
 ];
 
-/// Every number of a state and a response, as bits.
-fn bits(s: &PairState, r: &PairResponse) -> [u64; 10] {
-    [
-        s.tan_d_eta,
-        s.one_minus_d_eta,
-        s.kappa_tau,
-        s.one_minus_d_tau,
-        s.lambda_t,
-        s.lambda_c,
-        r.normal_force,
-        r.tangential_stiffness,
-        r.energy,
-        r.u_el,
-    ]
-    .map(f64::to_bits)
-}
-
 fn compare_case<E: Effects>(p: Params, max_iterations: usize, name: &str) -> Seen {
     let portable = GmaLaw::<E>::new(p)
         .unwrap()
@@ -126,7 +109,7 @@ fn compare_case<E: Effects>(p: Params, max_iterations: usize, name: &str) -> See
                     for (w, d) in seen.worst.iter_mut().zip(d) {
                         *w = w.max(d);
                     }
-                    seen.identical += usize::from(bits(sa, ra) == bits(sb, rb));
+                    seen.identical += usize::from(update_bits(sa, ra) == update_bits(sb, rb));
                 }
                 (Err(_), Err(_)) => seen.identical += 1,
                 _ => {

@@ -1,7 +1,7 @@
 //! The seeded histories and the laws of `tests/bits.rs`, shared with the other integration
 //! tests that run them.
 
-use gma_law::{DEFAULT_MAX_ITERATIONS, Params, Specimen};
+use gma_law::{DEFAULT_MAX_ITERATIONS, PairResponse, PairState, Params, Specimen};
 
 /// Calls `$run::<EffectSet<…>>(&mut $out)` for each of the 32 effect sets (`EffectSet` must be
 /// in scope where it is called; `#[macro_use] mod common;`).
@@ -103,4 +103,22 @@ pub fn histories(l: f64) -> Vec<Vec<Step>> {
             steps
         })
         .collect()
+}
+
+/// Every number of a state and a response, as bits.
+#[allow(dead_code)]
+pub fn update_bits(s: &PairState, r: &PairResponse) -> [u64; 10] {
+    [
+        s.tan_d_eta,
+        s.one_minus_d_eta,
+        s.kappa_tau,
+        s.one_minus_d_tau,
+        s.lambda_t,
+        s.lambda_c,
+        r.normal_force,
+        r.tangential_stiffness,
+        r.energy,
+        r.u_el,
+    ]
+    .map(f64::to_bits)
 }
